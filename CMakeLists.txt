@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.25)
+project(hoclbf VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(HOCLBF_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(HOCLBF_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(HOCLBF_BUILD_APPS "Build the hoclbf command-line program" ON)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# Every target of the project compiles with these warnings; the build must stay clean.
+add_library(hoclbf_warnings INTERFACE)
+target_compile_options(hoclbf_warnings INTERFACE -Wall -Wextra -Wpedantic)
+install(TARGETS hoclbf_warnings EXPORT hoclbfTargets)
+
+# One static library per layer (design.md); the umbrella target hoclbf::hoclbf links them all.
+# Each layer folder owns its CMakeLists.txt and calls hoclbf_add_layer.
+function(hoclbf_add_layer name)
+  cmake_parse_arguments(L "" "" "SOURCES;DEPENDS" ${ARGN})
+  add_library(hoclbf_${name} STATIC ${L_SOURCES})
+  add_library(hoclbf::${name} ALIAS hoclbf_${name})
+  target_include_directories(hoclbf_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(hoclbf_${name} PUBLIC Eigen3::Eigen ${L_DEPENDS} PRIVATE hoclbf_warnings)
+  set_target_properties(hoclbf_${name} PROPERTIES EXPORT_NAME ${name})
+  install(TARGETS hoclbf_${name} EXPORT hoclbfTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endfunction()
+
+add_subdirectory(src)
+
+add_library(hoclbf INTERFACE)
+add_library(hoclbf::hoclbf ALIAS hoclbf)
+target_link_libraries(hoclbf INTERFACE ${HOCLBF_LAYER_TARGETS})
+install(TARGETS hoclbf EXPORT hoclbfTargets)
+install(DIRECTORY include/hoclbf DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT hoclbfTargets NAMESPACE hoclbf:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hoclbf)
+configure_package_config_file(cmake/hoclbfConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/hoclbfConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hoclbf)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/hoclbfConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/hoclbfConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/hoclbfConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hoclbf)
+
+if(HOCLBF_BUILD_APPS)
+  add_subdirectory(apps/hoclbf)
+endif()
+if(HOCLBF_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+if(HOCLBF_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,7 @@
+find_package(CLI11 REQUIRED)
+file(GLOB HOCLBF_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_executable(hoclbf_cli main.cpp ${HOCLBF_COMMAND_SOURCES})
+set_target_properties(hoclbf_cli PROPERTIES OUTPUT_NAME hoclbf RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+target_include_directories(hoclbf_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(hoclbf_cli PRIVATE hoclbf::hoclbf CLI11::CLI11 hoclbf_warnings)
+install(TARGETS hoclbf_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
