@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# The whole test suite: installs missing packages, builds, runs every CTest test.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${HOCLBF_BUILD_DIR:-$root/build}"
+HOCLBF_BUILD_DIR="$build" bash "$root/scripts/build.sh"
+cd "$build"
+ctest --output-on-failure -j "$(nproc)" "$@"
