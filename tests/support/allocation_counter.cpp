@@ -1,49 +1,51 @@
+// Replaces glibc's malloc family (and so every operator new, which calls malloc) with
+// counting wrappers. Counting malloc, not only operator new, matters: Eigen's dynamic
+// matrices allocate through malloc directly and would slip past an operator-new counter.
 #include "allocation_counter.hpp"
 
-#include <cstdlib>
-#include <new>
+#include <cerrno>
+#include <cstddef>
+
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+}
 
 namespace {
+// Per thread, so GoogleTest's or the OS's other threads never disturb a measurement.
 thread_local std::size_t allocations = 0;
-
-void* counted_allocate(std::size_t size) {
-  ++allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-
-void* counted_allocate_aligned(std::size_t size, std::align_val_t alignment) {
-  ++allocations;
-  const auto align = static_cast<std::size_t>(alignment);
-  const std::size_t rounded = (size + align - 1) / align * align;
-  if (void* p = std::aligned_alloc(align, rounded == 0 ? align : rounded)) return p;
-  throw std::bad_alloc();
-}
 }  // namespace
 
 namespace hoclbf::testing {
 std::size_t thread_allocation_count() noexcept { return allocations; }
 }  // namespace hoclbf::testing
 
-void* operator new(std::size_t size) { return counted_allocate(size); }
-void* operator new[](std::size_t size) { return counted_allocate(size); }
-void* operator new(std::size_t size, std::align_val_t a) { return counted_allocate_aligned(size, a); }
-void* operator new[](std::size_t size, std::align_val_t a) {
-  return counted_allocate_aligned(size, a);
-}
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
+extern "C" {
+void* malloc(std::size_t n) {
   ++allocations;
-  return std::malloc(size == 0 ? 1 : size);
+  return __libc_malloc(n);
 }
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
+void* calloc(std::size_t count, std::size_t size) {
   ++allocations;
-  return std::malloc(size == 0 ? 1 : size);
+  return __libc_calloc(count, size);
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void* realloc(void* p, std::size_t n) {
+  ++allocations;
+  return __libc_realloc(p, n);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t n) {
+  ++allocations;
+  return __libc_memalign(alignment, n);
+}
+void* memalign(std::size_t alignment, std::size_t n) {
+  ++allocations;
+  return __libc_memalign(alignment, n);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t n) {
+  ++allocations;
+  *out = __libc_memalign(alignment, n);
+  return *out ? 0 : ENOMEM;
+}
+}
