@@ -80,6 +80,9 @@ struct Settings {
   double reduced_tol_ktratio = 1e-4;
 
   double max_step_fraction = 0.99;
+  /// A combined step shorter than this ends the solve (insufficient progress): the
+  /// reduced-accuracy tests then decide between Almost* and NumericalError.
+  double min_terminate_step_length = 1e-4;
 
   bool equilibrate = true;
   int equilibrate_max_iter = 10;
@@ -88,8 +91,8 @@ struct Settings {
 
   bool static_regularization = true;
   double static_regularization_constant = 1e-8;
-  double static_regularization_proportional = std::numeric_limits<double>::epsilon() *
-                                              std::numeric_limits<double>::epsilon();
+  double static_regularization_proportional =
+      std::numeric_limits<double>::epsilon() * std::numeric_limits<double>::epsilon();
   bool dynamic_regularization = true;
   double dynamic_regularization_eps = 1e-13;
   double dynamic_regularization_delta = 2e-7;
@@ -120,8 +123,8 @@ enum class Status {
 
 /// "solved", "primal_infeasible", … — the spelling used in JSON and logs.
 std::string_view to_string(Status status);
-bool is_solved(Status status);     ///< Solved or AlmostSolved
-bool is_infeasible(Status status); ///< (Almost)PrimalInfeasible
+bool is_solved(Status status);      ///< Solved or AlmostSolved
+bool is_infeasible(Status status);  ///< (Almost)PrimalInfeasible
 
 struct Result {
   Status status = Status::Unsolved;
@@ -138,6 +141,7 @@ struct Result {
   double solve_time_s = 0.0;
   Backend backend_used = Backend::Automatic;
   std::string_view message;  ///< static text, e.g. which data entry was invalid
+  double kappa_tau_ratio = std::numeric_limits<double>::quiet_NaN();  ///< κ/τ at exit
 };
 
 /// Thrown by setup() (never by update/solve). what() names the field and index.

@@ -1,0 +1,4 @@
+set(HOCLBF_GEN_DIR ${PROJECT_SOURCE_DIR}/tools/gen)
+add_executable(bench_conic bench_conic.cpp ${HOCLBF_GEN_DIR}/control_step_problem.cpp)
+target_include_directories(bench_conic PRIVATE ${HOCLBF_GEN_DIR})
+target_link_libraries(bench_conic PRIVATE hoclbf::conic benchmark::benchmark hoclbf_warnings)

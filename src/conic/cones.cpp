@@ -1,0 +1,341 @@
+#include "cones.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace hoclbf::conic::detail {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// t² − ‖u‖² computed as (t − ‖u‖)(t + ‖u‖) to keep accuracy near the boundary.
+double soc_residual(const double* v, int d) noexcept {
+  double nu = 0.0;
+  for (int i = 1; i < d; ++i) nu += v[i] * v[i];
+  nu = std::sqrt(nu);
+  return (v[0] - nu) * (v[0] + nu);
+}
+
+// Largest α ≥ 0 with v + α dv in the SOC, v strictly interior: the smallest positive root of
+// (v₀+αd₀)² − ‖v₁+αd₁‖² (the line leaves the cone through its boundary first).
+double soc_step(const double* v, const double* dv, int d) noexcept {
+  double a = dv[0] * dv[0], b = v[0] * dv[0], c = v[0] * v[0];
+  for (int i = 1; i < d; ++i) {
+    a -= dv[i] * dv[i];
+    b -= v[i] * dv[i];
+    c -= v[i] * v[i];
+  }
+  b *= 2.0;
+  c = soc_residual(v, d);
+  double alpha = kInf;
+  if (dv[0] < 0.0) alpha = -v[0] / dv[0];
+  if (c <= 0.0) return 0.0;
+  const double disc = b * b - 4.0 * a * c;
+  if (a == 0.0) {
+    if (b < 0.0) alpha = std::min(alpha, -c / b);
+    return alpha;
+  }
+  if (disc < 0.0) return alpha;  // no real root: the whole ray stays where it started
+  const double sq = std::sqrt(disc);
+  const double qq = -0.5 * (b + (b >= 0.0 ? sq : -sq));
+  const double r1 = qq / a;
+  const double r2 = qq != 0.0 ? c / qq : kInf;
+  if (r1 > 0.0) alpha = std::min(alpha, r1);
+  if (r2 > 0.0) alpha = std::min(alpha, r2);
+  return alpha;
+}
+}  // namespace
+
+void ConeWork::resize(const ConeLayout& layout) {
+  w_nonneg.assign(layout.m, 0.0);
+  h_nonneg.assign(layout.m, 0.0);
+  winv_nonneg.assign(layout.m, 0.0);
+  lambda_inv.assign(layout.m, 0.0);
+  eta.assign(layout.num_soc, 1.0);
+  eta_inv.assign(layout.num_soc, 1.0);
+  eta2.assign(layout.num_soc, 1.0);
+  soc_w.assign(layout.soc_w_size, 0.0);
+  soc_H.assign(layout.soc_dense_size, 0.0);
+  lambda.assign(layout.m, 0.0);
+  tmp.assign(layout.m, 0.0);
+}
+
+ConeScaling ConeWork::view() const noexcept {
+  return {h_nonneg, eta2, soc_w, soc_H};
+}
+
+void ConeWork::set_identity(const ConeLayout& layout) noexcept {
+  for (std::size_t c = 0; c < layout.cones.size(); ++c) {
+    if (layout.cones[c].type != ConeType::Nonnegative) continue;
+    for (int i = 0; i < layout.cones[c].dim; ++i) {
+      w_nonneg[layout.offsets[c] + i] = 1.0;
+      winv_nonneg[layout.offsets[c] + i] = 1.0;
+      h_nonneg[layout.offsets[c] + i] = 1.0;
+    }
+  }
+  for (int k = 0; k < layout.num_soc; ++k) {
+    const int d = layout.soc_dim[k];
+    eta[k] = eta2[k] = eta_inv[k] = 1.0;
+    double* w = soc_w.data() + layout.soc_w_offset[k];
+    double* H = soc_H.data() + layout.soc_dense_offset[k];
+    for (int i = 0; i < d; ++i) w[i] = i == 0 ? 1.0 : 0.0;
+    for (int i = 0; i < d * d; ++i) H[i] = 0.0;
+    for (int i = 0; i < d; ++i) H[i * d + i] = 1.0;
+  }
+}
+
+int cone_degree(const ConeLayout& layout) noexcept {
+  return layout.num_nonneg_rows + layout.num_soc;
+}
+
+bool update_scaling(const ConeLayout& L, const double* s, const double* z, ConeWork& w) noexcept {
+  int k = 0;
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    switch (L.cones[c].type) {
+      case ConeType::Zero:
+        for (int i = off; i < off + d; ++i) w.lambda[i] = 0.0;
+        break;
+      case ConeType::Nonnegative:
+        for (int i = off; i < off + d; ++i) {
+          if (!(s[i] > 0.0) || !(z[i] > 0.0)) return false;
+          // W = √(s/z), λ = W z = √(sz); divisions kept to two per row.
+          const double h = s[i] * (1.0 / z[i]);
+          const double wi = std::sqrt(h);
+          const double li = wi * z[i];
+          const double linv = 1.0 / li;
+          w.h_nonneg[i] = h;
+          w.w_nonneg[i] = wi;
+          w.lambda_inv[i] = linv;
+          w.winv_nonneg[i] = z[i] * linv;
+        }
+        break;
+      case ConeType::SecondOrder: {
+        // Nesterov–Todd point (docs/conic.md §Scaling): s̄ = s/√(sᵀJs), z̄ = z/√(zᵀJz),
+        // γ = √((1 + s̄ᵀz̄)/2), w̄ = (s̄ + Jz̄)/(2γ), η = (sᵀJs / zᵀJz)^¼.
+        const double* sb = s + off;
+        const double* zb = z + off;
+        const double sres = soc_residual(sb, d), zres = soc_residual(zb, d);
+        if (!(sres > 0.0) || !(zres > 0.0) || !(sb[0] > 0.0) || !(zb[0] > 0.0)) return false;
+        const double ss = 1.0 / std::sqrt(sres), zs = 1.0 / std::sqrt(zres);
+        double dot = 0.0;
+        for (int i = 0; i < d; ++i) dot += sb[i] * zb[i];
+        dot *= ss * zs;
+        const double gamma = std::sqrt(0.5 * (1.0 + dot));
+        double* wb = w.soc_w.data() + L.soc_w_offset[k];
+        const double inv2g = 0.5 / gamma;
+        wb[0] = inv2g * (ss * sb[0] + zs * zb[0]);
+        for (int i = 1; i < d; ++i) wb[i] = inv2g * (ss * sb[i] - zs * zb[i]);
+        // Renormalise so that w̄ᵀJw̄ = 1 exactly: w̄₀ = √(1 + ‖w̄₁‖²).
+        double n1 = 0.0;
+        for (int i = 1; i < d; ++i) n1 += wb[i] * wb[i];
+        wb[0] = std::sqrt(1.0 + n1);
+        const double eta = std::sqrt(std::sqrt(sres / zres));
+        w.eta[k] = eta;
+        w.eta_inv[k] = 1.0 / eta;
+        w.eta2[k] = eta * eta;
+        double* H = w.soc_H.data() + L.soc_dense_offset[k];
+        for (int cc = 0; cc < d; ++cc)
+          for (int r = 0; r < d; ++r) {
+            double v = 2.0 * wb[r] * wb[cc];
+            if (r == cc) v += (r == 0 ? -1.0 : 1.0);
+            H[cc * d + r] = w.eta2[k] * v;
+          }
+        ++k;
+        break;
+      }
+    }
+  }
+  // λ = W z (orthant rows: √(sz), already consistent with lambda_inv).
+  mul_W(L, w, z, w.lambda.data());
+  return true;
+}
+
+void mul_W(const ConeLayout& L, const ConeWork& w, const double* v, double* out) noexcept {
+  int k = 0;
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    switch (L.cones[c].type) {
+      case ConeType::Zero:
+        for (int i = off; i < off + d; ++i) out[i] = 0.0;
+        break;
+      case ConeType::Nonnegative:
+        for (int i = off; i < off + d; ++i) out[i] = w.w_nonneg[i] * v[i];
+        break;
+      case ConeType::SecondOrder: {
+        soc_mul_W(w.soc_w.data() + L.soc_w_offset[k], w.eta[k], d, v + off, out + off);
+        ++k;
+        break;
+      }
+    }
+  }
+}
+
+void mul_Winv(const ConeLayout& L, const ConeWork& w, const double* v, double* out) noexcept {
+  int k = 0;
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    switch (L.cones[c].type) {
+      case ConeType::Zero:
+        for (int i = off; i < off + d; ++i) out[i] = 0.0;
+        break;
+      case ConeType::Nonnegative:
+        for (int i = off; i < off + d; ++i) out[i] = v[i] * w.winv_nonneg[i];
+        break;
+      case ConeType::SecondOrder: {
+        soc_mul_Winv(w.soc_w.data() + L.soc_w_offset[k], w.eta_inv[k], d, v + off, out + off);
+        ++k;
+        break;
+      }
+    }
+  }
+}
+
+double quad_H(const ConeLayout& L, const ConeWork& w, const double* v) noexcept {
+  double acc = 0.0;
+  int k = 0;
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    if (L.cones[c].type == ConeType::Nonnegative) {
+      for (int i = off; i < off + d; ++i) acc += w.h_nonneg[i] * v[i] * v[i];
+    } else if (L.cones[c].type == ConeType::SecondOrder) {
+      // vᵀHv = ‖W v‖² (cancellation-free, see soc_mul_W).
+      const double* wb = w.soc_w.data() + L.soc_w_offset[k];
+      const double* vb = v + off;
+      double w1v = 0.0;
+      for (int i = 1; i < d; ++i) w1v += wb[i] * vb[i];
+      const double coef = vb[0] + w1v / (1.0 + wb[0]);
+      double acc2 = (wb[0] * vb[0] + w1v) * (wb[0] * vb[0] + w1v);
+      for (int i = 1; i < d; ++i) acc2 += (vb[i] + coef * wb[i]) * (vb[i] + coef * wb[i]);
+      acc += w.eta2[k] * acc2;
+      ++k;
+    }
+  }
+  return acc;
+}
+
+void add_H(const ConeLayout& L, const ConeWork& w, const double* v, double* out) noexcept {
+  int k = 0;
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    if (L.cones[c].type == ConeType::Nonnegative) {
+      for (int i = off; i < off + d; ++i) out[i] += w.h_nonneg[i] * v[i];
+    } else if (L.cones[c].type == ConeType::SecondOrder) {
+      // H v = W (W v).
+      const double* wb = w.soc_w.data() + L.soc_w_offset[k];
+      double* t = w.tmp.data() + off;
+      soc_mul_W(wb, w.eta[k], d, v + off, t);
+      soc_mul_W(wb, w.eta[k], d, t, t);
+      for (int i = 0; i < d; ++i) out[off + i] += t[i];
+      ++k;
+    }
+  }
+}
+
+void jordan_prod(const ConeLayout& L, const double* u, const double* v, double* out) noexcept {
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    switch (L.cones[c].type) {
+      case ConeType::Zero:
+        for (int i = off; i < off + d; ++i) out[i] = 0.0;
+        break;
+      case ConeType::Nonnegative:
+        for (int i = off; i < off + d; ++i) out[i] = u[i] * v[i];
+        break;
+      case ConeType::SecondOrder: {
+        // u ∘ v = (uᵀv, u₀v₁ + v₀u₁).
+        const double* ub = u + off;
+        const double* vb = v + off;
+        double* ob = out + off;
+        double dot = 0.0;
+        for (int i = 0; i < d; ++i) dot += ub[i] * vb[i];
+        for (int i = 1; i < d; ++i) ob[i] = ub[0] * vb[i] + vb[0] * ub[i];
+        ob[0] = dot;
+        break;
+      }
+    }
+  }
+}
+
+void jordan_div(const ConeLayout& L, const ConeWork& w, const double* v, double* out) noexcept {
+  const double* lambda = w.lambda.data();
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    switch (L.cones[c].type) {
+      case ConeType::Zero:
+        for (int i = off; i < off + d; ++i) out[i] = 0.0;
+        break;
+      case ConeType::Nonnegative:
+        for (int i = off; i < off + d; ++i) out[i] = v[i] * w.lambda_inv[i];
+        break;
+      case ConeType::SecondOrder: {
+        // Arw(λ) x = v: x₀ = (λ₀v₀ − λ₁ᵀv₁)/(λᵀJλ), x₁ = (v₁ − x₀λ₁)/λ₀.
+        const double* lb = lambda + off;
+        const double* vb = v + off;
+        double* ob = out + off;
+        double l1v = 0.0;
+        for (int i = 1; i < d; ++i) l1v += lb[i] * vb[i];
+        const double rho = soc_residual(lb, d);
+        const double x0 = (lb[0] * vb[0] - l1v) / rho;
+        for (int i = 1; i < d; ++i) ob[i] = (vb[i] - x0 * lb[i]) / lb[0];
+        ob[0] = x0;
+        break;
+      }
+    }
+  }
+}
+
+void add_identity(const ConeLayout& L, double a, double* out) noexcept {
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    if (L.cones[c].type == ConeType::Nonnegative) {
+      for (int i = off; i < off + d; ++i) out[i] += a;
+    } else if (L.cones[c].type == ConeType::SecondOrder) {
+      out[off] += a;
+    }
+  }
+}
+
+double step_length_cone(const ConeLayout& L, const double* v, const double* dv,
+                        double alpha_max) noexcept {
+  double alpha = alpha_max;
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    if (L.cones[c].type == ConeType::Nonnegative) {
+      for (int i = off; i < off + d; ++i)
+        if (dv[i] < 0.0) alpha = std::min(alpha, -v[i] / dv[i]);
+    } else if (L.cones[c].type == ConeType::SecondOrder) {
+      alpha = std::min(alpha, soc_step(v + off, dv + off, d));
+    }
+  }
+  return std::max(alpha, 0.0);
+}
+
+void shift_to_cone(const ConeLayout& L, double* v, bool zero_rows_to_zero) noexcept {
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    switch (L.cones[c].type) {
+      case ConeType::Zero:
+        if (zero_rows_to_zero)
+          for (int i = off; i < off + d; ++i) v[i] = 0.0;
+        break;
+      case ConeType::Nonnegative: {
+        double margin = kInf;
+        for (int i = off; i < off + d; ++i) margin = std::min(margin, v[i]);
+        const double shift = 1.0 + std::max(0.0, -margin);
+        for (int i = off; i < off + d; ++i) v[i] += shift;
+        break;
+      }
+      case ConeType::SecondOrder: {
+        double nu = 0.0;
+        for (int i = off + 1; i < off + d; ++i) nu += v[i] * v[i];
+        const double margin = v[off] - std::sqrt(nu);
+        v[off] += 1.0 + std::max(0.0, -margin);
+        break;
+      }
+    }
+  }
+}
+
+}  // namespace hoclbf::conic::detail

@@ -1,0 +1,88 @@
+// Cone operations of the interior-point method (docs/conic.md §Cones): Nesterov–Todd scaling,
+// Jordan products, step-to-boundary and the interior shift of the initial point. Free functions
+// over the fixed ConeLayout, allocation-free; zero-cone rows have s = 0, z free, H = 0.
+//
+//   ConeWork w;  w.resize(layout);
+//   update_scaling(layout, s, z, w);          // W, H = WᵀW, λ = W z
+//   const double a = step_length(layout, s, ds, z, dz);
+#pragma once
+
+#include <vector>
+
+#include "kkt.hpp"
+
+namespace hoclbf::conic::detail {
+
+/// out = W v for one SOC block: W = η [w̄₀ w̄₁ᵀ; w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]. Products with H = W²
+/// must go through W twice: the dense η²(2w̄w̄ᵀ − J) loses the small eigenvalue to cancellation
+/// when w̄₀ is large (iterates near the cone boundary).
+inline void soc_mul_W(const double* w, double eta, int d, const double* v, double* out) noexcept {
+  double w1v = 0.0;
+  for (int i = 1; i < d; ++i) w1v += w[i] * v[i];
+  const double coef = v[0] + w1v / (1.0 + w[0]);
+  const double o0 = eta * (w[0] * v[0] + w1v);
+  for (int i = 1; i < d; ++i) out[i] = eta * (v[i] + coef * w[i]);
+  out[0] = o0;
+}
+
+/// out = W⁻¹ v for one SOC block: W⁻¹ = η⁻¹ [w̄₀ −w̄₁ᵀ; −w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]. out may equal v.
+inline void soc_mul_Winv(const double* w, double inv_eta, int d, const double* v,
+                         double* out) noexcept {
+  double w1v = 0.0;
+  for (int i = 1; i < d; ++i) w1v += w[i] * v[i];
+  const double coef = -v[0] + w1v / (1.0 + w[0]);
+  const double ie = inv_eta;
+  const double o0 = ie * (w[0] * v[0] - w1v);
+  for (int i = 1; i < d; ++i) out[i] = ie * (v[i] + coef * w[i]);
+  out[0] = o0;
+}
+
+/// Scaling state for the current iterate.
+struct ConeWork {
+  std::vector<double> w_nonneg;     ///< length m: W_ii = √(s_i / z_i) on Nonnegative rows
+  std::vector<double> h_nonneg;     ///< length m: H_ii = s_i / z_i
+  std::vector<double> winv_nonneg;  ///< length m: 1 / W_ii
+  std::vector<double> lambda_inv;   ///< length m: 1 / λ_i on Nonnegative rows
+  std::vector<double> eta;          ///< per SOC: η
+  std::vector<double> eta_inv;      ///< per SOC: 1/η
+  std::vector<double> eta2;         ///< per SOC: η²
+  std::vector<double> soc_w;        ///< per SOC block: w̄ (w̄ᵀJw̄ = 1)
+  std::vector<double> soc_H;        ///< per SOC block: dense H = η²(2w̄w̄ᵀ − J)
+  std::vector<double> lambda;       ///< length m: λ = W z = W⁻ᵀ s (0 on zero rows)
+  mutable std::vector<double> tmp;  ///< length m workspace for H products
+  void resize(const ConeLayout& layout);
+  ConeScaling view() const noexcept;
+  /// W = I (H = I) on every Nonnegative/SOC block: the initial-point system of Clarabel.
+  void set_identity(const ConeLayout& layout) noexcept;
+};
+
+/// Degree ν of K (zero cone excluded): #Nonnegative rows + #SOC blocks.
+int cone_degree(const ConeLayout& layout) noexcept;
+
+/// NT scaling of (s, z); returns false when (s, z) is not strictly interior.
+bool update_scaling(const ConeLayout& layout, const double* s, const double* z,
+                    ConeWork& w) noexcept;
+
+/// out = W v, out = W⁻¹ v (W symmetric), blockwise; 0 on zero rows. out may equal v.
+void mul_W(const ConeLayout& layout, const ConeWork& w, const double* v, double* out) noexcept;
+void mul_Winv(const ConeLayout& layout, const ConeWork& w, const double* v, double* out) noexcept;
+/// vᵀ H v (H = WᵀW).
+double quad_H(const ConeLayout& layout, const ConeWork& w, const double* v) noexcept;
+/// out += H v.
+void add_H(const ConeLayout& layout, const ConeWork& w, const double* v, double* out) noexcept;
+
+/// Jordan product out = u ∘ v and inverse product out = λ \ v (λ ∘ out = v); 0 on zero rows.
+void jordan_prod(const ConeLayout& layout, const double* u, const double* v, double* out) noexcept;
+void jordan_div(const ConeLayout& layout, const ConeWork& w, const double* v, double* out) noexcept;
+/// out += a·e (e the cone identity: 1 on Nonnegative rows, (1, 0…) per SOC).
+void add_identity(const ConeLayout& layout, double a, double* out) noexcept;
+
+/// Largest α ≤ alpha_max with v + α dv in K (zero rows skipped).
+double step_length_cone(const ConeLayout& layout, const double* v, const double* dv,
+                        double alpha_max) noexcept;
+
+/// Shift v into the interior of each cone block: v += (1 + max(0, −margin)) e, where margin is
+/// min_i v_i (orthant) or t − ‖u‖ (SOC). Zero rows set to 0 when zero_rows_to_zero.
+void shift_to_cone(const ConeLayout& layout, double* v, bool zero_rows_to_zero) noexcept;
+
+}  // namespace hoclbf::conic::detail

@@ -1,0 +1,30 @@
+// Ruiz equilibration of the KKT matrix [P Aᵀ; A 0] plus cost scaling (docs/conic.md
+// §Equilibration). Scaled data: P̂ = c D P D, q̂ = c D q, Â = E A D, b̂ = E b, with E uniform on
+// each second-order cone so the cones are preserved. Recovery: x = D x̂, s = E⁻¹ ŝ, z = E ẑ / c.
+//
+//   Equilibration eq;  eq.setup(problem, layout);      // allocates, copies patterns
+//   eq.compute(problem, layout, settings);             // allocation-free, every data change
+#pragma once
+
+#include <Eigen/Core>
+
+#include "kkt.hpp"
+
+namespace hoclbf::conic::detail {
+
+struct Equilibration {
+  SparseMatrix Ps, As;                ///< scaled P (upper) and A, same patterns as the problem's
+  Eigen::VectorXd qs, bs;             ///< scaled q, b
+  Eigen::VectorXd D, E;               ///< variable and constraint scalings
+  Eigen::VectorXd Dinv, Einv;         ///< 1/D, 1/E
+  double cost_scale = 1.0;            ///< c
+  double q_norm = 0.0, b_norm = 0.0;  ///< ‖q‖∞, ‖b‖∞ of the unscaled data
+
+  void setup(const Problem& problem, const ConeLayout& layout);
+  void compute(const Problem& problem, const ConeLayout& layout, const Settings& s) noexcept;
+
+ private:
+  Eigen::VectorXd dwork_, ework_;
+};
+
+}  // namespace hoclbf::conic::detail

@@ -1,0 +1,345 @@
+#include "kkt_sparse.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <exception>
+
+namespace hoclbf::conic::detail {
+
+namespace {
+
+double inf_norm(const Eigen::VectorXd& v) noexcept {
+  return v.size() == 0 ? 0.0 : v.lpNorm<Eigen::Infinity>();
+}
+
+// Where a value slot of the assembled upper triangle of K gets its number from.
+enum class Source : uint8_t { P, A, XDiag, ZDiag, Soc };
+
+}  // namespace
+
+KktStatus SparseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const ConeLayout& layout,
+                           const KktSettings& settings) {
+  try {
+    factored_ = false;
+    if (!P.isCompressed() || !A.isCompressed()) return KktStatus::SetupError;
+    n_ = static_cast<int>(A.cols());
+    m_ = static_cast<int>(A.rows());
+    if (P.rows() != n_ || P.cols() != n_ || layout.m != m_) return KktStatus::SetupError;
+    if (layout.offsets.size() != layout.cones.size()) return KktStatus::SetupError;
+    P_ = &P;
+    A_ = &A;
+    settings_ = settings;
+    const int n = n_, m = m_, N = n + m;
+    const int* Pp = P.outerIndexPtr();
+    const int* Pi = P.innerIndexPtr();
+    const int* Ap = A.outerIndexPtr();
+    const int* Ai = A.innerIndexPtr();
+    const int nnzP = Pp[n], nnzA = Ap[n];
+
+    // Row → cone kind, and the first row of the SOC block each SOC row belongs to.
+    row_kind_.assign(m, static_cast<uint8_t>(ConeType::Zero));
+    std::vector<int> soc_first(m, -1), soc_index(m, -1);
+    soc_row_.clear();
+    soc_dim_.clear();
+    soc_dense_offset_.clear();
+    int dense_size = 0, rows_seen = 0;
+    for (std::size_t c = 0; c < layout.cones.size(); ++c) {
+      const Cone cone = layout.cones[c];
+      const int off = layout.offsets[c];
+      if (cone.dim < 0 || off != rows_seen || off + cone.dim > m) return KktStatus::SetupError;
+      rows_seen += cone.dim;
+      const int k = static_cast<int>(soc_row_.size());
+      if (cone.type == ConeType::SecondOrder) {
+        soc_row_.push_back(off);
+        soc_dim_.push_back(cone.dim);
+        soc_dense_offset_.push_back(dense_size);
+        dense_size += cone.dim * cone.dim;
+      }
+      for (int i = off; i < off + cone.dim; ++i) {
+        row_kind_[i] = static_cast<uint8_t>(cone.type);
+        if (cone.type == ConeType::SecondOrder) {
+          soc_first[i] = off;
+          soc_index[i] = k;
+        }
+      }
+    }
+    if (rows_seen != m) return KktStatus::SetupError;
+    // The IPM hands H_k densely at its own offsets; they must agree with the cone order.
+    if (static_cast<int>(layout.soc_dense_offset.size()) != static_cast<int>(soc_row_.size()))
+      return KktStatus::SetupError;
+    for (std::size_t k = 0; k < soc_row_.size(); ++k) {
+      if (layout.soc_dense_offset[k] != soc_dense_offset_[k]) return KktStatus::SetupError;
+    }
+
+    // --- Pattern of the upper triangle of K, column by column, with each slot's source.
+    p_diag_value_.assign(n, -1);
+    for (int j = 0; j < n; ++j) {
+      for (int p = Pp[j]; p < Pp[j + 1]; ++p) {
+        if (Pi[p] > j) return KktStatus::SetupError;  // P must be upper triangular
+        if (Pi[p] == j && p_diag_value_[j] < 0) p_diag_value_[j] = p;
+      }
+    }
+    std::vector<int> a_row_count(m, 0);
+    for (int p = 0; p < nnzA; ++p) ++a_row_count[Ai[p]];
+    std::vector<int> Kp(N + 1, 0);
+    for (int j = 0; j < n; ++j) Kp[j + 1] = (Pp[j + 1] - Pp[j]) + (p_diag_value_[j] < 0 ? 1 : 0);
+    for (int i = 0; i < m; ++i) {
+      const int z_entries = soc_first[i] >= 0 ? i - soc_first[i] + 1 : 1;
+      Kp[n + i + 1] = a_row_count[i] + z_entries;
+    }
+    for (int c = 0; c < N; ++c) Kp[c + 1] += Kp[c];
+    const int nnzK = Kp[N];
+    std::vector<int> Ki(nnzK);
+    std::vector<Source> src(nnzK);
+    std::vector<int> src_index(nnzK);
+    std::vector<int> next(Kp.begin(), Kp.end() - 1);
+    auto push = [&](int col, int row, Source s, int index) {
+      const int slot = next[col]++;
+      Ki[slot] = row;
+      src[slot] = s;
+      src_index[slot] = index;
+    };
+    for (int j = 0; j < n; ++j) {
+      for (int p = Pp[j]; p < Pp[j + 1]; ++p) push(j, Pi[p], Source::P, p);
+      if (p_diag_value_[j] < 0) push(j, j, Source::XDiag, j);
+    }
+    for (int j = 0; j < n; ++j) {  // Aᵀ: A(i, j) sits at row j of column n + i
+      for (int p = Ap[j]; p < Ap[j + 1]; ++p) push(n + Ai[p], j, Source::A, p);
+    }
+    for (int i = 0; i < m; ++i) {
+      if (soc_first[i] < 0) {
+        push(n + i, n + i, Source::ZDiag, i);
+        continue;
+      }
+      // SOC block entry (a, b), a ≤ b = i − first: index a + b·d into the dense block.
+      const int k = soc_index[i], first = soc_first[i], d = soc_dim_[k], b = i - first;
+      for (int a = 0; a <= b; ++a) {
+        push(n + i, n + first + a, Source::Soc, soc_dense_offset_[k] + a + b * d);
+      }
+    }
+    SparseMatrix K(N, N);
+    K.resizeNonZeros(nnzK);
+    std::copy(Kp.begin(), Kp.end(), K.outerIndexPtr());
+    std::copy(Ki.begin(), Ki.end(), K.innerIndexPtr());
+    std::fill(K.valuePtr(), K.valuePtr() + nnzK, 1.0);
+
+    // Quasi-definite sign pattern: + on x, − on z.
+    std::vector<int> signs(N, 1);
+    std::fill(signs.begin() + n, signs.end(), -1);
+    ldl_.analyze(K, signs, LdlOrdering::Amd);
+
+    const std::span<const int> map = ldl_.slot_map();
+    p_slot_.assign(nnzP, -1);
+    a_slot_.assign(nnzA, -1);
+    xdiag_slot_.assign(n, -1);
+    zdiag_slot_.assign(m, -1);
+    soc_slot_.assign(dense_size, -1);
+    for (int s = 0; s < nnzK; ++s) {
+      const int idx = src_index[s];
+      switch (src[s]) {
+        case Source::P:
+          p_slot_[idx] = map[s];
+          break;
+        case Source::A:
+          a_slot_[idx] = map[s];
+          break;
+        case Source::XDiag:
+          xdiag_slot_[idx] = map[s];
+          break;
+        case Source::ZDiag:
+          zdiag_slot_[idx] = map[s];
+          break;
+        case Source::Soc:
+          soc_slot_[idx] = map[s];
+          break;
+      }
+    }
+    for (int j = 0; j < n; ++j) {
+      if (p_diag_value_[j] >= 0) xdiag_slot_[j] = p_slot_[p_diag_value_[j]];
+    }
+
+    h_.assign(m, 0.0);
+    soc_H_.assign(dense_size, 0.0);
+    for (std::size_t k = 0; k < soc_row_.size(); ++k) {  // until the first scaling: H_k = I
+      const int d = soc_dim_[k];
+      for (int a = 0; a < d; ++a) soc_H_[soc_dense_offset_[k] + a + a * d] = 1.0;
+    }
+    for (int i = 0; i < m; ++i) {
+      if (row_kind_[i] == static_cast<uint8_t>(ConeType::Nonnegative)) h_[i] = 1.0;
+    }
+    rhs_.setZero(N);
+    sol_.setZero(N);
+    res_.setZero(N);
+    cor_.setZero(N);
+    trial_.setZero(N);
+    trial_res_.setZero(N);
+    eps_ = 0.0;
+    refinement_steps_ = 0;
+    values_dirty_ = true;
+    return KktStatus::Ok;
+  } catch (const std::exception&) {
+    return KktStatus::SetupError;
+  }
+}
+
+KktStatus SparseKkt::update_values() noexcept {
+  // The next factor() scatters the new P and A values through the slot maps.
+  values_dirty_ = true;
+  factored_ = false;
+  return KktStatus::Ok;
+}
+
+KktStatus SparseKkt::update_scaling(const ConeScaling& scaling) noexcept {
+  factored_ = false;
+  if (static_cast<int>(scaling.h_nonneg.size()) < m_ || scaling.soc_H.size() < soc_H_.size()) {
+    return KktStatus::FactorError;
+  }
+  for (int i = 0; i < m_; ++i) {
+    if (row_kind_[i] != static_cast<uint8_t>(ConeType::Nonnegative)) continue;
+    const double h = scaling.h_nonneg[i];
+    if (!(h > 0.0) || !std::isfinite(h)) return KktStatus::FactorError;
+    h_[i] = h;
+  }
+  std::copy(scaling.soc_H.begin(), scaling.soc_H.begin() + soc_H_.size(), soc_H_.begin());
+  return KktStatus::Ok;
+}
+
+KktStatus SparseKkt::factor() noexcept {
+  factored_ = false;
+  const std::span<double> C = ldl_.permuted_values();
+  const double* Pv = P_->valuePtr();
+  const double* Av = A_->valuePtr();
+  const int nnzP = static_cast<int>(p_slot_.size());
+  const int nnzA = static_cast<int>(a_slot_.size());
+
+  // Static regularisation ε = c + c_prop·max|diag K₀| (kkt.hpp contract).
+  double max_diag = 0.0;
+  for (int j = 0; j < n_; ++j) {
+    if (p_diag_value_[j] >= 0) max_diag = std::max(max_diag, std::abs(Pv[p_diag_value_[j]]));
+  }
+  for (int i = 0; i < m_; ++i) max_diag = std::max(max_diag, h_[i]);
+  for (std::size_t k = 0; k < soc_row_.size(); ++k) {
+    const int d = soc_dim_[k];
+    const double* Hk = soc_H_.data() + soc_dense_offset_[k];
+    for (int a = 0; a < d; ++a) max_diag = std::max(max_diag, std::abs(Hk[a + a * d]));
+  }
+  eps_ = settings_.static_regularization
+             ? settings_.static_regularization_constant +
+                   settings_.static_regularization_proportional * max_diag
+             : 0.0;
+
+  // [P + εI  Aᵀ; A  −(H + εI)] written through the slot maps fixed at setup.
+  // P and A only after update_values() (the values persist in the permuted matrix, which
+  // factor() does not overwrite); the diagonals and H blocks change every iteration.
+  if (values_dirty_) {
+    for (int p = 0; p < nnzP; ++p) C[p_slot_[p]] = Pv[p];
+    for (int p = 0; p < nnzA; ++p) C[a_slot_[p]] = Av[p];
+    values_dirty_ = false;
+  }
+  for (int j = 0; j < n_; ++j) {
+    const int pd = p_diag_value_[j];
+    C[xdiag_slot_[j]] = (pd >= 0 ? Pv[pd] : 0.0) + eps_;
+  }
+  for (int i = 0; i < m_; ++i) {
+    if (zdiag_slot_[i] >= 0) C[zdiag_slot_[i]] = -(h_[i] + eps_);  // h = 0 on zero-cone rows
+  }
+  for (std::size_t k = 0; k < soc_row_.size(); ++k) {
+    const int d = soc_dim_[k], off = soc_dense_offset_[k];
+    for (int b = 0; b < d; ++b) {
+      for (int a = 0; a < b; ++a) C[soc_slot_[off + a + b * d]] = -soc_H_[off + a + b * d];
+      C[soc_slot_[off + b + b * d]] = -(soc_H_[off + b + b * d] + eps_);
+    }
+  }
+
+  const DynamicRegularization reg{settings_.dynamic_regularization,
+                                  settings_.dynamic_regularization_eps,
+                                  settings_.dynamic_regularization_delta};
+  if (!ldl_.factor(reg)) return KktStatus::FactorError;
+  factored_ = true;
+  return KktStatus::Ok;
+}
+
+double SparseKkt::residual(const Eigen::VectorXd& rhs, const Eigen::VectorXd& sol,
+                           Eigen::VectorXd& r) const noexcept {
+  // r = rhs − K₀ sol, K₀ = [P Aᵀ; A −H] from the IPM's matrices and the stored scaling
+  // (independent of the assembled pattern, so an assembly slip shows up as a residual).
+  const int n = n_;
+  r = rhs;
+  const int* Pp = P_->outerIndexPtr();
+  const int* Pi = P_->innerIndexPtr();
+  const double* Pv = P_->valuePtr();
+  for (int j = 0; j < n; ++j) {
+    for (int p = Pp[j]; p < Pp[j + 1]; ++p) {
+      const int i = Pi[p];
+      r[i] -= Pv[p] * sol[j];
+      if (i != j) r[j] -= Pv[p] * sol[i];
+    }
+  }
+  const int* Ap = A_->outerIndexPtr();
+  const int* Ai = A_->innerIndexPtr();
+  const double* Av = A_->valuePtr();
+  for (int j = 0; j < n; ++j) {
+    double acc = 0.0;
+    const double xj = sol[j];
+    for (int p = Ap[j]; p < Ap[j + 1]; ++p) {
+      acc += Av[p] * sol[n + Ai[p]];
+      r[n + Ai[p]] -= Av[p] * xj;
+    }
+    r[j] -= acc;
+  }
+  for (int i = 0; i < m_; ++i) r[n + i] += h_[i] * sol[n + i];  // (2,2) block is −H
+  for (std::size_t k = 0; k < soc_row_.size(); ++k) {
+    const int d = soc_dim_[k], r0 = n + soc_row_[k];
+    const double* Hk = soc_H_.data() + soc_dense_offset_[k];
+    for (int b = 0; b < d; ++b) {
+      const double v = sol[r0 + b];
+      for (int a = 0; a < d; ++a) r[r0 + a] += Hk[a + b * d] * v;
+    }
+  }
+  return inf_norm(r);
+}
+
+KktStatus SparseKkt::solve(std::span<const double> rhs_x, std::span<const double> rhs_z,
+                           std::span<double> dx, std::span<double> dz) noexcept {
+  refinement_steps_ = 0;
+  if (!factored_) return KktStatus::SolveError;
+  if (static_cast<int>(rhs_x.size()) != n_ || static_cast<int>(rhs_z.size()) != m_ ||
+      static_cast<int>(dx.size()) != n_ || static_cast<int>(dz.size()) != m_) {
+    return KktStatus::SolveError;
+  }
+  for (int j = 0; j < n_; ++j) rhs_[j] = rhs_x[j];
+  for (int i = 0; i < m_; ++i) rhs_[n_ + i] = rhs_z[i];
+  sol_ = rhs_;
+  ldl_.solve(sol_);
+
+  if (settings_.iterative_refinement) {
+    // sol ← sol + K̃⁻¹(rhs − K₀ sol) while the residual shrinks by stop_ratio (kkt.hpp).
+    const double tol = settings_.iterative_refinement_abstol +
+                       settings_.iterative_refinement_reltol * inf_norm(rhs_);
+    double norm = residual(rhs_, sol_, res_);
+    for (int it = 0; it < settings_.iterative_refinement_max_iter && norm > tol; ++it) {
+      cor_ = res_;
+      ldl_.solve(cor_);
+      trial_ = sol_ + cor_;
+      const double new_norm = residual(rhs_, trial_, trial_res_);
+      if (!(new_norm < norm)) break;  // no improvement: keep the previous solution
+      sol_.swap(trial_);
+      res_.swap(trial_res_);
+      ++refinement_steps_;
+      const double ratio = norm / new_norm;
+      norm = new_norm;
+      if (ratio < settings_.iterative_refinement_stop_ratio) break;
+    }
+  }
+  for (int j = 0; j < n_; ++j) dx[j] = sol_[j];
+  for (int i = 0; i < m_; ++i) dz[i] = sol_[n_ + i];
+  if (!sol_.allFinite()) return KktStatus::SolveError;
+  return KktStatus::Ok;
+}
+
+std::unique_ptr<KktSolver> make_sparse_kkt_solver() {
+  return std::make_unique<SparseKkt>();
+}
+
+}  // namespace hoclbf::conic::detail

@@ -1,0 +1,78 @@
+// Sparse KKT backend: the full quasi-definite KKT matrix, factored by SparseLdl.
+//
+//   auto kkt = make_sparse_kkt_solver();
+//   kkt->setup(P, A, layout, settings);           // pattern, AMD ordering, symbolic LDLᵀ
+//   kkt->update_scaling(scaling); kkt->factor();  // per IPM iteration, no allocation
+//   kkt->solve(rx, rz, dx, dz);                   // LDLᵀ solve + refinement against K₀
+//
+// Unlike the dense backend nothing is eliminated: the matrix factored is the whole
+//
+//   K̃ = [ P + εI    Aᵀ        ]     upper triangle: P (upper) ∪ diagonal, Aᵀ, and per cone
+//       [ A       −(H + εI)   ]     block a diagonal (zero, nonnegative rows) or a dense
+//                                   upper d×d block (second-order cone of dimension d),
+//
+// so sparsity of A survives (trajectory problems: banded/staircase). The pattern and the map
+// from every source value (P, A, H) to its slot in the permuted matrix are fixed at setup;
+// per iteration only the numbers are written. Contract (regularisation, refinement): kkt.hpp.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "kkt.hpp"
+#include "sparse_ldl.hpp"
+
+namespace hoclbf::conic::detail {
+
+class SparseKkt final : public KktSolver {
+ public:
+  KktStatus setup(const SparseMatrix& P, const SparseMatrix& A, const ConeLayout& layout,
+                  const KktSettings& settings) override;
+  KktStatus update_values() noexcept override;
+  KktStatus update_scaling(const ConeScaling& scaling) noexcept override;
+  KktStatus factor() noexcept override;
+  KktStatus solve(std::span<const double> rhs_x, std::span<const double> rhs_z,
+                  std::span<double> dx, std::span<double> dz) noexcept override;
+  Backend kind() const noexcept override { return Backend::Sparse; }
+
+  /// The factorisation, for diagnostics and tests (fill, pivots, regularised count).
+  const SparseLdl& ldl() const noexcept { return ldl_; }
+  /// Static regularisation ε used by the last factor().
+  double static_regularization() const noexcept { return eps_; }
+  /// Refinement steps taken by the last solve().
+  int refinement_steps() const noexcept { return refinement_steps_; }
+
+ private:
+  // r = rhs − K₀·sol over the stacked vectors (length n + m); returns ‖r‖∞.
+  double residual(const Eigen::VectorXd& rhs, const Eigen::VectorXd& sol,
+                  Eigen::VectorXd& r) const noexcept;
+
+  const SparseMatrix* P_ = nullptr;
+  const SparseMatrix* A_ = nullptr;
+  KktSettings settings_;
+  int n_ = 0, m_ = 0;
+
+  SparseLdl ldl_;
+  // Slot in ldl_.permuted_values() of: each value of P (valuePtr order), each value of A,
+  // each diagonal entry of the x block (j) and of the z block (i), and each upper entry
+  // (a ≤ b) of SOC block k at soc_slot_[soc_dense_offset_k + a + b·d] (unused below it).
+  std::vector<int> p_slot_, a_slot_, xdiag_slot_, zdiag_slot_, soc_slot_;
+  std::vector<int> p_diag_value_;  // index into P's values of P_jj, −1 when P_jj is absent
+  std::vector<uint8_t> row_kind_;  // ConeType of each row of A
+  std::vector<int> soc_row_, soc_dim_, soc_dense_offset_;
+
+  // Current scaling: H_ii on nonnegative rows (0 elsewhere) and the dense SOC blocks.
+  std::vector<double> h_, soc_H_;
+  double eps_ = 0.0;
+
+  Eigen::VectorXd rhs_, sol_, res_, cor_, trial_, trial_res_;
+  int refinement_steps_ = 0;
+  bool values_dirty_ = true;  // P/A values not yet written into the permuted matrix
+  bool factored_ = false;
+};
+
+std::unique_ptr<KktSolver> make_sparse_kkt_solver();
+
+}  // namespace hoclbf::conic::detail

@@ -1,0 +1,822 @@
+// Primal–dual interior-point method on the homogeneous embedding with a quadratic objective
+// (Clarabel: Goulart & Chen 2024). Algorithm summary and every constant: docs/conic.md.
+#include "hoclbf/conic/solver.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "cones.hpp"
+#include "equilibration.hpp"
+#include "kkt.hpp"
+
+namespace hoclbf::conic {
+
+std::string_view to_string(Status status) {
+  switch (status) {
+    case Status::Unsolved:
+      return "unsolved";
+    case Status::Solved:
+      return "solved";
+    case Status::AlmostSolved:
+      return "almost_solved";
+    case Status::PrimalInfeasible:
+      return "primal_infeasible";
+    case Status::AlmostPrimalInfeasible:
+      return "almost_primal_infeasible";
+    case Status::DualInfeasible:
+      return "dual_infeasible";
+    case Status::AlmostDualInfeasible:
+      return "almost_dual_infeasible";
+    case Status::MaxIterations:
+      return "max_iterations";
+    case Status::TimeLimit:
+      return "time_limit";
+    case Status::NumericalError:
+      return "numerical_error";
+    case Status::InvalidData:
+      return "invalid_data";
+  }
+  return "unknown";
+}
+
+bool is_solved(Status status) {
+  return status == Status::Solved || status == Status::AlmostSolved;
+}
+bool is_infeasible(Status status) {
+  return status == Status::PrimalInfeasible || status == Status::AlmostPrimalInfeasible;
+}
+
+namespace {
+
+using detail::ConeLayout;
+using detail::ConeWork;
+using detail::KktStatus;
+using Eigen::VectorXd;
+
+std::string fmt_value(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+[[noreturn]] void fail(const std::string& what) {
+  throw InvalidProblem(what);
+}
+
+void check_finite_vector(const VectorXd& v, const char* name) {
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]))
+      fail(std::string("Problem.") + name + "[" + std::to_string(i) + "] = " + fmt_value(v[i]) +
+           " is not finite");
+}
+
+void check_finite_matrix(const SparseMatrix& M, const char* name) {
+  for (int j = 0; j < M.outerSize(); ++j)
+    for (SparseMatrix::InnerIterator it(M, j); it; ++it)
+      if (!std::isfinite(it.value()))
+        fail(std::string("Problem.") + name + "(" + std::to_string(it.row()) + ", " +
+             std::to_string(it.col()) + ") = " + fmt_value(it.value()) + " is not finite");
+}
+
+void validate(const Problem& p) {
+  const auto n = p.q.size();
+  if (n < 1) fail("Problem.q: the problem needs at least one variable (q has 0 entries)");
+  if (p.P.rows() != n || p.P.cols() != n)
+    fail("Problem.P: is " + std::to_string(p.P.rows()) + "x" + std::to_string(p.P.cols()) +
+         " but q has " + std::to_string(n) + " entries (P must be n x n)");
+  if (p.A.cols() != n)
+    fail("Problem.A: has " + std::to_string(p.A.cols()) + " columns but q has " +
+         std::to_string(n) + " entries");
+  if (p.A.rows() != p.b.size())
+    fail("Problem.b: has " + std::to_string(p.b.size()) + " entries but A has " +
+         std::to_string(p.A.rows()) + " rows");
+  for (int j = 0; j < p.P.outerSize(); ++j)
+    for (SparseMatrix::InnerIterator it(p.P, j); it; ++it)
+      if (it.row() > it.col())
+        fail("Problem.P(" + std::to_string(it.row()) + ", " + std::to_string(it.col()) + ") = " +
+             fmt_value(it.value()) + " is below the diagonal: give the upper triangle only");
+  check_finite_matrix(p.P, "P");
+  check_finite_vector(p.q, "q");
+  check_finite_matrix(p.A, "A");
+  check_finite_vector(p.b, "b");
+  long total = 0;
+  for (std::size_t k = 0; k < p.cones.size(); ++k) {
+    const Cone& c = p.cones[k];
+    if (c.type != ConeType::Zero && c.type != ConeType::Nonnegative &&
+        c.type != ConeType::SecondOrder)
+      fail("Problem.cones[" + std::to_string(k) +
+           "].type = " + std::to_string(static_cast<int>(c.type)) + " is not a known cone type");
+    if (c.dim < 1)
+      fail("Problem.cones[" + std::to_string(k) + "].dim = " + std::to_string(c.dim) +
+           " must be at least 1");
+    total += c.dim;
+  }
+  if (total != p.A.rows())
+    fail("Problem.cones: dimensions add up to " + std::to_string(total) + " but A has " +
+         std::to_string(p.A.rows()) + " rows");
+}
+
+void validate(const Settings& s) {
+  auto pos = [](double v, const char* name) {
+    if (!(v > 0.0) || std::isnan(v))
+      fail(std::string("Settings.") + name + " = " + fmt_value(v) + " must be positive");
+  };
+  if (s.max_iter < 0) fail("Settings.max_iter = " + std::to_string(s.max_iter) + " must be >= 0");
+  if (!(s.time_limit_s > 0.0))
+    fail("Settings.time_limit_s = " + fmt_value(s.time_limit_s) + " must be positive");
+  pos(s.tol_gap_abs, "tol_gap_abs");
+  pos(s.tol_gap_rel, "tol_gap_rel");
+  pos(s.tol_feas, "tol_feas");
+  pos(s.tol_infeas_abs, "tol_infeas_abs");
+  pos(s.tol_infeas_rel, "tol_infeas_rel");
+  pos(s.tol_ktratio, "tol_ktratio");
+  pos(s.reduced_tol_gap_abs, "reduced_tol_gap_abs");
+  pos(s.reduced_tol_gap_rel, "reduced_tol_gap_rel");
+  pos(s.reduced_tol_feas, "reduced_tol_feas");
+  pos(s.reduced_tol_infeas_abs, "reduced_tol_infeas_abs");
+  pos(s.reduced_tol_infeas_rel, "reduced_tol_infeas_rel");
+  pos(s.reduced_tol_ktratio, "reduced_tol_ktratio");
+  if (!(s.max_step_fraction > 0.0 && s.max_step_fraction <= 1.0))
+    fail("Settings.max_step_fraction = " + fmt_value(s.max_step_fraction) + " must be in (0, 1]");
+  if (!(s.min_terminate_step_length >= 0.0 && s.min_terminate_step_length < 1.0))
+    fail("Settings.min_terminate_step_length = " + fmt_value(s.min_terminate_step_length) +
+         " must be in [0, 1)");
+  if (s.equilibrate_max_iter < 0)
+    fail("Settings.equilibrate_max_iter = " + std::to_string(s.equilibrate_max_iter) +
+         " must be >= 0");
+  pos(s.equilibrate_min_scaling, "equilibrate_min_scaling");
+  pos(s.equilibrate_max_scaling, "equilibrate_max_scaling");
+  if (s.equilibrate_min_scaling > s.equilibrate_max_scaling)
+    fail("Settings.equilibrate_min_scaling = " + fmt_value(s.equilibrate_min_scaling) +
+         " exceeds equilibrate_max_scaling = " + fmt_value(s.equilibrate_max_scaling));
+  if (!(s.static_regularization_constant >= 0.0))
+    fail("Settings.static_regularization_constant = " +
+         fmt_value(s.static_regularization_constant) + " must be >= 0");
+  if (!(s.static_regularization_proportional >= 0.0))
+    fail("Settings.static_regularization_proportional = " +
+         fmt_value(s.static_regularization_proportional) + " must be >= 0");
+  pos(s.dynamic_regularization_delta, "dynamic_regularization_delta");
+  if (!(s.dynamic_regularization_eps >= 0.0))
+    fail("Settings.dynamic_regularization_eps = " + fmt_value(s.dynamic_regularization_eps) +
+         " must be >= 0");
+  if (s.iterative_refinement_max_iter < 0)
+    fail("Settings.iterative_refinement_max_iter = " +
+         std::to_string(s.iterative_refinement_max_iter) + " must be >= 0");
+  pos(s.iterative_refinement_stop_ratio, "iterative_refinement_stop_ratio");
+  if (s.dense_max_size < 0)
+    fail("Settings.dense_max_size = " + std::to_string(s.dense_max_size) + " must be >= 0");
+}
+
+// y = P x with P symmetric given by its upper triangle.
+void sym_mul(const SparseMatrix& P, const double* x, double* y) noexcept {
+  const int n = static_cast<int>(P.cols());
+  for (int j = 0; j < n; ++j) y[j] = 0.0;
+  const int* Pp = P.outerIndexPtr();
+  const int* Pi = P.innerIndexPtr();
+  const double* Pv = P.valuePtr();
+  for (int j = 0; j < n; ++j) {
+    double acc = 0.0;
+    for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+      const int i = Pi[k];
+      y[i] += Pv[k] * x[j];
+      if (i != j) acc += Pv[k] * x[i];
+    }
+    y[j] += acc;
+  }
+}
+
+// y = A x and w = Aᵀ z in one sweep over the columns of A.
+void a_mul_both(const SparseMatrix& A, const double* x, const double* z, double* y,
+                double* w) noexcept {
+  const int n = static_cast<int>(A.cols()), m = static_cast<int>(A.rows());
+  for (int i = 0; i < m; ++i) y[i] = 0.0;
+  const int* Ap = A.outerIndexPtr();
+  const int* Ai = A.innerIndexPtr();
+  const double* Av = A.valuePtr();
+  for (int j = 0; j < n; ++j) {
+    double acc = 0.0;
+    const double xj = x[j];
+    for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
+      y[Ai[k]] += Av[k] * xj;
+      acc += Av[k] * z[Ai[k]];
+    }
+    w[j] = acc;
+  }
+}
+
+double dot(const double* a, const double* b, int len) noexcept {
+  double r = 0.0;
+  for (int i = 0; i < len; ++i) r += a[i] * b[i];
+  return r;
+}
+
+std::span<const double> cs(const VectorXd& v) noexcept {
+  return {v.data(), static_cast<std::size_t>(v.size())};
+}
+std::span<double> ms(VectorXd& v) noexcept {
+  return {v.data(), static_cast<std::size_t>(v.size())};
+}
+
+}  // namespace
+
+struct Solver::Impl {
+  Problem prob;  // unscaled data as last given
+  Settings settings;
+  bool is_setup = false;
+  int n = 0, m = 0;
+  ConeLayout layout;
+  int degree = 0;
+
+  // Invalid-data flags per field, set by update_*() with bad numbers.
+  bool bad_P = false, bad_q = false, bad_A = false, bad_b = false;
+  std::string_view bad_message;
+  bool data_changed = true;
+
+  detail::Equilibration eq;  // scaled data Ps, qs, As, bs and D, E, c
+  std::unique_ptr<detail::KktSolver> kkt;
+  ConeWork cw;
+  bool has_P = false;
+
+  // Iterate (scaled) and workspace.
+  VectorXd x, z, s;
+  double tau = 1.0, kappa = 1.0;
+  VectorXd Px, Atz, Ax, rx, rz;
+  VectorXd x1, z1, x2, z2, v_n, Pv_n;
+  VectorXd dx, dz, ds, dx_a, dz_a, ds_a;
+  VectorXd rhs_x, rhs_z, d_s, t1, t2, t3;
+  double rtau = 0.0, xPx = 0.0;
+
+  // Termination metrics (unscaled).
+  struct Metrics {
+    double pcost, dcost, res_primal, res_dual, gap_abs, gap_rel, ktratio;
+    double pres_abs, dres_abs;
+    double bz_t, zt_norm, Atz_t_norm;             // primal infeasibility, unnormalised z̃
+    double qx_t, xt_norm, Px_t_norm, Axs_t_norm;  // dual infeasibility, unnormalised x̃
+  } met{};
+
+  Result result;
+
+  void allocate();
+  void compute_residuals() noexcept;
+  void compute_metrics() noexcept;
+  bool test_solved(double gap_abs, double gap_rel, double feas, double ktratio) const noexcept;
+  bool test_primal_infeasible(double abs_tol, double rel_tol) const noexcept;
+  bool test_dual_infeasible(double abs_tol, double rel_tol) const noexcept;
+  bool initial_point() noexcept;
+  bool direction(double eta_res, double d_kappa, double den, double& dtau, double& dkappa) noexcept;
+  double step_length(double dtau, double dkappa) const noexcept;
+  void write_result(Status status) noexcept;
+  void print_header() const;
+  void print_iteration(int iter, double mu, double step) const;
+  const Result& run() noexcept;
+};
+
+void Solver::Impl::allocate() {
+  x.setZero(n);
+  z.setZero(m);
+  s.setZero(m);
+  Px.setZero(n);
+  Atz.setZero(n);
+  Ax.setZero(m);
+  rx.setZero(n);
+  rz.setZero(m);
+  x1.setZero(n);
+  z1.setZero(m);
+  x2.setZero(n);
+  z2.setZero(m);
+  v_n.setZero(n);
+  Pv_n.setZero(n);
+  dx.setZero(n);
+  dz.setZero(m);
+  ds.setZero(m);
+  dx_a.setZero(n);
+  dz_a.setZero(m);
+  ds_a.setZero(m);
+  rhs_x.setZero(n);
+  rhs_z.setZero(m);
+  d_s.setZero(m);
+  t1.setZero(m);
+  t2.setZero(m);
+  t3.setZero(m);
+  result.x.setZero(n);
+  result.s.setZero(m);
+  result.z.setZero(m);
+  cw.resize(layout);
+}
+
+// Residuals of the homogeneous embedding (docs/conic.md §Embedding), scaled data:
+//   r_x = P x + Aᵀz + q τ,  r_z = A x + s − b τ,  r_τ = qᵀx + bᵀz + κ + xᵀPx/τ.
+void Solver::Impl::compute_residuals() noexcept {
+  sym_mul(eq.Ps, x.data(), Px.data());
+  a_mul_both(eq.As, x.data(), z.data(), Ax.data(), Atz.data());
+  for (int j = 0; j < n; ++j) rx[j] = Px[j] + Atz[j] + eq.qs[j] * tau;
+  for (int i = 0; i < m; ++i) rz[i] = Ax[i] + s[i] - eq.bs[i] * tau;
+  xPx = dot(x.data(), Px.data(), n);
+  rtau = dot(eq.qs.data(), x.data(), n) + dot(eq.bs.data(), z.data(), m) + kappa + xPx / tau;
+}
+
+// Unscaled metrics: x = D x̂/τ, s = E⁻¹ŝ/τ, z = E ẑ/(cτ) (docs/conic.md §Termination).
+void Solver::Impl::compute_metrics() noexcept {
+  const double c = eq.cost_scale, it = 1.0 / tau;
+  const VectorXd& D = eq.D;
+  const VectorXd& E = eq.E;
+  const VectorXd& Di = eq.Dinv;
+  const VectorXd& Ei = eq.Einv;
+  double nx = 0.0, ns = 0.0, nz = 0.0, np = 0.0, nd = 0.0;
+  double Px_t = 0.0, Axs_t = 0.0, Atz_t = 0.0;
+  for (int j = 0; j < n; ++j) {
+    nx = std::max(nx, std::abs(D[j] * x[j]));
+    nd = std::max(nd, std::abs(rx[j] * Di[j]));
+    Px_t = std::max(Px_t, std::abs(Px[j] * Di[j]));
+    Atz_t = std::max(Atz_t, std::abs(Atz[j] * Di[j]));
+  }
+  for (int i = 0; i < m; ++i) {
+    ns = std::max(ns, std::abs(s[i] * Ei[i]));
+    nz = std::max(nz, std::abs(E[i] * z[i]));
+    np = std::max(np, std::abs(rz[i] * Ei[i]));
+    Axs_t = std::max(Axs_t, std::abs((Ax[i] + s[i]) * Ei[i]));
+  }
+  const double qx = dot(eq.qs.data(), x.data(), n);
+  const double bz = dot(eq.bs.data(), z.data(), m);
+  const double xPx_u = xPx * it * it / c;
+  met.pcost = 0.5 * xPx_u + qx * it / c;
+  met.dcost = -0.5 * xPx_u - bz * it / c;
+  met.pres_abs = np * it;
+  met.dres_abs = nd * it / c;
+  met.res_primal = met.pres_abs / std::max(1.0, eq.b_norm + nx * it + ns * it);
+  met.res_dual = met.dres_abs / std::max(1.0, eq.q_norm + nx * it + nz * it / c);
+  met.gap_abs = std::abs(met.pcost - met.dcost);
+  met.gap_rel = met.gap_abs / std::max(1.0, std::min(std::abs(met.pcost), std::abs(met.dcost)));
+  met.ktratio = kappa / tau;
+  // Unnormalised certificate candidates z̃ = E ẑ / c and x̃ = D x̂ (τ → 0 on infeasible problems).
+  met.bz_t = bz / c;
+  met.zt_norm = nz / c;
+  met.Atz_t_norm = Atz_t / c;
+  met.qx_t = qx / c;
+  met.xt_norm = nx;
+  met.Px_t_norm = Px_t / c;
+  met.Axs_t_norm = Axs_t;
+}
+
+bool Solver::Impl::test_solved(double gap_abs, double gap_rel, double feas,
+                               double ktratio) const noexcept {
+  return met.res_primal <= feas && met.res_dual <= feas &&
+         (met.gap_abs <= gap_abs || met.gap_rel <= gap_rel) && met.ktratio <= ktratio;
+}
+
+// z̃ certifies primal infeasibility when bᵀz̃ is clearly negative and Aᵀz̃ is small relative to
+// it (docs/conic.md §Certificates).
+bool Solver::Impl::test_primal_infeasible(double abs_tol, double rel_tol) const noexcept {
+  return met.ktratio > 1.0 && met.bz_t < -abs_tol * std::max(met.zt_norm, 1e-300) &&
+         met.Atz_t_norm <= -rel_tol * met.bz_t;
+}
+
+bool Solver::Impl::test_dual_infeasible(double abs_tol, double rel_tol) const noexcept {
+  return met.ktratio > 1.0 && met.qx_t < -abs_tol * std::max(met.xt_norm, 1e-300) &&
+         std::max(met.Px_t_norm, met.Axs_t_norm) <= -rel_tol * met.qx_t;
+}
+
+// Clarabel's initial point: with H = I solve [P Aᵀ; A −I][x; z] = [−q; b], s = −z, then
+// shift s and z into the cones; with P = 0 the primal and dual parts use separate solves.
+bool Solver::Impl::initial_point() noexcept {
+  cw.set_identity(layout);
+  if (kkt->update_scaling(cw.view()) != KktStatus::Ok) return false;
+  if (kkt->factor() != KktStatus::Ok) return false;
+  if (has_P) {
+    for (int j = 0; j < n; ++j) rhs_x[j] = -eq.qs[j];
+    if (kkt->solve(cs(rhs_x), cs(eq.bs), ms(x), ms(z)) != KktStatus::Ok) return false;
+    for (int i = 0; i < m; ++i) s[i] = -z[i];
+  } else {
+    rhs_x.setZero();
+    if (kkt->solve(cs(rhs_x), cs(eq.bs), ms(x), ms(t1)) != KktStatus::Ok) return false;
+    for (int i = 0; i < m; ++i) s[i] = -t1[i];
+    for (int j = 0; j < n; ++j) rhs_x[j] = -eq.qs[j];
+    rhs_z.setZero();
+    if (kkt->solve(cs(rhs_x), cs(rhs_z), ms(v_n), ms(z)) != KktStatus::Ok) return false;
+  }
+  detail::shift_to_cone(layout, s.data(), true);
+  detail::shift_to_cone(layout, z.data(), false);
+  tau = 1.0;
+  kappa = 1.0;
+  return true;
+}
+
+// One Newton direction of the embedding (docs/conic.md §Newton step) for
+//   complementarity target d_s (in this->d_s) and d_κ, residual weight η:
+//   K [Δx; Δz] = [−η r_x − q Δτ; −η r_z + W(λ \ d_s) + b Δτ], K = [P Aᵀ; A −H];
+//   Δτ from the τ row via the constant solve (x1, z1); Δs = −W(λ \ d_s) − H Δz;
+//   Δκ = −(d_κ + κ Δτ)/τ.
+bool Solver::Impl::direction(double eta_res, double d_kappa, double den, double& dtau,
+                             double& dkappa) noexcept {
+  detail::jordan_div(layout, cw, d_s.data(), t1.data());
+  detail::mul_W(layout, cw, t1.data(), t2.data());
+  for (int j = 0; j < n; ++j) rhs_x[j] = -eta_res * rx[j];
+  for (int i = 0; i < m; ++i) rhs_z[i] = -eta_res * rz[i] + t2[i];
+  if (kkt->solve(cs(rhs_x), cs(rhs_z), ms(x2), ms(z2)) != KktStatus::Ok) return false;
+  const double inv_tau = 1.0 / tau;
+  const double num = -eta_res * rtau + d_kappa * inv_tau - dot(eq.qs.data(), x2.data(), n) -
+                     2.0 * inv_tau * dot(Px.data(), x2.data(), n) - dot(eq.bs.data(), z2.data(), m);
+  dtau = num / den;
+  for (int j = 0; j < n; ++j) dx[j] = x2[j] + dtau * x1[j];
+  for (int i = 0; i < m; ++i) dz[i] = z2[i] + dtau * z1[i];
+  t3.setZero();
+  detail::add_H(layout, cw, dz.data(), t3.data());
+  for (int i = 0; i < m; ++i) ds[i] = -t2[i] - t3[i];
+  dkappa = -(d_kappa + kappa * dtau) * inv_tau;
+  return std::isfinite(dtau) && std::isfinite(dkappa);
+}
+
+double Solver::Impl::step_length(double dtau, double dkappa) const noexcept {
+  double a = 1e300;
+  if (dtau < 0.0) a = std::min(a, -tau / dtau);
+  if (dkappa < 0.0) a = std::min(a, -kappa / dkappa);
+  a = detail::step_length_cone(layout, s.data(), ds.data(), a);
+  a = detail::step_length_cone(layout, z.data(), dz.data(), a);
+  return a;
+}
+
+void Solver::Impl::write_result(Status status) noexcept {
+  Result& r = result;
+  r.status = status;
+  const double c = eq.cost_scale;
+  r.kappa_tau_ratio = kappa / tau;
+  r.objective = met.pcost;
+  r.dual_objective = met.dcost;
+  r.primal_residual = met.pres_abs;
+  r.dual_residual = met.dres_abs;
+  r.gap = met.gap_abs;
+  if (status == Status::PrimalInfeasible || status == Status::AlmostPrimalInfeasible) {
+    // z certificate normalised to bᵀz = −1; x, s carry no meaning and are NaN.
+    const double f = 1.0 / (-met.bz_t * c);
+    for (int i = 0; i < m; ++i) r.z[i] = eq.E[i] * z[i] * f;
+    r.x.setConstant(std::numeric_limits<double>::quiet_NaN());
+    r.s.setConstant(std::numeric_limits<double>::quiet_NaN());
+    r.objective = r.dual_objective = std::numeric_limits<double>::quiet_NaN();
+  } else if (status == Status::DualInfeasible || status == Status::AlmostDualInfeasible) {
+    // x certificate normalised to qᵀx = −1, s = −Ax scaled the same way; z is NaN.
+    const double f = 1.0 / (-met.qx_t);
+    for (int j = 0; j < n; ++j) r.x[j] = eq.D[j] * x[j] * f;
+    for (int i = 0; i < m; ++i) r.s[i] = s[i] / eq.E[i] * f;
+    r.z.setConstant(std::numeric_limits<double>::quiet_NaN());
+    r.objective = r.dual_objective = std::numeric_limits<double>::quiet_NaN();
+  } else {
+    const double it = 1.0 / tau;
+    for (int j = 0; j < n; ++j) r.x[j] = eq.D[j] * x[j] * it;
+    for (int i = 0; i < m; ++i) {
+      r.s[i] = s[i] / eq.E[i] * it;
+      r.z[i] = eq.E[i] * z[i] * it / c;
+    }
+  }
+}
+
+void Solver::Impl::print_header() const {
+  std::printf("hoclbf::conic  n = %d, m = %d, nnz(P) = %d, nnz(A) = %d, cones = %d, backend = %s\n",
+              n, m, static_cast<int>(eq.Ps.nonZeros()), static_cast<int>(eq.As.nonZeros()),
+              static_cast<int>(layout.cones.size()),
+              kkt && kkt->kind() == Backend::Sparse ? "sparse" : "dense");
+  std::printf("%4s %13s %13s %9s %9s %9s %9s %9s %8s\n", "iter", "pcost", "dcost", "gap", "pres",
+              "dres", "k/t", "mu", "step");
+}
+
+void Solver::Impl::print_iteration(int iter, double mu, double step) const {
+  if (iter == 0) {
+    std::printf("%4d %13.6e %13.6e %9.2e %9.2e %9.2e %9.2e %9.2e %8s\n", iter, met.pcost, met.dcost,
+                met.gap_abs, met.res_primal, met.res_dual, met.ktratio, mu, "---");
+  } else {
+    std::printf("%4d %13.6e %13.6e %9.2e %9.2e %9.2e %9.2e %9.2e %8.4f\n", iter, met.pcost,
+                met.dcost, met.gap_abs, met.res_primal, met.res_dual, met.ktratio, mu, step);
+  }
+}
+
+const Result& Solver::Impl::run() noexcept {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  const Settings& st = settings;
+  result.backend_used = kkt->kind();
+  result.message = {};
+  auto finish = [&](Status status, std::string_view msg) -> const Result& {
+    write_result(status);
+    result.message = msg;
+    result.solve_time_s = std::chrono::duration<double>(clock::now() - t0).count();
+    if (st.verbose) {
+      std::printf("status: %s (%.*s), iterations %d, time %.3e s\n",
+                  std::string_view(to_string(status)).data(), static_cast<int>(msg.size()),
+                  msg.data(), result.iterations, result.solve_time_s);
+    }
+    return result;
+  };
+  if (bad_P || bad_q || bad_A || bad_b) {
+    result.status = Status::InvalidData;
+    result.message = bad_message;
+    result.iterations = 0;
+    result.solve_time_s = 0.0;
+    return result;
+  }
+  if (data_changed) {
+    eq.compute(prob, layout, st);
+    has_P = false;
+    for (int k = 0; k < eq.Ps.nonZeros(); ++k)
+      if (eq.Ps.valuePtr()[k] != 0.0) has_P = true;
+    kkt->update_values();
+    data_changed = false;
+  }
+  result.iterations = 0;
+  if (st.verbose) print_header();
+  if (!initial_point()) {
+    compute_residuals();
+    compute_metrics();
+    return finish(Status::NumericalError, "KKT factorisation failed at the initial point");
+  }
+
+  double mu = 0.0, step = 0.0;
+  enum class Stop { None, MaxIter, Time, Numerical, Progress } stop = Stop::None;
+  for (int iter = 0;; ++iter) {
+    result.iterations = iter;
+    compute_residuals();
+    compute_metrics();
+    mu = (dot(s.data(), z.data(), m) + tau * kappa) / (degree + 1);
+    if (st.verbose) print_iteration(iter, mu, step);
+    if (!std::isfinite(met.pcost) || !std::isfinite(met.dcost) || !std::isfinite(mu)) {
+      stop = Stop::Numerical;
+      break;
+    }
+    if (test_solved(st.tol_gap_abs, st.tol_gap_rel, st.tol_feas, st.tol_ktratio))
+      return finish(Status::Solved, {});
+    if (test_primal_infeasible(st.tol_infeas_abs, st.tol_infeas_rel))
+      return finish(Status::PrimalInfeasible, {});
+    if (test_dual_infeasible(st.tol_infeas_abs, st.tol_infeas_rel))
+      return finish(Status::DualInfeasible, {});
+    if (stop != Stop::None) break;
+    if (iter >= st.max_iter) {
+      stop = Stop::MaxIter;
+      break;
+    }
+    if (std::chrono::duration<double>(clock::now() - t0).count() > st.time_limit_s) {
+      stop = Stop::Time;
+      break;
+    }
+
+    // Scaling, factorisation and the constant solve K [x1; z1] = [−q; b].
+    if (!detail::update_scaling(layout, s.data(), z.data(), cw) ||
+        kkt->update_scaling(cw.view()) != KktStatus::Ok || kkt->factor() != KktStatus::Ok) {
+      stop = Stop::Numerical;
+      break;
+    }
+    for (int j = 0; j < n; ++j) rhs_x[j] = -eq.qs[j];
+    if (kkt->solve(cs(rhs_x), cs(eq.bs), ms(x1), ms(z1)) != KktStatus::Ok) {
+      stop = Stop::Numerical;
+      break;
+    }
+    // den = −[(x1 − x/τ)ᵀP(x1 − x/τ) + z1ᵀHz1 + κ/τ] < 0: the τ-row pivot, formed as a sum of
+    // nonnegative terms so that it keeps its sign in floating point.
+    for (int j = 0; j < n; ++j) v_n[j] = x1[j] - x[j] / tau;
+    sym_mul(eq.Ps, v_n.data(), Pv_n.data());
+    const double den = -(std::max(0.0, dot(v_n.data(), Pv_n.data(), n)) +
+                         std::max(0.0, detail::quad_H(layout, cw, z1.data())) + kappa / tau);
+
+    // Affine (predictor) direction: d_s = λ∘λ, d_κ = κτ, η = 1.
+    detail::jordan_prod(layout, cw.lambda.data(), cw.lambda.data(), d_s.data());
+    double dtau_a = 0.0, dkappa_a = 0.0;
+    if (!direction(1.0, kappa * tau, den, dtau_a, dkappa_a)) {
+      stop = Stop::Numerical;
+      break;
+    }
+    const double alpha_aff = std::min(1.0, step_length(dtau_a, dkappa_a));
+    const double sigma = std::pow(1.0 - alpha_aff, 3);
+    dx_a.swap(dx);
+    dz_a.swap(dz);
+    ds_a.swap(ds);
+
+    // Combined (corrector) direction: d_s = λ∘λ + (W⁻¹Δs_a)∘(WΔz_a) − σμe,
+    // d_κ = κτ + Δκ_aΔτ_a − σμ, η = 1 − σ.
+    detail::mul_Winv(layout, cw, ds_a.data(), t1.data());
+    detail::mul_W(layout, cw, dz_a.data(), t2.data());
+    detail::jordan_prod(layout, t1.data(), t2.data(), t3.data());
+    detail::jordan_prod(layout, cw.lambda.data(), cw.lambda.data(), d_s.data());
+    for (int i = 0; i < m; ++i) d_s[i] += t3[i];
+    detail::add_identity(layout, -sigma * mu, d_s.data());
+    double dtau = 0.0, dkappa = 0.0;
+    if (!direction(1.0 - sigma, kappa * tau + dkappa_a * dtau_a - sigma * mu, den, dtau, dkappa)) {
+      stop = Stop::Numerical;
+      break;
+    }
+    step = st.max_step_fraction * std::min(1.0, step_length(dtau, dkappa));
+    if (step < st.min_terminate_step_length) {
+      stop = Stop::Progress;
+      break;
+    }
+    for (int j = 0; j < n; ++j) x[j] += step * dx[j];
+    for (int i = 0; i < m; ++i) {
+      z[i] += step * dz[i];
+      s[i] += step * ds[i];
+    }
+    tau += step * dtau;
+    kappa += step * dkappa;
+  }
+
+  // Reduced-accuracy fallbacks at the last iterate.
+  if (std::isfinite(met.pcost) && std::isfinite(met.dcost)) {
+    if (test_solved(st.reduced_tol_gap_abs, st.reduced_tol_gap_rel, st.reduced_tol_feas,
+                    st.reduced_tol_ktratio))
+      return finish(Status::AlmostSolved, "reduced accuracy");
+    if (test_primal_infeasible(st.reduced_tol_infeas_abs, st.reduced_tol_infeas_rel))
+      return finish(Status::AlmostPrimalInfeasible, "reduced accuracy");
+    if (test_dual_infeasible(st.reduced_tol_infeas_abs, st.reduced_tol_infeas_rel))
+      return finish(Status::AlmostDualInfeasible, "reduced accuracy");
+  }
+  switch (stop) {
+    case Stop::MaxIter:
+      return finish(Status::MaxIterations, "iteration limit reached");
+    case Stop::Time:
+      return finish(Status::TimeLimit, "time limit reached");
+    case Stop::Progress:
+      return finish(Status::NumericalError, "insufficient progress (step too short)");
+    default:
+      return finish(Status::NumericalError, "KKT factorisation or solve failed");
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+Solver::Solver() : impl_(std::make_unique<Impl>()) {}
+Solver::~Solver() = default;
+Solver::Solver(Solver&&) noexcept = default;
+Solver& Solver::operator=(Solver&&) noexcept = default;
+
+void Solver::setup(const Problem& problem, const Settings& settings) {
+  validate(problem);
+  validate(settings);
+  auto impl = std::make_unique<Impl>();
+  Impl& d = *impl;
+  d.prob = problem;
+  d.prob.P.makeCompressed();
+  d.prob.A.makeCompressed();
+  d.settings = settings;
+  d.n = static_cast<int>(problem.q.size());
+  d.m = static_cast<int>(problem.b.size());
+
+  ConeLayout& L = d.layout;
+  L.cones = problem.cones;
+  L.m = d.m;
+  int off = 0;
+  for (const Cone& c : problem.cones) {
+    L.offsets.push_back(off);
+    if (c.type == ConeType::Zero) L.num_zero_rows += c.dim;
+    if (c.type == ConeType::Nonnegative) L.num_nonneg_rows += c.dim;
+    if (c.type == ConeType::SecondOrder) {
+      L.soc_row.push_back(off);
+      L.soc_dim.push_back(c.dim);
+      L.soc_w_offset.push_back(L.soc_w_size);
+      L.soc_dense_offset.push_back(L.soc_dense_size);
+      L.soc_w_size += c.dim;
+      L.soc_dense_size += c.dim * c.dim;
+      ++L.num_soc;
+    }
+    off += c.dim;
+  }
+  d.degree = detail::cone_degree(L);
+  d.eq.setup(d.prob, L);
+  d.allocate();
+
+  d.kkt = detail::make_kkt_solver(settings.backend, d.n, d.m, settings.dense_max_size);
+  if (!d.kkt)
+    throw InvalidProblem(
+        "Settings.backend = sparse: no sparse KKT backend is compiled into this build");
+  detail::KktSettings ks;
+  ks.static_regularization = settings.static_regularization;
+  ks.static_regularization_constant = settings.static_regularization_constant;
+  ks.static_regularization_proportional = settings.static_regularization_proportional;
+  ks.dynamic_regularization = settings.dynamic_regularization;
+  ks.dynamic_regularization_eps = settings.dynamic_regularization_eps;
+  ks.dynamic_regularization_delta = settings.dynamic_regularization_delta;
+  ks.iterative_refinement = settings.iterative_refinement;
+  ks.iterative_refinement_reltol = settings.iterative_refinement_reltol;
+  ks.iterative_refinement_abstol = settings.iterative_refinement_abstol;
+  ks.iterative_refinement_max_iter = settings.iterative_refinement_max_iter;
+  ks.iterative_refinement_stop_ratio = settings.iterative_refinement_stop_ratio;
+  if (d.kkt->setup(d.eq.Ps, d.eq.As, d.layout, ks) != KktStatus::Ok)
+    throw InvalidProblem("Settings.backend: the KKT backend rejected the problem at setup");
+  d.is_setup = true;
+  d.data_changed = true;
+  impl_ = std::move(impl);
+}
+
+namespace {
+bool all_finite(std::span<const double> v) noexcept {
+  for (double x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+}  // namespace
+
+bool Solver::update_P(std::span<const double> v) noexcept {
+  if (!impl_ || !impl_->is_setup) return false;
+  Impl& d = *impl_;
+  if (static_cast<long>(v.size()) != d.prob.P.nonZeros()) {
+    d.bad_P = true;
+    d.bad_message = "update_P: wrong number of values (must equal nnz of P's upper triangle)";
+    return false;
+  }
+  if (!all_finite(v)) {
+    d.bad_P = true;
+    d.bad_message = "update_P: a value is NaN or Inf";
+    return false;
+  }
+  std::copy(v.begin(), v.end(), d.prob.P.valuePtr());
+  d.bad_P = false;
+  d.data_changed = true;
+  return true;
+}
+
+bool Solver::update_q(std::span<const double> v) noexcept {
+  if (!impl_ || !impl_->is_setup) return false;
+  Impl& d = *impl_;
+  if (static_cast<long>(v.size()) != d.n) {
+    d.bad_q = true;
+    d.bad_message = "update_q: wrong number of values (must equal n)";
+    return false;
+  }
+  if (!all_finite(v)) {
+    d.bad_q = true;
+    d.bad_message = "update_q: a value is NaN or Inf";
+    return false;
+  }
+  std::copy(v.begin(), v.end(), d.prob.q.data());
+  d.bad_q = false;
+  d.data_changed = true;
+  return true;
+}
+
+bool Solver::update_A(std::span<const double> v) noexcept {
+  if (!impl_ || !impl_->is_setup) return false;
+  Impl& d = *impl_;
+  if (static_cast<long>(v.size()) != d.prob.A.nonZeros()) {
+    d.bad_A = true;
+    d.bad_message = "update_A: wrong number of values (must equal nnz of A)";
+    return false;
+  }
+  if (!all_finite(v)) {
+    d.bad_A = true;
+    d.bad_message = "update_A: a value is NaN or Inf";
+    return false;
+  }
+  std::copy(v.begin(), v.end(), d.prob.A.valuePtr());
+  d.bad_A = false;
+  d.data_changed = true;
+  return true;
+}
+
+bool Solver::update_b(std::span<const double> v) noexcept {
+  if (!impl_ || !impl_->is_setup) return false;
+  Impl& d = *impl_;
+  if (static_cast<long>(v.size()) != d.m) {
+    d.bad_b = true;
+    d.bad_message = "update_b: wrong number of values (must equal m)";
+    return false;
+  }
+  if (!all_finite(v)) {
+    d.bad_b = true;
+    d.bad_message = "update_b: a value is NaN or Inf";
+    return false;
+  }
+  std::copy(v.begin(), v.end(), d.prob.b.data());
+  d.bad_b = false;
+  d.data_changed = true;
+  return true;
+}
+
+const Result& Solver::solve() noexcept {
+  static Result moved_from = [] {
+    Result r;
+    r.status = Status::InvalidData;
+    r.message = "solve() called on a moved-from Solver";
+    return r;
+  }();
+  if (!impl_) return moved_from;
+  Impl& d = *impl_;
+  if (!d.is_setup) {
+    d.result.status = Status::InvalidData;
+    d.result.message = "solve() called before setup()";
+    return d.result;
+  }
+  return d.run();
+}
+
+const Result& Solver::result() const noexcept {
+  static const Result empty{};
+  return impl_ ? impl_->result : empty;
+}
+const Problem& Solver::problem() const noexcept {
+  return impl_->prob;
+}
+const Settings& Solver::settings() const noexcept {
+  return impl_->settings;
+}
+bool Solver::is_setup() const noexcept {
+  return impl_ && impl_->is_setup;
+}
+
+}  // namespace hoclbf::conic

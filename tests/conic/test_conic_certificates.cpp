@@ -1,0 +1,156 @@
+// Infeasible and unbounded problems end in certificates, checked against the problem data:
+// primal infeasible: Aᵀz ≈ 0, bᵀz = −1 < 0, z ∈ K*; dual infeasible: Px ≈ 0, Ax ∈ −K, qᵀx = −1.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <random>
+
+#include "conic_test_util.hpp"
+
+namespace hoclbf::conic {
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using test::make_problem;
+
+void expect_primal_certificate(const Problem& p, const Result& r) {
+  ASSERT_EQ(r.status, Status::PrimalInfeasible) << to_string(r.status);
+  const MatrixXd A = MatrixXd(p.A);
+  EXPECT_NEAR(p.b.dot(r.z), -1.0, 1e-9);
+  EXPECT_LT((A.transpose() * r.z).lpNorm<Eigen::Infinity>(), 1e-6);
+  EXPECT_LT(test::cone_violation(p, r.z, true), 1e-9);
+}
+
+void expect_dual_certificate(const Problem& p, const Result& r) {
+  ASSERT_EQ(r.status, Status::DualInfeasible) << to_string(r.status);
+  const MatrixXd A = MatrixXd(p.A);
+  EXPECT_NEAR(p.q.dot(r.x), -1.0, 1e-9);
+  EXPECT_LT((test::full_P(p) * r.x).lpNorm<Eigen::Infinity>(), 1e-6);
+  // Ax ∈ −K  ⇔  −Ax ∈ K.
+  const VectorXd neg_Ax = -(A * r.x);
+  EXPECT_LT(test::cone_violation(p, neg_Ax, false), 1e-6);
+}
+
+// x ≥ 1 and x ≤ 0: z = (1, 1)/1 gives Aᵀz = 0, bᵀz = −1.
+TEST(ConicCertificates, ContradictoryBoundsArePrimalInfeasible) {
+  MatrixXd A(2, 1);
+  A << -1, 1;
+  const Problem p = make_problem(MatrixXd::Zero(1, 1), VectorXd::Ones(1), A,
+                                 (VectorXd(2) << -1, 0).finished(), {{ConeType::Nonnegative, 2}});
+  Solver s;
+  s.setup(p);
+  expect_primal_certificate(p, s.solve());
+}
+
+// ‖x‖ ≤ 1 (SOC) together with x1 ≥ 2.
+TEST(ConicCertificates, DiscAndHalfPlaneApartArePrimalInfeasible) {
+  MatrixXd A(4, 2);
+  A << -1, 0, 0, 0, -1, 0, 0, -1;
+  const Problem p = make_problem(MatrixXd::Identity(2, 2), VectorXd::Zero(2), A,
+                                 (VectorXd(4) << -2, 1, 0, 0).finished(),
+                                 {{ConeType::Nonnegative, 1}, {ConeType::SecondOrder, 3}});
+  Solver s;
+  s.setup(p);
+  expect_primal_certificate(p, s.solve());
+}
+
+// Random family: a box, a consistent equality aᵀx = β, the contradictory pair aᵀx ≤ β − 1,
+// −aᵀx ≤ −β, and a random PSD objective. (Inconsistent *equalities* are not in this family: the
+// initial point's zero-cone multipliers then scale like 1/ε; see docs/conic.md, limitations.)
+TEST(ConicCertificates, RandomInconsistentFamilyIsPrimalInfeasible) {
+  std::mt19937 gen(11);
+  std::normal_distribution<double> N01;
+  for (int trial = 0; trial < 20; ++trial) {
+    const int n = 4 + trial % 5, m_box = 2 * n;
+    MatrixXd A = MatrixXd::Zero(m_box + 2, n);
+    VectorXd b = VectorXd::Zero(A.rows());
+    for (int i = 0; i < n; ++i) {  // box −3 ≤ x ≤ 3
+      A(2 * i, i) = 1;
+      A(2 * i + 1, i) = -1;
+      b[2 * i] = b[2 * i + 1] = 3;
+    }
+    VectorXd a(n);
+    for (int i = 0; i < n; ++i) a[i] = N01(gen);
+    const double beta = N01(gen);
+    A.row(m_box) = a.transpose();
+    b[m_box] = beta - 1.0;
+    A.row(m_box + 1) = -a.transpose();
+    b[m_box + 1] = -beta;
+    MatrixXd Afull(m_box + 3, n);
+    Afull << a.transpose(), A.topRows(m_box + 2);
+    VectorXd bfull(m_box + 3);
+    bfull << beta, b.head(m_box + 2);
+    MatrixXd G(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) G(i, j) = N01(gen);
+    VectorXd q(n);
+    for (int i = 0; i < n; ++i) q[i] = N01(gen);
+    const Problem p = make_problem(G.transpose() * G, q, Afull, bfull,
+                                   {{ConeType::Zero, 1}, {ConeType::Nonnegative, m_box + 2}});
+    Solver s;
+    Settings st;
+    st.verbose = trial == 0 && std::getenv("CONIC_VERBOSE") ? 1 : 0;
+    s.setup(p, st);
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    expect_primal_certificate(p, s.solve());
+  }
+}
+
+// min −x s.t. x ≥ 0: x = 1 is a ray with qᵀx = −1.
+TEST(ConicCertificates, UnboundedLinearProgramIsDualInfeasible) {
+  const Problem p = make_problem(MatrixXd::Zero(1, 1), -VectorXd::Ones(1), -MatrixXd::Ones(1, 1),
+                                 VectorXd::Zero(1), {{ConeType::Nonnegative, 1}});
+  Solver s;
+  s.setup(p);
+  expect_dual_certificate(p, s.solve());
+}
+
+// Random family: P = GᵀG with a null direction d (Gd = 0), constraints with A d ≤ 0 (rows
+// of the form cᵀx ≤ β with cᵀd ≤ 0), q with qᵀd < 0 → unbounded along d.
+TEST(ConicCertificates, RandomUnboundedFamilyIsDualInfeasible) {
+  std::mt19937 gen(5);
+  std::normal_distribution<double> N01;
+  for (int trial = 0; trial < 20; ++trial) {
+    const int n = 3 + trial % 5, m = 2 * n;
+    VectorXd d(n);
+    for (int i = 0; i < n; ++i) d[i] = N01(gen);
+    d.normalize();
+    const MatrixXd Proj = MatrixXd::Identity(n, n) - d * d.transpose();
+    MatrixXd G(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) G(i, j) = N01(gen);
+    G = G * Proj;  // G d = 0
+    MatrixXd A(m, n);
+    VectorXd b(m);
+    for (int i = 0; i < m; ++i) {
+      VectorXd c(n);
+      for (int j = 0; j < n; ++j) c[j] = N01(gen);
+      if (c.dot(d) > 0) c -= 2.0 * c.dot(d) * d;  // reflect so cᵀd ≤ 0
+      A.row(i) = c.transpose();
+      b[i] = std::abs(N01(gen)) + 0.1;  // x = 0 strictly feasible
+    }
+    VectorXd q(n);
+    for (int j = 0; j < n; ++j) q[j] = N01(gen);
+    q -= (q.dot(d) + 1.0) * d;  // qᵀd = −1
+    const Problem p = make_problem(G.transpose() * G, q, A, b, {{ConeType::Nonnegative, m}});
+    Solver s;
+    s.setup(p);
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    expect_dual_certificate(p, s.solve());
+  }
+}
+
+// Unbounded SOCP: min −t s.t. ‖u‖ ≤ t (t, u free otherwise) — t → ∞ along (1, 0).
+TEST(ConicCertificates, UnboundedSecondOrderConeProgramIsDualInfeasible) {
+  const Problem p =
+      make_problem(MatrixXd::Zero(3, 3), (VectorXd(3) << -1, 0, 0).finished(),
+                   -MatrixXd::Identity(3, 3), VectorXd::Zero(3), {{ConeType::SecondOrder, 3}});
+  Solver s;
+  s.setup(p);
+  expect_dual_certificate(p, s.solve());
+}
+
+}  // namespace
+}  // namespace hoclbf::conic
