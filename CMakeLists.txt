@@ -17,6 +17,8 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(tomlplusplus REQUIRED)
 
 # Every target of the project compiles with these warnings; the build must stay clean.
 add_library(hoclbf_warnings INTERFACE)
