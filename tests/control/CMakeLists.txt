@@ -1,0 +1,20 @@
+# Autodiff is header-only (include/hoclbf/math/autodiff.hpp); its tests live here with the
+# Lie-derivative code that relies on it.
+hoclbf_add_test(control_autodiff_test SOURCES test_autodiff.cpp DEPENDS Eigen3::Eigen)
+target_include_directories(control_autodiff_test PRIVATE ${PROJECT_SOURCE_DIR}/include)
+if(TARGET hoclbf_control)
+  hoclbf_add_test(control_lie_derivatives_test SOURCES test_lie_derivatives.cpp
+    DEPENDS hoclbf::control)
+endif()
+if(TARGET hoclbf_control AND TARGET hoclbf_conic)
+  hoclbf_add_test(control_example1_program_test SOURCES test_example1_program.cpp
+    DEPENDS hoclbf::control)
+endif()
+if(TARGET hoclbf_control AND TARGET hoclbf_conic)
+  hoclbf_add_test(control_controller_test SOURCES test_controller.cpp DEPENDS hoclbf::control)
+  hoclbf_add_test(control_planner_test SOURCES test_planner.cpp DEPENDS hoclbf::control)
+endif()
+if(TARGET hoclbf_control AND TARGET hoclbf_conic)
+  hoclbf_add_test(control_adaptive_cruise_test SOURCES test_adaptive_cruise.cpp
+    DEPENDS hoclbf::control)
+endif()
