@@ -303,8 +303,16 @@ double step_length_cone(const ConeLayout& L, const double* v, const double* dv,
   for (std::size_t c = 0; c < L.cones.size(); ++c) {
     const int off = L.offsets[c], d = L.cones[c].dim;
     if (L.cones[c].type == ConeType::Nonnegative) {
-      for (int i = off; i < off + d; ++i)
-        if (dv[i] < 0.0) alpha = std::min(alpha, -v[i] / dv[i]);
+      // min over dv_i < 0 of v_i / (−dv_i), compared by cross-multiplication (denominators
+      // positive) so that the block costs one division instead of one per row.
+      double best_num = alpha, best_den = 1.0;
+      for (int i = off; i < off + d; ++i) {
+        if (dv[i] < 0.0 && v[i] * best_den < best_num * -dv[i]) {
+          best_num = v[i];
+          best_den = -dv[i];
+        }
+      }
+      if (best_den != 1.0 || best_num != alpha) alpha = best_num / best_den;
     } else if (L.cones[c].type == ConeType::SecondOrder) {
       alpha = std::min(alpha, soc_step(v + off, dv + off, d));
     }

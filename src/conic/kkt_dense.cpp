@@ -3,7 +3,9 @@
 #include "cones.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <utility>
 
 namespace hoclbf::conic::detail {
 
@@ -13,6 +15,85 @@ double inf_norm(const double* v, int len) noexcept {
   for (int i = 0; i < len; ++i) r = std::max(r, std::abs(v[i]));
   return r;
 }
+
+// Unpivoted right-looking LDLᵀ of the lower triangle of M (column-major N×N) in place, with
+// dynamic regularisation: expected pivot sign + on the first nx pivots (x block), − after. Lt
+// receives L row by row for the back substitution. Instantiated for a compile-time N up to
+// kFixedMax (fully unrolled, the control-step size) and for a run-time N (FixedN = 0); both
+// perform the same operations in the same order.
+template <int FixedN>
+bool ldl_factor(int n_rt, double* M, double* D, double* Dinv, double* Lt, double* tmp, double* pert,
+                const LdlParams& p) noexcept {
+  const int N = FixedN > 0 ? FixedN : n_rt;
+#pragma GCC unroll 16
+  for (int j = 0; j < N; ++j) {
+    double* cj = M + j * N;
+    double d = cj[j];
+    const double sign = j < p.nx ? 1.0 : -1.0;
+    if (p.dyn && sign * d <= p.dyn_eps) d = sign * p.dyn_delta;
+    if (!std::isfinite(d) || d == 0.0) return false;
+    // Replacing the pivot is factoring M + (d − S_jj) e_j e_jᵀ exactly (S the Schur complement).
+    pert[j] = d - cj[j];
+    D[j] = d;
+    const double inv = 1.0 / d;
+    Dinv[j] = inv;
+#pragma GCC unroll 16
+    for (int i = j + 1; i < N; ++i) {
+      tmp[i] = cj[i];
+      cj[i] *= inv;
+    }
+#pragma GCC unroll 16
+    for (int k = j + 1; k < N; ++k) {
+      const double f = tmp[k];
+      if constexpr (FixedN == 0) {
+        if (f == 0.0) continue;  // sparse columns at larger sizes
+      }
+      double* ck = M + k * N;
+#pragma GCC unroll 16
+      for (int i = k; i < N; ++i) ck[i] -= cj[i] * f;
+    }
+  }
+  for (int j = 0; j < N; ++j)
+    for (int i = 0; i < j; ++i) Lt[j * N + i] = M[i * N + j];
+  return true;
+}
+
+// v ← L⁻ᵀ D⁻¹ L⁻¹ v (L unit lower in M's strict lower triangle, Lt its rows).
+template <int FixedN>
+void ldl_solve(int n_rt, const double* M, const double* Lt, const double* Dinv,
+               double* v) noexcept {
+  const int N = FixedN > 0 ? FixedN : n_rt;
+#pragma GCC unroll 16
+  for (int j = 0; j < N; ++j) {
+    const double vj = v[j];
+#pragma GCC unroll 16
+    for (int i = j + 1; i < N; ++i) v[i] -= M[j * N + i] * vj;
+  }
+#pragma GCC unroll 16
+  for (int j = 0; j < N; ++j) v[j] *= Dinv[j];
+    // Lᵀ v = w by columns of Lᵀ (rows of L): v_j is final, then v_i −= L_ji v_j for i < j.
+#pragma GCC unroll 16
+  for (int j = N - 1; j > 0; --j) {
+    const double vj = v[j];
+#pragma GCC unroll 16
+    for (int i = 0; i < j; ++i) v[i] -= Lt[j * N + i] * vj;
+  }
+}
+
+template <int... Ns>
+constexpr std::array<DenseKkt::FactorFn, sizeof...(Ns)> factor_table(
+    std::integer_sequence<int, Ns...>) {
+  return {&ldl_factor<Ns>...};
+}
+template <int... Ns>
+constexpr std::array<DenseKkt::SolveFn, sizeof...(Ns)> solve_table(
+    std::integer_sequence<int, Ns...>) {
+  return {&ldl_solve<Ns>...};
+}
+// Index 0 is the run-time-size kernel; index N ≤ kFixedMax the unrolled one.
+constexpr auto kFactorTable = factor_table(std::make_integer_sequence<int, kFixedMax + 1>{});
+constexpr auto kSolveTable = solve_table(std::make_integer_sequence<int, kFixedMax + 1>{});
+
 }  // namespace
 
 KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const ConeLayout& layout,
@@ -35,8 +116,16 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
       if (layout.cones[c].type == ConeType::Nonnegative) nn_rows_.push_back(off + i);
     }
   }
+  nn_ranges_.clear();
+  for (std::size_t c = 0; c < layout.cones.size(); ++c) {
+    if (layout.cones[c].type != ConeType::Nonnegative) continue;
+    nn_ranges_.push_back(layout.offsets[c]);
+    nn_ranges_.push_back(layout.offsets[c] + layout.cones[c].dim);
+  }
   neq_ = static_cast<int>(eq_rows_.size());
   N_ = n_ + neq_;
+  factor_fn_ = kFactorTable[N_ <= kFixedMax ? N_ : 0];
+  solve_fn_ = kSolveTable[N_ <= kFixedMax ? N_ : 0];
 
   // CSR structure of A; columns within a row come out sorted because we sweep columns in order.
   const int nnz = static_cast<int>(A.nonZeros());
@@ -71,7 +160,6 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
     max_supp = std::max(max_supp, soc_supp_ptr_[k + 1] - soc_supp_ptr_[k]);
   }
   B_.setZero(std::max(max_dim, 1), std::max(max_supp, 1));
-  soc_tmp_.assign(std::max(max_dim, 1), 0.0);
 
   h_.assign(m_, 1.0);
   hinv_.assign(m_, 1.0);
@@ -82,11 +170,15 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
   soc_H_.assign(layout.soc_dense_size, 0.0);
 
   M_.setZero(N_, N_);
+  Lt_.setZero(N_, N_);
   D_.setZero(N_);
   Dinv_.setZero(N_);
   y_.setZero(N_);
   tmp_col_.setZero(N_);
   tmp_m_.setZero(m_);
+  pert_.setZero(N_);
+  red_cor_.setZero(N_);
+  t_eq_.setZero(m_);
   res_x_.setZero(n_);
   res_z_.setZero(m_);
   cor_x_.setZero(n_);
@@ -161,7 +253,6 @@ KktStatus DenseKkt::factor() noexcept {
                          ? settings_.static_regularization_constant +
                                settings_.static_regularization_proportional * max_diag
                          : 0.0;
-  for (int j = 0; j < n_; ++j) M[j * N + j] += eps;
 
   // Nonnegative rows: Σ h⁻¹ a aᵀ over each row's pattern (lower triangle: row ≥ col).
   for (int i : nn_rows_) {
@@ -211,121 +302,142 @@ KktStatus DenseKkt::factor() noexcept {
     for (int t = 0; t < ns; ++t) col_slot_[soc_supp_[sb + t]] = -1;
   }
 
-  // Zero-cone rows: A_eq below the x block, −ε on their diagonal.
+  // Zero-cone rows: A_eq below the x block (K₀ has 0 on their diagonal).
   for (int e = 0; e < neq_; ++e) {
     const int r = eq_rows_[e];
     for (int p = row_ptr_[r]; p < row_ptr_[r + 1]; ++p) M[col_idx_[p] * N + n_ + e] = row_val_[p];
-    M[(n_ + e) * N + n_ + e] = -eps;
   }
 
-  // Unpivoted right-looking LDLᵀ on the lower triangle, column-major, with dynamic
-  // regularisation: expected pivot sign + on the x block, − on the equality block.
-  const bool dyn = settings_.dynamic_regularization;
-  const double dyn_eps = settings_.dynamic_regularization_eps;
-  const double dyn_delta = settings_.dynamic_regularization_delta;
-  double* tmp = tmp_col_.data();
-  for (int j = 0; j < N; ++j) {
-    double* cj = M + j * N;
-    double d = cj[j];
-    const double sign = j < n_ ? 1.0 : -1.0;
-    if (dyn && sign * d <= dyn_eps) d = sign * dyn_delta;
-    if (!std::isfinite(d) || d == 0.0) return KktStatus::FactorError;
-    D_[j] = d;
-    const double inv = 1.0 / d;
-    Dinv_[j] = inv;
-    for (int i = j + 1; i < N; ++i) {
-      tmp[i] = cj[i];
-      cj[i] *= inv;
-    }
-    for (int k = j + 1; k < N; ++k) {
-      const double f = tmp[k];
-      if (f == 0.0) continue;
-      double* ck = M + k * N;
-      for (int i = k; i < N; ++i) ck[i] -= cj[i] * f;
-    }
-  }
+  // Static regularisation: +ε on the x block, −ε on the equality block.
+  for (int j = 0; j < n_; ++j) M[j * N + j] += eps;
+  for (int e = 0; e < neq_; ++e) M[(n_ + e) * N + n_ + e] = -eps;
+
+  LdlParams lp{n_, settings_.dynamic_regularization, settings_.dynamic_regularization_eps,
+               settings_.dynamic_regularization_delta};
+  if (!factor_fn_(N, M, D_.data(), Dinv_.data(), Lt_.data(), tmp_col_.data(), pert_.data(), lp))
+    return KktStatus::FactorError;
+  // The factor is exactly that of M₀ + diag(pert): static ±ε plus the pivot replacements.
+  for (int j = 0; j < n_; ++j) pert_[j] += eps;
+  for (int e = 0; e < neq_; ++e) pert_[n_ + e] -= eps;
   factored_ = true;
   return KktStatus::Ok;
 }
 
-void DenseKkt::reduced_solve(const double* rx, const double* rz, double* dx, double* dz) noexcept {
+void DenseKkt::reduce_rhs(const double* rx, const double* rz, double* y) noexcept {
   const ConeLayout& L = *layout_;
-  double* y = y_.data();
-  double* t = tmp_m_.data();
-  for (int j = 0; j < n_; ++j) y[j] = rx[j];
-  // y_x += Aᵀ H⁻¹ r_z on the eliminated rows; t holds H⁻¹ r_z (0 on equality rows).
-  for (int r : eq_rows_) t[r] = 0.0;
-  for (int i : nn_rows_) t[i] = hinv_[i] * rz[i];
+  // t = H⁻¹ r_z on the eliminated rows (t_eq_ stays 0 on equality rows since setup);
+  // y_x = r_x + Aᵀ t column by column.
+  double* t = t_eq_.data();
+  for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
+    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) t[i] = hinv_[i] * rz[i];
   for (int k = 0; k < L.num_soc; ++k) soc_hinv(k, rz + L.soc_row[k], t + L.soc_row[k]);
-  for (int i = 0; i < m_; ++i) {
-    const double ti = t[i];
-    if (ti == 0.0) continue;
-    for (int p = row_ptr_[i]; p < row_ptr_[i + 1]; ++p) y[col_idx_[p]] += row_val_[p] * ti;
-  }
-  for (int e = 0; e < neq_; ++e) y[n_ + e] = rz[eq_rows_[e]];
-
-  const int N = N_;
-  const double* M = M_.data();
-  for (int j = 0; j < N; ++j) {
-    const double yj = y[j];
-    if (yj == 0.0) continue;
-    const double* cj = M + j * N;
-    for (int i = j + 1; i < N; ++i) y[i] -= cj[i] * yj;
-  }
-  for (int j = 0; j < N; ++j) y[j] *= Dinv_[j];
-  for (int j = N - 1; j >= 0; --j) {
-    const double* cj = M + j * N;
-    double acc = y[j];
-    for (int i = j + 1; i < N; ++i) acc -= cj[i] * y[i];
-    y[j] = acc;
-  }
-
-  for (int j = 0; j < n_; ++j) dx[j] = y[j];
-  for (int e = 0; e < neq_; ++e) dz[eq_rows_[e]] = y[n_ + e];
-  // dz = H⁻¹ (A dx − r_z) on the eliminated rows.
-  for (int i = 0; i < m_; ++i) {
-    double acc = 0.0;
-    for (int p = row_ptr_[i]; p < row_ptr_[i + 1]; ++p) acc += row_val_[p] * dx[col_idx_[p]];
-    t[i] = acc - rz[i];
-  }
-  for (int i : nn_rows_) dz[i] = hinv_[i] * t[i];
-  for (int k = 0; k < L.num_soc; ++k) soc_hinv(k, t + L.soc_row[k], dz + L.soc_row[k]);
-}
-
-double DenseKkt::residual(const double* rhs_x, const double* rhs_z, const double* sx,
-                          const double* sz, double* res_x, double* res_z) const noexcept {
-  const ConeLayout& L = *layout_;
-  for (int j = 0; j < n_; ++j) res_x[j] = rhs_x[j];
-  for (int i = 0; i < m_; ++i) res_z[i] = rhs_z[i];
-  // res_x −= P sx (symmetric from the upper triangle) + Aᵀ sz.
-  const int* Pp = P_->outerIndexPtr();
-  const int* Pi = P_->innerIndexPtr();
-  const double* Pv = P_->valuePtr();
-  for (int j = 0; j < n_; ++j) {
-    for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
-      const int i = Pi[k];
-      res_x[i] -= Pv[k] * sx[j];
-      if (i != j) res_x[j] -= Pv[k] * sx[i];
-    }
-  }
   const int* Ap = A_->outerIndexPtr();
   const int* Ai = A_->innerIndexPtr();
   const double* Av = A_->valuePtr();
   for (int j = 0; j < n_; ++j) {
+    double acc = rx[j];
+    for (int k = Ap[j]; k < Ap[j + 1]; ++k) acc += Av[k] * t[Ai[k]];
+    y[j] = acc;
+  }
+  for (int e = 0; e < neq_; ++e) y[n_ + e] = rz[eq_rows_[e]];
+}
+
+void DenseKkt::factor_solve(double* v) const noexcept {
+  solve_fn_(N_, M_.data(), Lt_.data(), Dinv_.data(), v);
+}
+
+void DenseKkt::recover(const double* v, const double* rz, double* dx, double* dz) noexcept {
+  const ConeLayout& L = *layout_;
+  double* t = tmp_m_.data();
+  for (int j = 0; j < n_; ++j) dx[j] = v[j];
+  for (int e = 0; e < neq_; ++e) dz[eq_rows_[e]] = v[n_ + e];
+  // dz = H⁻¹ (A dx − r_z) on the eliminated rows.
+  for (int i = 0; i < m_; ++i) t[i] = -rz[i];
+  const int* Ap = A_->outerIndexPtr();
+  const int* Ai = A_->innerIndexPtr();
+  const double* Av = A_->valuePtr();
+  for (int j = 0; j < n_; ++j) {
+    const double xj = dx[j];
+    for (int k = Ap[j]; k < Ap[j + 1]; ++k) t[Ai[k]] += Av[k] * xj;
+  }
+  for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
+    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) dz[i] = hinv_[i] * t[i];
+  for (int k = 0; k < L.num_soc; ++k) soc_hinv(k, t + L.soc_row[k], dz + L.soc_row[k]);
+}
+
+void DenseKkt::reduced_solve(const double* rx, const double* rz, double* dx, double* dz,
+                             bool remove_perturbation) noexcept {
+  double* y = y_.data();
+  reduce_rhs(rx, rz, y);
+  factor_solve(y);
+  if (remove_perturbation) {
+    // One refinement step of the reduced system against M₀: its residual at y is exactly
+    // diag(pert)·y (the factor is of M₀ + diag(pert)), so it costs one triangular solve pair.
+    double* c = red_cor_.data();
+    for (int j = 0; j < N_; ++j) c[j] = pert_[j] * y[j];
+    factor_solve(c);
+    for (int j = 0; j < N_; ++j) y[j] += c[j];
+  }
+  recover(y, rz, dx, dz);
+}
+
+double DenseKkt::residual(const double* rhs_x, const double* rhs_z, const double* sx,
+                          const double* sz, double* res_x, double* res_z,
+                          const double* ax_minus_rhs) const noexcept {
+  const ConeLayout& L = *layout_;
+  // res_x = rhs_x − P sx (symmetric from the upper triangle) − Aᵀ sz; res_z = rhs_z − A sx.
+  const int* Pp = P_->outerIndexPtr();
+  const int* Pi = P_->innerIndexPtr();
+  const double* Pv = P_->valuePtr();
+  // With ax_minus_rhs = A sx − rhs_z from recover() (same operations in the same order), the
+  // z rows need no second pass over A: res_z starts as its exact negation.
+  if (ax_minus_rhs) {
+    for (int i = 0; i < m_; ++i) res_z[i] = -ax_minus_rhs[i];
+  } else {
+    for (int i = 0; i < m_; ++i) res_z[i] = rhs_z[i];
+  }
+  for (int j = 0; j < n_; ++j) res_x[j] = rhs_x[j];
+  for (int j = 0; j < n_; ++j) {
     double acc = 0.0;
     const double xj = sx[j];
-    for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
-      acc += Av[k] * sz[Ai[k]];
-      res_z[Ai[k]] -= Av[k] * xj;
+    for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+      const int i = Pi[k];
+      if (i != j) {
+        res_x[i] -= Pv[k] * xj;
+        acc += Pv[k] * sx[i];
+      } else {
+        acc += Pv[k] * xj;
+      }
     }
     res_x[j] -= acc;
   }
-  // res_z += H sz (K₀'s (2,2) block is −H).
-  for (int i : nn_rows_) res_z[i] += h_[i] * sz[i];
+  const int* Ap = A_->outerIndexPtr();
+  const int* Ai = A_->innerIndexPtr();
+  const double* Av = A_->valuePtr();
+  if (ax_minus_rhs) {
+    for (int j = 0; j < n_; ++j) {
+      double acc = 0.0;
+      for (int k = Ap[j]; k < Ap[j + 1]; ++k) acc += Av[k] * sz[Ai[k]];
+      res_x[j] -= acc;
+    }
+  } else {
+    for (int j = 0; j < n_; ++j) {
+      double acc = 0.0;
+      const double xj = sx[j];
+      for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
+        acc += Av[k] * sz[Ai[k]];
+        res_z[Ai[k]] -= Av[k] * xj;
+      }
+      res_x[j] -= acc;
+    }
+  }
+  // res_z += H sz (K₀'s (2,2) block is −H), blockwise over contiguous nonnegative ranges.
+  for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
+    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) res_z[i] += h_[i] * sz[i];
   for (int k = 0; k < L.num_soc; ++k) {
     const int d = L.soc_dim[k], r0 = L.soc_row[k];
     const double* w = w_.data() + L.soc_w_offset[k];
-    double* t = soc_tmp_.data();
+    double* t = tmp_m_.data() + r0;
     soc_mul_W(w, eta_[k], d, sz + r0, t);
     soc_mul_W(w, eta_[k], d, t, t);
     for (int r = 0; r < d; ++r) res_z[r0 + r] += t[r];
@@ -338,18 +450,19 @@ KktStatus DenseKkt::solve(std::span<const double> rhs_x, std::span<const double>
   if (!factored_) return KktStatus::SolveError;
   double* sx = dx.data();
   double* sz = dz.data();
-  reduced_solve(rhs_x.data(), rhs_z.data(), sx, sz);
+  reduced_solve(rhs_x.data(), rhs_z.data(), sx, sz, settings_.iterative_refinement);
   if (settings_.iterative_refinement) {
     const double rhs_norm = std::max(inf_norm(rhs_x.data(), n_), inf_norm(rhs_z.data(), m_));
     const double tol =
         settings_.iterative_refinement_abstol + settings_.iterative_refinement_reltol * rhs_norm;
-    double norm = residual(rhs_x.data(), rhs_z.data(), sx, sz, res_x_.data(), res_z_.data());
+    double norm =
+        residual(rhs_x.data(), rhs_z.data(), sx, sz, res_x_.data(), res_z_.data(), tmp_m_.data());
     for (int it = 0; it < settings_.iterative_refinement_max_iter && norm > tol; ++it) {
-      reduced_solve(res_x_.data(), res_z_.data(), cor_x_.data(), cor_z_.data());
+      reduced_solve(res_x_.data(), res_z_.data(), cor_x_.data(), cor_z_.data(), false);
       for (int j = 0; j < n_; ++j) try_x_[j] = sx[j] + cor_x_[j];
       for (int i = 0; i < m_; ++i) try_z_[i] = sz[i] + cor_z_[i];
       const double new_norm = residual(rhs_x.data(), rhs_z.data(), try_x_.data(), try_z_.data(),
-                                       try_rx_.data(), try_rz_.data());
+                                       try_rx_.data(), try_rz_.data(), nullptr);
       if (!(new_norm < norm)) break;  // no improvement: keep the previous solution
       for (int j = 0; j < n_; ++j) sx[j] = try_x_[j];
       for (int i = 0; i < m_; ++i) sz[i] = try_z_[i];

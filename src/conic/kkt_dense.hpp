@@ -9,9 +9,15 @@
 //   [ A_eq                         −εI   ] [dz_eq] = [ r_z,eq                   ]
 //
 // then dz_k = H_k⁻¹ (A_k dx − r_z,k). The (n + m_eq) quasi-definite matrix is factored by an
-// unpivoted dense LDLᵀ with dynamic regularisation of wrong-signed/tiny pivots, and every solve is
-// refined against the full unregularised K₀ (contract in kkt.hpp). The SOC term is formed as
-// BᵀB, B = W_k⁻¹ A_k, so it is positive semidefinite by construction.
+// unpivoted dense LDLᵀ with dynamic regularisation of wrong-signed/tiny pivots. The SOC term is
+// formed as BᵀB, B = W_k⁻¹ A_k, so it is positive semidefinite by construction.
+//
+// Each solve first takes one exact refinement step of the reduced system (the factor is that of
+// M₀ + diag(pert), pert = ±ε plus replaced pivots, so the reduced residual is diag(pert)·y),
+// then is refined against the full unregularised K₀ (contract in kkt.hpp). Refining
+// only the reduced system (against its own unregularised matrix) is not enough: forming
+// P + Σ A_kᵀH_k⁻¹A_k in floating point loses the small eigen-directions when H⁻¹ is large
+// near the end of a solve (tried: 4.7 % of control-step instances then stall short of 1e-8).
 #pragma once
 
 #include <Eigen/Core>
@@ -20,6 +26,16 @@
 #include "kkt.hpp"
 
 namespace hoclbf::conic::detail {
+
+/// Pivot rules of the dense LDLᵀ (see DenseKkt::factor).
+struct LdlParams {
+  int nx;  ///< pivots 0..nx−1 expected positive, the rest negative
+  bool dyn;
+  double dyn_eps, dyn_delta;
+};
+
+/// Largest reduced size with a fully unrolled factor/solve kernel.
+inline constexpr int kFixedMax = 16;
 
 class DenseKkt final : public KktSolver {
  public:
@@ -32,12 +48,24 @@ class DenseKkt final : public KktSolver {
                   std::span<double> dx, std::span<double> dz) noexcept override;
   Backend kind() const noexcept override { return Backend::Dense; }
 
+  using FactorFn = bool (*)(int, double*, double*, double*, double*, double*, double*,
+                            const LdlParams&) noexcept;
+  using SolveFn = void (*)(int, const double*, const double*, const double*, double*) noexcept;
+
  private:
+  // y = [r_x + Σ A_kᵀ H_k⁻¹ r_z,k; r_z,eq] (reduced right-hand side).
+  void reduce_rhs(const double* rx, const double* rz, double* y) noexcept;
+  // v ← L⁻ᵀ D⁻¹ L⁻¹ v with the regularised factor.
+  void factor_solve(double* v) const noexcept;
+  // dx = v_x, dz_eq = v_eq, dz_k = H_k⁻¹ (A_k dx − r_z,k) on the eliminated rows.
+  void recover(const double* v, const double* rz, double* dx, double* dz) noexcept;
   // One solve with the regularised factor: (rx, rz) → (dx, dz).
-  void reduced_solve(const double* rx, const double* rz, double* dx, double* dz) noexcept;
-  // r = rhs − K₀ sol; returns ‖r‖∞.
+  // remove_perturbation adds one exact reduced refinement step (see reduced_solve).
+  void reduced_solve(const double* rx, const double* rz, double* dx, double* dz,
+                     bool remove_perturbation) noexcept;
+  // r = rhs − K₀ sol; returns ‖r‖∞. ax_minus_rhs: A sx − rhs_z when already known, or nullptr.
   double residual(const double* rhs_x, const double* rhs_z, const double* sx, const double* sz,
-                  double* res_x, double* res_z) const noexcept;
+                  double* res_x, double* res_z, const double* ax_minus_rhs) const noexcept;
   // out = H_k⁻¹ v on SOC block k (v, out point at the block).
   void soc_hinv(int k, const double* v, double* out) const noexcept;
 
@@ -47,8 +75,9 @@ class DenseKkt final : public KktSolver {
   KktSettings settings_;
   int n_ = 0, m_ = 0, neq_ = 0, N_ = 0;
 
-  std::vector<int> eq_rows_;  // zero-cone rows, in order
-  std::vector<int> nn_rows_;  // nonnegative rows
+  std::vector<int> eq_rows_;    // zero-cone rows, in order
+  std::vector<int> nn_rows_;    // nonnegative rows
+  std::vector<int> nn_ranges_;  // [begin, end) pairs of the Nonnegative blocks
   // CSR copy of A (rows sorted by column) for row-wise outer products.
   std::vector<int> row_ptr_, col_idx_, csc_to_csr_;
   std::vector<double> row_val_;
@@ -60,13 +89,19 @@ class DenseKkt final : public KktSolver {
   // Current scaling: H on nonnegative rows and its inverse; SOC η², w̄, dense H.
   std::vector<double> h_, hinv_;
   std::vector<double> eta2_, eta_, inv_eta_, w_, soc_H_;
-  mutable std::vector<double> soc_tmp_;
 
-  Eigen::MatrixXd M_;  // lower triangle: K̃ reduced, then L (unit diagonal implied)
+  Eigen::MatrixXd M_;   // lower triangle: K̃ reduced, then L (unit diagonal implied)
+  Eigen::MatrixXd Lt_;  // Lᵀ column-major (= L row by row), for an axpy back substitution
   Eigen::VectorXd D_, Dinv_;
-  Eigen::VectorXd y_;  // reduced rhs / solution
-  Eigen::VectorXd tmp_col_, tmp_m_;
+  Eigen::VectorXd pert_;     // factor = M₀ + diag(pert_) (static ±ε, replaced pivots)
+  Eigen::VectorXd red_cor_;  // reduced correction workspace
+  Eigen::VectorXd y_;        // reduced rhs
+  Eigen::VectorXd tmp_col_;
+  mutable Eigen::VectorXd tmp_m_;
+  Eigen::VectorXd t_eq_;  // H⁻¹ r_z in reduce_rhs; 0 on equality rows, never written there
   Eigen::VectorXd res_x_, res_z_, cor_x_, cor_z_, try_x_, try_z_, try_rx_, try_rz_;
+  FactorFn factor_fn_ = nullptr;  // LDLᵀ kernel for N_ (unrolled when N_ ≤ kFixedMax)
+  SolveFn solve_fn_ = nullptr;
   bool factored_ = false;
 };
 

@@ -1,5 +1,6 @@
 #include "kkt_sparse.hpp"
 
+#include <Eigen/OrderingMethods>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -15,6 +16,112 @@ double inf_norm(const Eigen::VectorXd& v) noexcept {
 
 // Where a value slot of the assembled upper triangle of K gets its number from.
 enum class Source : uint8_t { P, A, XDiag, ZDiag, Soc };
+
+// Elimination order of K: why not plain AMD on K.
+//
+// With P_jj = 0 the x pivots of K̃ are only ε ≈ 1e-8, and so are the zero-cone z pivots. AMD
+// on K is free to eliminate such an x (or a zero-cone row) while the orthant/SOC rows coupled
+// to it are still uneliminated; the pivots that follow are differences of O(‖a‖²/ε) numbers
+// whose true value is O(ε), so they come out with the wrong sign, get replaced by ±δ, and the
+// factor grows until it overflows (CVXOPT suite p0168 & co: dense LPs with equality rows).
+// Eliminating every orthant/SOC row first is Vanderbei's safe order: its pivots are −(H_k+εI)
+// (negative definite blocks), and what it leaves on x is P + εI + AᵀH⁻¹A, the well-behaved
+// normal-equations matrix; x and the zero-cone rows are then ordered by AMD on that Schur
+// complement's pattern (P ∪ cliques of the columns each cone block touches ∪ A_zero).
+//
+// Returns an empty vector when the Schur pattern would be too large to form (the caller then
+// orders by AMD on K).
+std::vector<int> cone_rows_first_order(const SparseMatrix& P, const SparseMatrix& A,
+                                       const std::vector<uint8_t>& row_kind,
+                                       const std::vector<int>& soc_first) {
+  const int n = static_cast<int>(A.cols()), m = static_cast<int>(A.rows());
+  // Rows of A by row (CSR pattern) to collect the columns of each cone block.
+  const int* Ap = A.outerIndexPtr();
+  const int* Ai = A.innerIndexPtr();
+  std::vector<int> Rp(m + 1, 0), Rj(Ap[n]);
+  for (int p = 0; p < Ap[n]; ++p) ++Rp[Ai[p] + 1];
+  for (int i = 0; i < m; ++i) Rp[i + 1] += Rp[i];
+  {
+    std::vector<int> next(Rp.begin(), Rp.end() - 1);
+    for (int j = 0; j < n; ++j)
+      for (int p = Ap[j]; p < Ap[j + 1]; ++p) Rj[next[Ai[p]]++] = j;
+  }
+  // Phase-2 nodes: x_j → j, zero-cone row i → n + (its rank among zero rows).
+  std::vector<int> zero_node(m, -1);
+  int n2 = n;
+  for (int i = 0; i < m; ++i)
+    if (row_kind[i] == static_cast<uint8_t>(ConeType::Zero)) zero_node[i] = n2++;
+
+  // Upper-triangular pattern entries (row ≤ col) of the Schur complement.
+  constexpr long long kMaxEntries = 20'000'000;  // ~240 MB of pairs: beyond that use AMD on K
+  std::vector<std::pair<int, int>> e;
+  const int* Pp = P.outerIndexPtr();
+  const int* Pi = P.innerIndexPtr();
+  for (int j = 0; j < n; ++j) {
+    e.emplace_back(j, j);
+    for (int p = Pp[j]; p < Pp[j + 1]; ++p) e.emplace_back(Pi[p], j);
+  }
+  std::vector<int> cols, mark(n, -1);
+  long long budget = kMaxEntries - static_cast<long long>(e.size());
+  for (int i = 0; i < m;) {
+    if (row_kind[i] == static_cast<uint8_t>(ConeType::Zero)) {
+      e.emplace_back(zero_node[i], zero_node[i]);
+      for (int p = Rp[i]; p < Rp[i + 1]; ++p) e.emplace_back(Rj[p], zero_node[i]);
+      ++i;
+      continue;
+    }
+    // One cone block: a single orthant row, or all rows of one SOC.
+    int end = i + 1;
+    if (soc_first[i] >= 0)
+      while (end < m && soc_first[end] == soc_first[i]) ++end;
+    cols.clear();
+    for (int r = i; r < end; ++r)
+      for (int p = Rp[r]; p < Rp[r + 1]; ++p)
+        if (mark[Rj[p]] != i) {
+          mark[Rj[p]] = i;
+          cols.push_back(Rj[p]);
+        }
+    const long long c = static_cast<long long>(cols.size());
+    budget -= c * (c + 1) / 2;
+    if (budget < 0) return {};
+    std::sort(cols.begin(), cols.end());
+    for (std::size_t a = 0; a < cols.size(); ++a)
+      for (std::size_t b = a + 1; b < cols.size(); ++b) e.emplace_back(cols[a], cols[b]);
+    i = end;
+  }
+  std::sort(e.begin(), e.end(), [](const auto& l, const auto& r) {
+    return l.second != r.second ? l.second < r.second : l.first < r.first;
+  });
+  e.erase(std::unique(e.begin(), e.end()), e.end());
+  SparseMatrix S(n2, n2);
+  S.resizeNonZeros(static_cast<Eigen::Index>(e.size()));
+  int* Sp = S.outerIndexPtr();
+  std::fill(Sp, Sp + n2 + 1, 0);
+  for (std::size_t t = 0; t < e.size(); ++t) {
+    ++Sp[e[t].second + 1];
+    S.innerIndexPtr()[t] = e[t].first;
+    S.valuePtr()[t] = 1.0;
+  }
+  for (int c = 0; c < n2; ++c) Sp[c + 1] += Sp[c];
+  e.clear();
+  e.shrink_to_fit();
+
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> amd_perm;
+  Eigen::AMDOrdering<int> amd;
+  amd(S.selfadjointView<Eigen::Upper>(), amd_perm);
+
+  // Node of phase 2 → index in K.
+  std::vector<int> k_index(n2);
+  for (int j = 0; j < n; ++j) k_index[j] = j;
+  for (int i = 0; i < m; ++i)
+    if (zero_node[i] >= 0) k_index[zero_node[i]] = n + i;
+  std::vector<int> order;
+  order.reserve(n + m);
+  for (int i = 0; i < m; ++i)
+    if (zero_node[i] < 0) order.push_back(n + i);
+  for (int k = 0; k < n2; ++k) order.push_back(k_index[amd_perm.indices()[k]]);
+  return order;
+}
 
 }  // namespace
 
@@ -127,7 +234,12 @@ KktStatus SparseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const C
     // Quasi-definite sign pattern: + on x, − on z.
     std::vector<int> signs(N, 1);
     std::fill(signs.begin() + n, signs.end(), -1);
-    ldl_.analyze(K, signs, LdlOrdering::Amd);
+    const std::vector<int> order = cone_rows_first_order(P, A, row_kind_, soc_first);
+    if (order.empty()) {
+      ldl_.analyze(K, signs, LdlOrdering::Amd);
+    } else {
+      ldl_.analyze(K, signs, std::span<const int>(order));
+    }
 
     const std::span<const int> map = ldl_.slot_map();
     p_slot_.assign(nnzP, -1);

@@ -17,8 +17,7 @@ namespace {
 
 }  // namespace
 
-void SparseLdl::analyze(const SparseMatrix& upper, std::span<const int> signs,
-                        LdlOrdering ordering) {
+void SparseLdl::check_input(const SparseMatrix& upper, std::span<const int> signs) {
   if (upper.rows() != upper.cols()) {
     fail("matrix must be square, got " + std::to_string(upper.rows()) + "x" +
          std::to_string(upper.cols()));
@@ -44,16 +43,15 @@ void SparseLdl::analyze(const SparseMatrix& upper, std::span<const int> signs,
       }
     }
   }
-  const int nnz = Ap[n];
+}
 
-  n_ = n;
-  factored_ = false;
-  regularized_pivots_ = 0;
-
+void SparseLdl::analyze(const SparseMatrix& upper, std::span<const int> signs,
+                        LdlOrdering ordering) {
+  check_input(upper, signs);
+  const int n = static_cast<int>(upper.rows());
   // --- Fill-reducing ordering, once. Eigen's orderings return the permutation whose
   // indices()[k] is the original index eliminated k-th (SimplicialLDLT calls it Pinv).
   perm_.resize(n);
-  iperm_.resize(n);
   if (ordering == LdlOrdering::Amd && n > 0) {
     Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> amd_perm;
     Eigen::AMDOrdering<int> amd;
@@ -62,6 +60,41 @@ void SparseLdl::analyze(const SparseMatrix& upper, std::span<const int> signs,
   } else {
     for (int k = 0; k < n; ++k) perm_[k] = k;
   }
+  analyze_ordered(upper, signs);
+}
+
+void SparseLdl::analyze(const SparseMatrix& upper, std::span<const int> signs,
+                        std::span<const int> order) {
+  check_input(upper, signs);
+  const int n = static_cast<int>(upper.rows());
+  if (static_cast<int>(order.size()) != n) {
+    fail("order has " + std::to_string(order.size()) + " entries, matrix has " +
+         std::to_string(n) + " rows");
+  }
+  std::vector<char> seen(n, 0);
+  for (int k = 0; k < n; ++k) {
+    const int i = order[k];
+    if (i < 0 || i >= n || seen[i]) {
+      fail("order[" + std::to_string(k) + "] = " + std::to_string(i) +
+           " is out of range or repeated; order must be a permutation of 0.." +
+           std::to_string(n - 1));
+    }
+    seen[i] = 1;
+  }
+  perm_.assign(order.begin(), order.end());
+  analyze_ordered(upper, signs);
+}
+
+void SparseLdl::analyze_ordered(const SparseMatrix& upper, std::span<const int> signs) {
+  const int n = static_cast<int>(upper.rows());
+  const int* Ap = upper.outerIndexPtr();
+  const int* Ai = upper.innerIndexPtr();
+  const int nnz = Ap[n];
+
+  n_ = n;
+  factored_ = false;
+  regularized_pivots_ = 0;
+  iperm_.resize(n);
   for (int k = 0; k < n; ++k) iperm_[perm_[k]] = k;
   signs_.resize(n);
   for (int k = 0; k < n; ++k) signs_[k] = static_cast<int8_t>(signs[perm_[k]]);

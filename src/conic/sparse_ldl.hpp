@@ -47,6 +47,10 @@ class SparseLdl {
   /// sign that is not ±1. Allocates everything factor() and solve() use.
   void analyze(const SparseMatrix& upper, std::span<const int> signs,
                LdlOrdering ordering = LdlOrdering::Amd);
+  /// Symbolic phase with a caller-chosen elimination order: `order[k]` is the original index
+  /// pivoted k-th (a permutation of 0 … n−1). Same checks as above, plus std::invalid_argument
+  /// naming the entry when `order` is not a permutation.
+  void analyze(const SparseMatrix& upper, std::span<const int> signs, std::span<const int> order);
 
   int size() const noexcept { return n_; }
   /// Number of stored entries of the analysed upper triangle (= length of set_values input).
@@ -84,6 +88,11 @@ class SparseLdl {
   void solve(Eigen::Ref<Eigen::VectorXd> x) noexcept;
 
  private:
+  // Checks shared by both analyze() overloads (throws naming the offending entry).
+  static void check_input(const SparseMatrix& upper, std::span<const int> signs);
+  // Everything after the ordering: perm_ must hold the elimination order.
+  void analyze_ordered(const SparseMatrix& upper, std::span<const int> signs);
+
   int n_ = 0;
   std::vector<int> perm_;      // perm_[k] = original index at position k
   std::vector<int> iperm_;     // iperm_[i] = position of original index i

@@ -1,0 +1,75 @@
+// `hoclbf run SCENARIO.toml [--out DIR]`: one closed-loop run of a scenario file
+// (docs/scenarios.md), writing run.csv + summary.json (docs/simulation.md §Outputs).
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include "command_registry.hpp"
+#include "hoclbf/io/run_output.hpp"
+#include "hoclbf/io/scenario.hpp"
+#include "hoclbf/sim/closed_loop.hpp"
+
+namespace {
+
+std::string fmt(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+int run(const std::string& file, const std::string& out_dir, bool quiet) {
+  using namespace hoclbf;
+  io::Scenario sc = io::load_scenario(file);
+  sim::ClosedLoop loop;
+  loop.setup(*sc.system, sc.loop, sc.x0);
+  const sim::RunSummary sum = loop.run();
+  const std::filesystem::path dir =
+      out_dir.empty() ? sc.output_dir : std::filesystem::path(out_dir);
+  const io::RunInfo info{sc.name, sc.file, sc.model, sc.controller_mode, sc.description};
+  const auto paths =
+      io::write_run_outputs(dir, info, loop.layout(), loop.log(), sum, loop.settings());
+
+  if (!quiet) {
+    std::cout << "scenario " << sc.name << " (model " << sc.model
+              << (sc.controller_mode.empty() ? "" : ", mode " + sc.controller_mode)
+              << "): " << sim::to_string(sum.outcome) << " at t = " << fmt(sum.final_time)
+              << " after " << sum.steps << " control steps (" << sum.substeps
+              << " integrator sub-steps)\n";
+    std::cout << "  reason: " << sum.reason << "\n";
+    std::cout << "  final distance to target: " << fmt(sum.final_error) << "\n";
+    for (const auto& m : sum.safety)
+      std::cout << "  safety " << m.name << ": min " << fmt(m.at_steps.value)
+                << " at steps (t = " << fmt(m.at_steps.time) << "), " << fmt(m.at_substeps.value)
+                << " at sub-steps (t = " << fmt(m.at_substeps.time) << ")"
+                << (std::min(m.at_steps.value, m.at_substeps.value) < 0.0 ? "  VIOLATED" : "")
+                << "\n";
+    std::cout << "  steps:";
+    for (int i = 0; i < sim::kStepStatusCount; ++i)
+      if (const long c = sum.status_counts[static_cast<std::size_t>(i)]; c > 0)
+        std::cout << " " << sim::to_string(static_cast<sim::StepStatus>(i)) << " " << c;
+    std::cout << "; failure policy " << sim::to_string(sc.loop.failure_policy) << " applied "
+              << sum.steps - sum.action_counts[0] << " times\n";
+    std::cout << "  step time (derivatives + update + solve): median "
+              << fmt(sum.step_time.median_us) << " us, p99 " << fmt(sum.step_time.p99_us)
+              << " us, max " << fmt(sum.step_time.max_us) << " us\n";
+    std::cout << "  wrote " << paths.csv.string() << ", " << paths.summary.string() << "\n";
+  }
+  // A run that ended in failure is a result, not a usage error; it still gets its own code.
+  return sum.outcome == sim::Outcome::Failed ? 2 : 0;
+}
+
+const hoclbf::app::CommandRegistrar registrar{
+    "run", "Run a scenario file in closed loop; writes run.csv and summary.json",
+    [](CLI::App& sub) {
+      auto file = std::make_shared<std::string>();
+      auto out = std::make_shared<std::string>();
+      auto quiet = std::make_shared<bool>(false);
+      sub.add_option("scenario", *file, "Scenario file (TOML, see docs/scenarios.md)")->required();
+      sub.add_option("--out", *out,
+                     "Output folder (default: [output] dir of the scenario, "
+                     "else results/<scenario name>)");
+      sub.add_flag("--quiet", *quiet, "Print nothing on success");
+      return [file, out, quiet]() { return run(*file, *out, *quiet); };
+    }};
+
+}  // namespace

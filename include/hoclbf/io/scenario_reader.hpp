@@ -1,0 +1,105 @@
+// hoclbf::io — strict reading of one TOML table of a scenario file (docs/scenarios.md)
+//
+// Every value read is checked for type and range, and every error names the file, the line
+// and the dotted key, e.g.  `scenarios/x.toml:12: simulation.dt must be > 0, got -0.01`.
+// The reader remembers which keys were read; finish() reports any other key as unknown
+// (typo protection). Model builders (scenario.hpp) read their own [model] and [controller]
+// tables with it, so their errors look the same.
+//
+// Usage:
+//   TableReader sim = root.table("simulation");
+//   double dt = sim.number("dt", 0.01, Check::Positive);
+//   std::string integ = sim.choice("integrator", {"dopri5", "rk4"}, "dopri5");
+//   Eigen::VectorXd u = sim.vector("fallback_input", 2, Eigen::VectorXd::Zero(2));
+//   sim.finish();   // throws ScenarioError on an unknown key
+#pragma once
+
+#include <toml++/toml.h>
+#include <Eigen/Core>
+#include <initializer_list>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace hoclbf::io {
+
+/// A bad scenario file; what() is "FILE:LINE: KEY message".
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Range checks for numbers; the message says which one failed ("must be > 0").
+enum class Check { Finite, Positive, NonNegative };
+
+/// Shortest round-trip text of a double ("-0.01", "1e-08", "inf").
+std::string format_number(double v);
+
+class TableReader {
+ public:
+  /// `table` may be null (the table is absent): every optional read then gives its
+  /// fallback, every required read fails naming the missing table. `path` is the dotted
+  /// prefix of its keys ("simulation"), `file` the file name used in messages.
+  TableReader(const toml::table* table, std::string path, std::string file);
+
+  bool present() const noexcept { return table_ != nullptr; }
+  const std::string& path() const noexcept { return path_; }
+  const std::string& file() const noexcept { return file_; }
+  bool has(std::string_view key) const;
+  /// True when the key holds an array (lets a setting be "a number or an array").
+  bool is_array(std::string_view key) const;
+  /// Keys of the table, in file order (nothing is marked as read).
+  std::vector<std::string> keys() const;
+  /// "simulation.dt".
+  std::string key_path(std::string_view key) const;
+  /// Line of the key's value, else of the table header, else 0.
+  int line(std::string_view key) const;
+
+  /// Throws ScenarioError "file:line: path.key message".
+  [[noreturn]] void fail(std::string_view key, std::string_view message) const;
+  /// Throws ScenarioError "file:line: [path] message" (the table's own line).
+  [[noreturn]] void fail_table(std::string_view message) const;
+  /// fail(key, message) unless ok.
+  void require(bool ok, std::string_view key, std::string_view message) const;
+
+  double number(std::string_view key, Check check = Check::Finite);
+  double number(std::string_view key, double fallback, Check check = Check::Finite);
+  /// A number in [lo, hi].
+  double number_in(std::string_view key, double fallback, double lo, double hi);
+  long integer(std::string_view key, long fallback, long min_value);
+  bool boolean(std::string_view key, bool fallback);
+  std::string string(std::string_view key);
+  std::string string(std::string_view key, std::string fallback);
+  /// One of `allowed`; the message lists them.
+  std::string choice(std::string_view key, std::initializer_list<std::string_view> allowed,
+                     std::string fallback);
+  /// An array of numbers; size −1 accepts any length (≥ 1). A number is accepted for a
+  /// size-1 vector. Entries are checked with `check` and named key[i] in messages.
+  Eigen::VectorXd vector(std::string_view key, int size, Check check = Check::Finite);
+  Eigen::VectorXd vector(std::string_view key, int size, const Eigen::VectorXd& fallback,
+                         Check check = Check::Finite);
+  /// An array of strings.
+  std::vector<std::string> strings(std::string_view key, std::vector<std::string> fallback);
+  /// A sub-table (an absent one gives a reader with present() == false). A non-table value
+  /// under the key is an error.
+  TableReader table(std::string_view key);
+
+  /// Throws ScenarioError on the first key that no read asked for.
+  void finish() const;
+  /// Marks a key as read without reading it.
+  void mark_used(std::string_view key);
+
+ private:
+  const toml::node* node(std::string_view key);
+  double to_number(const toml::node& n, const std::string& name, int line, Check check) const;
+
+  const toml::table* table_ = nullptr;
+  std::string path_;
+  std::string file_;
+  std::shared_ptr<std::vector<std::string>> used_;
+};
+
+}  // namespace hoclbf::io

@@ -1,0 +1,243 @@
+// hoclbf::scvx — successive convexification (SCvx) baseline: free-final-time 6-DoF powered
+// landing as a sequence of sparse SOCPs (Szmuk & Açıkmeşe 2018; docs/method.md §10,
+// docs/scvx.md).
+//
+// Each iteration linearises the rocket (models::Rocket6DoF, same parameters as the
+// controller) about the previous iterate, discretises it exactly with first-order-hold
+// inputs (discretization.hpp), and solves ONE SOCP with the project's conic solver: virtual
+// control ν with an ℓ₁ penalty, a squared per-node trust region ‖[Δx_k; Δu_k]‖² ≤ η_k
+// penalised by w_trust Σ η_k, the time-dilation step penalised by w_trust_sigma (Δσ)², and
+// the constraints m ≥ m_dry, glide slope, ‖ω‖ ≤ ω_max, ‖T‖ ≤ T_max, gimbal, optional tilt
+// and ‖T‖ ≥ T_min linearised about the previous thrust. The SOCP pattern is built once in
+// setup(); every iteration only writes new values (update_A / update_b / update_q).
+//
+// Usage:
+//   hoclbf::scvx::LandingProblem prob = hoclbf::scvx::szmuk_case();
+//   hoclbf::scvx::Solver solver;
+//   solver.setup(prob, {});                        // validates, allocates, builds the SOCP
+//   const hoclbf::scvx::Result& r = solver.solve(); // r.status, r.X (14×K), r.U (3×K), r.sigma
+//   hoclbf::scvx::Trajectory dense = hoclbf::scvx::reintegrate(prob, r, 10);
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <numbers>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "hoclbf/conic/solver.hpp"
+#include "hoclbf/models/rocket6dof.hpp"
+#include "hoclbf/scvx/discretization.hpp"
+
+namespace hoclbf::scvx {
+
+/// The boundary-value problem: vehicle, boundary conditions, and the choices the model
+/// parameters do not carry. Defaults (the Szmuk-style case) in szmuk_case().
+struct LandingProblem {
+  std::string name = "szmuk";
+  models::Rocket6DoFParameters vehicle;
+  /// x(0) = (m, r_I, v_B, q, ω_B); every entry is imposed.
+  StateVector x_initial = StateVector::Zero();
+  /// x(t_f); only the entries flagged in final_fixed are imposed (default: all but mass).
+  StateVector x_final = StateVector::Zero();
+  std::array<bool, kNx> final_fixed{false, true, true, true, true, true, true,
+                                    true,  true, true, true, true, true, true};
+  /// Tilt of body z from inertial z, ≤ tilt_max as the SOC ‖(q₁, q₂)‖ ≤ √((1 − cos θ)/2);
+  /// tilt_max ≥ π/2 adds no constraint (the published "90°, inactive").
+  double tilt_max = std::numbers::pi / 2.0;
+  double t_f_guess = 3.0;  ///< initial guess of the final time σ
+};
+
+/// r₀ = (4, 0, 4), v₀ = (−1, −2, 0), m₀ = 2, upright, ω₀ = 0 → r_f = 0, v_f = (0, 0, −0.1),
+/// upright, ω_f = 0; 70° glide slope; published nondimensional vehicle (reference-values.md).
+LandingProblem szmuk_case();
+/// The paper's high-velocity 60° scenario (method.md §9): r₀ = (3, 3, 4), v₀ = (0, 0, −2)
+/// (choice: a fast descent that reaches the cone), m₀ = 2, upright, ω₀ = 0 → pad at the
+/// origin, v_f = (0, 0, −0.1), upright, ω_f = 0.
+LandingProblem paper60_case();
+
+/// Throws std::invalid_argument naming the field (and index) and the value.
+void validate(const LandingProblem& problem);
+
+enum class Objective {
+  MinimumTime,  ///< w_time σ (the published SCpp code)
+  MinimumFuel,  ///< −w_fuel m(t_f): maximum final mass (Szmuk & Açıkmeşe 2018)
+};
+
+/// Plain values; defaults are the SCpp anchor of reference-values.md (K = 50).
+struct Settings {
+  int K = 50;  ///< nodes
+  Objective objective = Objective::MinimumTime;
+  double w_time = 1.0;         ///< weight of σ (minimum time)
+  double w_fuel = 1.0;         ///< weight of −m_K (minimum fuel)
+  double w_virtual = 1e5;      ///< ℓ₁ weight of ν (Szmuk & Açıkmeşe 2018)
+  double w_trust = 50.0;       ///< weight of Σ_k η_k, η_k = ‖[Δx_k; Δu_k]‖²
+  double w_trust_sigma = 1.0;  ///< weight of (σ − σ̄)²
+  double nu_tol = 1e-5;        ///< converged when ‖ν‖₁ < nu_tol …
+  double delta_tol = 1e-3;     ///< … and Σ η < delta_tol
+  int max_iterations = 15;
+  double sigma_min = 0.01;  ///< bounds on the final time σ
+  double sigma_max = 100.0;
+  int rk4_substeps = 6;  ///< RK4 steps per interval (discretisation)
+  /// Measure the trust region and ν in scaled units (SCpp's nondimensionalisation: r, v by
+  /// L = ‖r(0) − r_f‖, m by m(0), T by m(0)·L); false = raw units.
+  bool scale_trust_region = true;
+  /// Coordinates of the convexification (discretization.hpp). Inertial needs the final
+  /// attitude imposed whenever the final velocity is (v_I,f = C_IB(q_f) v_B,f).
+  VelocityFrame velocity_frame = VelocityFrame::Inertial;
+  conic::Settings socp = default_socp_settings();
+
+  static conic::Settings default_socp_settings() {
+    conic::Settings s;
+    s.backend = conic::Backend::Sparse;
+    return s;
+  }
+};
+
+/// Throws std::invalid_argument naming the field and the value.
+void validate(const Settings& settings);
+
+enum class Status {
+  Unsolved,
+  Converged,             ///< ‖ν‖₁ < nu_tol and Σ η < delta_tol
+  MaxIterations,         ///< iteration limit reached first (last iterate returned)
+  SocpFailed,            ///< an SOCP ended without a solution (see Result::last_socp_status)
+  DiscretisationFailed,  ///< non-finite values while integrating the reference
+};
+/// "converged", "max_iterations", "socp_failed", "discretisation_failed", "unsolved".
+std::string_view to_string(Status status);
+
+/// One line of the progress table.
+struct IterationInfo {
+  int iteration = 0;            ///< 1-based
+  double cost = 0.0;            ///< the physical objective: t_f (time) or m₀ − m_f (fuel)
+  double socp_objective = 0.0;  ///< SOCP objective including penalties (constants dropped)
+  double nu_norm1 = 0.0;        ///< ‖ν‖₁ of this iterate
+  double trust_sum = 0.0;       ///< Σ_k η_k = Σ_k ‖[x_k − x̄_k; u_k − ū_k]‖²
+  double sigma = 0.0;           ///< σ = t_f of this iterate
+  double delta_sigma = 0.0;     ///< σ − σ̄
+  double defect = 0.0;          ///< max_k ‖F(x_k, u_k, u_{k+1}, σ) − x_{k+1}‖∞ (nonlinear)
+  double socp_time_s = 0.0;
+  double discretisation_time_s = 0.0;
+  int socp_iterations = 0;
+  conic::Status socp_status = conic::Status::Unsolved;
+};
+
+struct Result {
+  Status status = Status::Unsolved;
+  int iterations = 0;
+  Eigen::MatrixXd X;   ///< 14×K states at the nodes
+  Eigen::MatrixXd U;   ///< 3×K thrust (body frame) at the nodes
+  Eigen::MatrixXd nu;  ///< 14×(K−1) virtual control of the last SOCP
+  double sigma = 0.0;  ///< final time t_f
+  double nu_norm1 = 0.0;
+  double trust_sum = 0.0;
+  double defect = 0.0;  ///< nonlinear nodal defect of the returned iterate
+  conic::Status last_socp_status = conic::Status::Unsolved;
+  std::vector<IterationInfo> history;
+  double setup_time_s = 0.0;  ///< Solver::setup (pattern, symbolic factorisation)
+  double total_time_s = 0.0;  ///< solve(): initial guess + every iteration
+  double discretisation_time_s = 0.0;
+  double socp_time_s = 0.0;
+  double t_f() const noexcept { return sigma; }
+  double final_mass() const { return X(0, X.cols() - 1); }
+};
+
+class Solver {
+ public:
+  Solver();
+  ~Solver();
+  Solver(Solver&&) noexcept;
+  Solver& operator=(Solver&&) noexcept;
+  Solver(const Solver&) = delete;
+  Solver& operator=(const Solver&) = delete;
+
+  /// Validates problem and settings (std::invalid_argument naming the field), builds the
+  /// SOCP pattern once and sets up the conic solver (allocates).
+  void setup(const LandingProblem& problem, const Settings& settings = {});
+
+  /// Called after every iteration (progress lines; the callback may allocate).
+  void set_progress_callback(std::function<void(const IterationInfo&)> callback);
+
+  /// Runs SCvx from the straight-line initial guess. Never throws; without a callback the
+  /// iterations allocate nothing (the history is reserved in setup).
+  const Result& solve() noexcept;
+  /// Runs SCvx from a given initial guess (X 14×K, U 3×K, sigma).
+  const Result& solve(const Eigen::MatrixXd& X0, const Eigen::MatrixXd& U0, double sigma0) noexcept;
+
+  const Result& result() const noexcept;
+  const LandingProblem& problem() const noexcept;
+  const Settings& settings() const noexcept;
+  /// The straight-line guess of Szmuk & Açıkmeşe: mass, position, velocity interpolated
+  /// linearly between the boundary values, attitude and rate those of x(0), hover thrust.
+  void initial_guess(Eigen::MatrixXd& X, Eigen::MatrixXd& U, double& sigma) const;
+  /// The SOCP as last updated (for dumps and tests).
+  const conic::Problem& socp() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A trajectory sampled in physical time: t (N), x (14×N), u (3×N).
+struct Trajectory {
+  Eigen::VectorXd t;
+  Eigen::MatrixXd x;
+  Eigen::MatrixXd u;
+  Eigen::VectorXi node;  ///< node index at a node sample, −1 between nodes
+};
+
+/// The nodes of a result as a trajectory (t_k = σ τ_k).
+Trajectory node_trajectory(const Result& result);
+
+/// Single-shooting re-integration of the model from x(0) with the optimised FOH input
+/// (adaptive Dormand–Prince, tolerances rtol/atol), sampled `samples_per_interval` times per
+/// interval (≥ 1; the nodes are always samples). Allocates.
+Trajectory reintegrate(const LandingProblem& problem, const Result& result,
+                       int samples_per_interval = 10, double rtol = 1e-10, double atol = 1e-12);
+
+/// Smallest margin of each constraint over a trajectory (≥ 0 means satisfied) and where.
+struct ConstraintMargin {
+  double value = std::numeric_limits<double>::infinity();
+  double time = 0.0;
+};
+struct ConstraintReport {
+  ConstraintMargin mass;         ///< m − m_dry
+  ConstraintMargin glide_slope;  ///< tan γ (r_z − r_f,z) − ‖(r − r_f)_xy‖ (∞ if γ = 90°)
+  ConstraintMargin rate;         ///< ω_max − ‖ω‖
+  ConstraintMargin thrust_max;  ///< T_max − ‖T‖
+  ConstraintMargin thrust_min;  ///< ‖T‖ − T_min (the non-convex bound, exact)
+  ConstraintMargin gimbal;      ///< T_z − cos δ_max ‖T‖
+  ConstraintMargin tilt;        ///< cos θ − cos θ_max (∞ when inactive)
+  double worst() const noexcept;
+};
+ConstraintReport check_constraints(const LandingProblem& problem, const Trajectory& trajectory);
+
+/// Boundary errors of a trajectory's last sample against problem.x_final (imposed entries).
+struct TerminalError {
+  double position = 0.0;  ///< ‖r − r_f‖
+  double velocity = 0.0;  ///< ‖v − v_f‖
+  double attitude = 0.0;  ///< ‖q − q_f‖
+  double rate = 0.0;      ///< ‖ω − ω_f‖
+};
+TerminalError terminal_error(const LandingProblem& problem, const Trajectory& trajectory);
+
+/// CSV in the closed-loop run layout (docs/scvx.md §Outputs): t, x.<state>, u.<input>, then
+/// thrust_norm, gimbal_deg, tilt_deg, glide_margin, node.
+std::string trajectory_csv(const Trajectory& trajectory, const LandingProblem& problem);
+/// Column names of trajectory_csv, in order.
+std::vector<std::string> trajectory_csv_columns();
+/// The summary.json document (status, iterations, t_f, fuel, final mass, defect, terminal
+/// error of the re-integration, constraint margins, compute-time split, settings).
+std::string summary_json(const LandingProblem& problem, const Settings& settings,
+                         const Result& result, const Trajectory& dense);
+/// Writes <dir>/nodes.csv, <dir>/trajectory.csv (dense) and <dir>/summary.json through
+/// temporaries renamed into place. Throws std::runtime_error naming the path.
+void write_outputs(const std::string& dir, const LandingProblem& problem, const Settings& settings,
+                   const Result& result, const Trajectory& dense);
+
+}  // namespace hoclbf::scvx

@@ -1,0 +1,155 @@
+// hoclbf::sim — the closed loop of docs/method.md §6 (Algorithm 1)
+//
+// Every control period dt: check the stop rules at (t, x); call the system's control step;
+// on a failed step apply the failure policy; hold u constant (zero-order hold) and propagate
+// with adaptive Dormand–Prince (default) or fixed-step RK4, evaluating every safety function
+// and event function at each ACCEPTED integrator sub-step, so a violation between control
+// steps is caught and an event (ground contact) is located inside the sub-step.
+//
+// Usage:
+//   hoclbf::sim::LoopSettings s;  s.dt = 0.01;  s.t_max = 1.0;
+//   hoclbf::sim::ClosedLoop loop;
+//   loop.setup(system, s, x0);            // validates, allocates the log (throws on bad input)
+//   while (loop.step()) {}                // allocation-free, never throws
+//   hoclbf::sim::RunSummary sum = loop.summary();   // outcome, worst margins, step times
+//   const hoclbf::sim::RunLog& log = loop.log();    // one row per control step
+//
+// run() is setup-free sugar for `while (step()) {}` followed by summary().
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <chrono>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "hoclbf/math/integrators.hpp"
+#include "hoclbf/sim/system.hpp"
+
+namespace hoclbf::sim {
+
+enum class Integrator : std::uint8_t { Dopri5, Rk4 };
+std::string_view to_string(Integrator integrator) noexcept;  ///< "dopri5", "rk4"
+
+/// What the loop does with the input when a control step is not Ok (docs/simulation.md).
+enum class FailurePolicy : std::uint8_t {
+  Stop,           ///< end the run (outcome failed); the failed row is still logged
+  HoldLastInput,  ///< re-apply the last input applied (fallback_input before the first one)
+  ZeroInput,      ///< apply u = 0
+  FallbackInput,  ///< apply LoopSettings::fallback_input
+};
+/// "stop", "hold_last_input", "zero_input", "fallback_input".
+std::string_view to_string(FailurePolicy policy) noexcept;
+
+/// The action recorded in a log row: None on an Ok step, else the policy that was applied.
+enum class PolicyAction : std::uint8_t { None, Stop, HoldLastInput, ZeroInput, FallbackInput };
+inline constexpr int kPolicyActionCount = 5;
+/// "none", "stop", "hold_last_input", "zero_input", "fallback_input".
+std::string_view to_string(PolicyAction action) noexcept;
+
+/// Plain values; defaults documented in docs/simulation.md.
+struct LoopSettings {
+  double dt = 0.01;     ///< control period [time units], > 0
+  double t_max = 10.0;  ///< time limit, > 0
+  Integrator integrator = Integrator::Dopri5;
+  math::Dopri5Settings dopri5{.rtol = 1e-8, .atol = 1e-10};
+  int rk4_substeps = 10;  ///< RK4 steps per control period, ≥ 1
+
+  /// Stop when sqrt(Σ_i w_i (x_f,i − x_i)²) < stop_epsilon; ≤ 0 disables the rule.
+  double stop_epsilon = 0.0;
+  Eigen::VectorXd target;        ///< x_f (size n; empty = zero)
+  Eigen::VectorXd stop_weights;  ///< w (size n, ≥ 0; empty = all ones)
+
+  FailurePolicy failure_policy = FailurePolicy::HoldLastInput;
+  Eigen::VectorXd fallback_input;  ///< size m, finite (empty = zero)
+
+  /// true: every event of layout().events ends the run; false: only those in stop_events.
+  bool stop_on_all_events = true;
+  std::vector<int> stop_events;  ///< indices into layout().events
+};
+
+/// Preallocated log: column k of each matrix is control step k (t_k = k·dt).
+struct RunLog {
+  Eigen::Index rows = 0;  ///< control steps recorded
+  Eigen::VectorXd time;
+  Eigen::MatrixXd state, input, clf, cbf, delta, rate, class_k;
+  std::vector<StepStatus> status;
+  std::vector<PolicyAction> action;
+  std::vector<int> iterations;
+  Eigen::VectorXd step_us;   ///< wall time of the control step (derivatives + update + solve)
+  Eigen::VectorXd distance;  ///< stop-rule distance to the target at t_k (NaN: no target)
+};
+
+struct Extreme {
+  double value = std::numeric_limits<double>::infinity();  ///< smallest h seen
+  double time = std::numeric_limits<double>::quiet_NaN();  ///< when
+};
+
+struct SafetyMargin {
+  std::string name;
+  Extreme at_steps;     ///< over the control steps
+  Extreme at_substeps;  ///< over the initial state and every accepted integrator sub-step
+};
+
+struct StepTimeStats {
+  double median_us = 0.0, p99_us = 0.0, max_us = 0.0;
+};
+
+struct RunSummary {
+  Outcome outcome = Outcome::Failed;
+  std::string reason;
+  double final_time = 0.0;
+  Eigen::VectorXd final_state;
+  /// Stop-rule distance at the end; NaN when no state is weighted.
+  double final_error = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Index steps = 0;
+  long substeps = 0;  ///< accepted integrator sub-steps
+  std::vector<SafetyMargin> safety;
+  std::array<long, kStepStatusCount> status_counts{};
+  std::array<long, kPolicyActionCount> action_counts{};
+  StepTimeStats step_time;
+  int event = -1;  ///< index of the event that ended the run, or −1
+  std::string event_name;
+};
+
+/// Median, 99th percentile (nearest rank) and maximum of the first `rows` step times.
+StepTimeStats step_time_stats(const Eigen::VectorXd& step_us, Eigen::Index rows);
+
+class ClosedLoop {
+ public:
+  ClosedLoop();
+  ~ClosedLoop();
+  ClosedLoop(ClosedLoop&&) noexcept;
+  ClosedLoop& operator=(ClosedLoop&&) noexcept;
+
+  /// Validates settings against the system's layout (std::invalid_argument naming the field
+  /// and value), sizes every buffer and the log for ceil(t_max/dt) control steps, resets
+  /// the system. The system must outlive the loop.
+  void setup(ControlledSystem& system, const LoopSettings& settings, const Eigen::VectorXd& x0);
+
+  /// One control period. Returns false once the run has ended (then does nothing).
+  /// Allocation-free and noexcept.
+  bool step() noexcept;
+
+  /// Steps to the end and summarises.
+  RunSummary run();
+
+  bool finished() const noexcept;
+  double time() const noexcept;
+  const Eigen::VectorXd& state() const noexcept;
+  const RunLog& log() const noexcept;
+  const LoopSettings& settings() const noexcept;
+  const SignalLayout& layout() const noexcept;
+
+  /// The outcome so far (call after the run; allocates).
+  RunSummary summary() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace hoclbf::sim

@@ -1,0 +1,228 @@
+// Run outputs (docs/simulation.md §Outputs): CSV log, JSON summary, atomic writes.
+#include "hoclbf/io/run_output.hpp"
+
+#include <unistd.h>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <stdexcept>
+#include <system_error>
+
+namespace hoclbf::io {
+
+namespace {
+// Concatenation by appends: GCC 12 reports a false -Wrestrict for `"lit" + std::string&&`.
+std::string cat(std::initializer_list<std::string_view> parts) {
+  std::string out;
+  for (auto p : parts) out += p;
+  return out;
+}
+
+void append_number(std::string& out, double v) {
+  if (std::isnan(v)) {
+    out += "nan";
+    return;
+  }
+  if (std::isinf(v)) {
+    out += v > 0 ? "inf" : "-inf";
+    return;
+  }
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip text
+  out.append(buf, r.ptr);
+}
+
+// JSON has no inf/nan: those become null.
+nlohmann::json num(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+nlohmann::json extreme(const sim::Extreme& e) {
+  return {{"min", num(e.value)}, {"time", num(e.time)}};
+}
+
+std::filesystem::path temp_path(const std::filesystem::path& path) {
+  return path.parent_path() /
+         cat({".", path.filename().string(), ".tmp.", std::to_string(::getpid())});
+}
+
+void write_temp(const std::filesystem::path& tmp, std::string_view content) {
+  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+  if (!out) throw std::runtime_error(tmp.string() + ": cannot open for writing");
+  out.write(content.data(), static_cast<std::streamsize>(content.size()));
+  out.flush();
+  if (!out) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw std::runtime_error(tmp.string() + ": write failed");
+  }
+}
+
+void commit(const std::filesystem::path& tmp, const std::filesystem::path& path) {
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw std::runtime_error(path.string() +
+                             ": cannot rename the temporary into place: " + ec.message());
+  }
+}
+}  // namespace
+
+std::vector<std::string> run_csv_columns(const sim::SignalLayout& L) {
+  std::vector<std::string> c{"t"};
+  auto add = [&](const char* prefix, const std::vector<std::string>& names) {
+    for (const auto& n : names) c.push_back(std::string(prefix) + "." + n);
+  };
+  add("x", L.state);
+  add("u", L.input);
+  add("V", L.clf);
+  add("h", L.cbf);
+  add("delta", L.delta);
+  add("c", L.rate);
+  add("p", L.class_k);
+  for (const char* s : {"status", "policy", "iterations", "step_us", "distance"}) c.push_back(s);
+  return c;
+}
+
+std::string run_csv(const sim::SignalLayout& L, const sim::RunLog& log) {
+  std::string out;
+  const auto cols = run_csv_columns(L);
+  for (std::size_t i = 0; i < cols.size(); ++i) {
+    if (i) out += ',';
+    out += cols[i];
+  }
+  out += '\n';
+  out.reserve(out.size() + static_cast<std::size_t>(log.rows) * cols.size() * 12);
+  auto block = [&](const Eigen::MatrixXd& M, Eigen::Index r) {
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+      out += ',';
+      append_number(out, M(i, r));
+    }
+  };
+  for (Eigen::Index r = 0; r < log.rows; ++r) {
+    const auto ur = static_cast<std::size_t>(r);
+    append_number(out, log.time(r));
+    block(log.state, r);
+    block(log.input, r);
+    block(log.clf, r);
+    block(log.cbf, r);
+    block(log.delta, r);
+    block(log.rate, r);
+    block(log.class_k, r);
+    out += ',';
+    out += sim::to_string(log.status[ur]);
+    out += ',';
+    out += sim::to_string(log.action[ur]);
+    out += ',';
+    out += std::to_string(log.iterations[ur]);
+    out += ',';
+    append_number(out, log.step_us(r));
+    out += ',';
+    append_number(out, log.distance(r));
+    out += '\n';
+  }
+  return out;
+}
+
+nlohmann::json run_summary_json(const RunInfo& info, const sim::SignalLayout& L,
+                                const sim::RunSummary& s, const sim::LoopSettings& settings) {
+  using nlohmann::json;
+  json j;
+  j["scenario"] = {{"name", info.scenario_name},
+                   {"file", info.scenario_file},
+                   {"model", info.model},
+                   {"controller_mode", info.controller_mode},
+                   {"description", info.description}};
+  j["outcome"] = std::string(sim::to_string(s.outcome));
+  j["reason"] = s.reason;
+  j["event"] = s.event >= 0 ? json(s.event_name) : json(nullptr);
+  j["final_time"] = num(s.final_time);
+  json fs = json::object();
+  for (std::size_t i = 0; i < L.state.size(); ++i)
+    fs[L.state[i]] = num(s.final_state(static_cast<Eigen::Index>(i)));
+  j["final_state"] = fs;
+  j["final_error"] = num(s.final_error);
+  j["steps"] = s.steps;
+  j["substeps"] = s.substeps;
+  json safety = json::array();
+  for (const auto& m : s.safety) {
+    const double worst = std::min(m.at_steps.value, m.at_substeps.value);
+    safety.push_back({{"name", m.name},
+                      {"at_steps", extreme(m.at_steps)},
+                      {"at_substeps", extreme(m.at_substeps)},
+                      {"violated", !(worst >= 0.0)}});
+  }
+  j["safety"] = safety;
+  json counts = json::object();
+  for (int i = 0; i < sim::kStepStatusCount; ++i)
+    counts[std::string(sim::to_string(static_cast<sim::StepStatus>(i)))] =
+        s.status_counts[static_cast<std::size_t>(i)];
+  j["status_counts"] = counts;
+  json actions = json::object();
+  for (int i = 0; i < sim::kPolicyActionCount; ++i)
+    actions[std::string(sim::to_string(static_cast<sim::PolicyAction>(i)))] =
+        s.action_counts[static_cast<std::size_t>(i)];
+  j["failure_policy"] = {{"policy", std::string(sim::to_string(settings.failure_policy))},
+                         {"actions", actions}};
+  j["step_time_us"] = {
+      {"median", s.step_time.median_us}, {"p99", s.step_time.p99_us}, {"max", s.step_time.max_us}};
+  j["settings"] = {{"dt", settings.dt},
+                   {"t_max", settings.t_max},
+                   {"integrator", std::string(sim::to_string(settings.integrator))},
+                   {"rtol", settings.dopri5.rtol},
+                   {"atol", settings.dopri5.atol},
+                   {"rk4_substeps", settings.rk4_substeps},
+                   {"stop_epsilon", settings.stop_epsilon}};
+  json groups = json::array();
+  for (const auto& g : L.state_groups)
+    groups.push_back({{"name", g.name}, {"offset", g.offset}, {"size", g.size}});
+  j["signals"] = {{"state", L.state}, {"state_groups", groups}, {"input", L.input},
+                  {"clf", L.clf},     {"cbf", L.cbf},           {"delta", L.delta},
+                  {"rate", L.rate},   {"class_k", L.class_k},   {"events", L.events}};
+  return j;
+}
+
+void write_file_atomically(const std::filesystem::path& path, std::string_view content) {
+  const auto tmp = temp_path(path);
+  write_temp(tmp, content);
+  commit(tmp, path);
+}
+
+RunOutputPaths write_run_outputs(const std::filesystem::path& dir, const RunInfo& info,
+                                 const sim::SignalLayout& layout, const sim::RunLog& log,
+                                 const sim::RunSummary& summary,
+                                 const sim::LoopSettings& settings) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(dir.string() + ": cannot create the folder: " + ec.message());
+  RunOutputPaths p{dir / "run.csv", dir / "summary.json"};
+  // Render both documents before touching the disk, then write both temporaries, then
+  // rename: an error at any point leaves no new file.
+  const std::string csv = run_csv(layout, log);
+  const std::string json = run_summary_json(info, layout, summary, settings).dump(2) + "\n";
+  const auto tmp_csv = temp_path(p.csv), tmp_json = temp_path(p.summary);
+  write_temp(tmp_csv, csv);
+  try {
+    write_temp(tmp_json, json);
+  } catch (...) {
+    std::filesystem::remove(tmp_csv, ec);
+    throw;
+  }
+  try {
+    commit(tmp_csv, p.csv);
+  } catch (...) {
+    std::filesystem::remove(tmp_json, ec);
+    throw;
+  }
+  try {
+    commit(tmp_json, p.summary);
+  } catch (...) {
+    // Both or neither: a CSV without its summary would pass for a complete run.
+    std::filesystem::remove(p.csv, ec);
+    throw;
+  }
+  return p;
+}
+
+}  // namespace hoclbf::io

@@ -1,0 +1,229 @@
+// Scenario files (docs/scenarios.md): the model registry and the generic parser.
+#include "hoclbf/io/scenario.hpp"
+
+#include <algorithm>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace hoclbf::io {
+
+// Built-in model builders (src/io/scenario_models.cpp).
+void register_builtin_models();
+
+namespace {
+// Concatenation by appends: GCC 12 reports a false -Wrestrict for `"lit" + std::string&&`.
+std::string cat(std::initializer_list<std::string_view> parts) {
+  std::string out;
+  for (auto p : parts) out += p;
+  return out;
+}
+
+std::map<std::string, ModelBuilder, std::less<>>& registry_storage() {
+  static std::map<std::string, ModelBuilder, std::less<>> r;
+  return r;
+}
+
+std::map<std::string, ModelBuilder, std::less<>>& registry() {
+  static const bool init = [] {
+    register_builtin_models();
+    return true;
+  }();
+  (void)init;
+  return registry_storage();
+}
+
+bool valid_name(std::string_view s) {
+  return !s.empty() &&
+         std::all_of(s.begin(), s.end(),
+                     [](char c) {
+                       return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') ||
+                              (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.';
+                     }) &&
+         s != "." && s != "..";
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string out;
+  for (const auto& s : v) out += (out.empty() ? "\"" : ", \"") + s + "\"";
+  return out;
+}
+}  // namespace
+
+void register_model(std::string name, ModelBuilder builder) {
+  if (!builder) throw std::invalid_argument("register_model: empty builder for " + name);
+  // Built-ins register through registry_storage() directly (registry() would recurse).
+  auto& r = registry_storage();
+  if (r.count(name) != 0)
+    throw std::invalid_argument("register_model: model \"" + name + "\" is already registered");
+  r.emplace(std::move(name), std::move(builder));
+}
+
+const ModelBuilder* find_model(std::string_view name) {
+  auto& r = registry();
+  const auto it = r.find(name);
+  return it == r.end() ? nullptr : &it->second;
+}
+
+std::vector<std::string> model_names() {
+  std::vector<std::string> out;
+  for (const auto& [name, b] : registry()) out.push_back(name);
+  return out;
+}
+
+Scenario load_scenario(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ScenarioError(file.string() + ": cannot open the scenario file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_scenario(text.str(), file.string());
+}
+
+Scenario parse_scenario(std::string_view text, const std::string& file) {
+  toml::table doc;
+  try {
+    doc = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    throw ScenarioError(file + ":" + std::to_string(e.source().begin.line) + ":" +
+                        std::to_string(e.source().begin.column) +
+                        ": TOML syntax error: " + std::string(e.description()));
+  }
+  TableReader root(&doc, "", file);
+  Scenario sc;
+  sc.file = file;
+
+  // [scenario]
+  TableReader meta = root.table("scenario");
+  if (!meta.present()) throw ScenarioError(file + ": missing [scenario] table");
+  sc.name = meta.string("name");
+  meta.require(valid_name(sc.name), "name",
+               "must use only letters, digits, '_', '-' and '.' (it names the output folder), "
+               "got \"" +
+                   sc.name + "\"");
+  sc.model = meta.string("model");
+  sc.description = meta.string("description", "");
+  const ModelBuilder* builder = find_model(sc.model);
+  if (builder == nullptr)
+    meta.fail("model",
+              "is not a known model: \"" + sc.model + "\" (known: " + join(model_names()) + ")");
+  meta.finish();
+
+  // [model], [controller]: read by the model's builder.
+  TableReader model = root.table("model");
+  TableReader controller = root.table("controller");
+  TableReader initial = root.table("initial");
+  TableReader target = root.table("target");
+  ModelContext ctx{model, controller, initial, target, sc.name};
+  try {
+    sc.system = (*builder)(ctx);
+  } catch (const ScenarioError&) {
+    throw;
+  } catch (const std::exception& e) {
+    // A setup error of the control or models layer: name the file and the model.
+    throw ScenarioError(file + ": model \"" + sc.model + "\" rejected the scenario: " + e.what());
+  }
+  if (!sc.system) throw ScenarioError(file + ": model \"" + sc.model + "\" built nothing");
+  model.finish();
+  if (controller.has("mode")) sc.controller_mode = controller.string("mode", "");
+  controller.finish();
+
+  const sim::SignalLayout& L = sc.system->layout();
+  const auto n = static_cast<Eigen::Index>(L.state.size());
+  const auto m = static_cast<int>(L.input.size());
+  std::vector<std::string> group_names;
+  for (const auto& g : L.state_groups) group_names.push_back(g.name);
+
+  // [initial]: every state group.
+  if (!initial.present()) throw ScenarioError(file + ": missing [initial] table");
+  sc.x0 = Eigen::VectorXd::Zero(n);
+  for (const auto& g : L.state_groups) {
+    if (!initial.has(g.name))
+      initial.fail(g.name, "is required (" + std::to_string(g.size) + " number" +
+                               (g.size == 1 ? "" : "s") + "; state groups: " + join(group_names) +
+                               ")");
+    sc.x0.segment(g.offset, g.size) = initial.vector(g.name, g.size);
+  }
+  initial.finish();
+
+  // [target]: the groups listed define x_f and (with weight 1 unless overridden) the
+  // stop-rule distance; unlisted groups are free.
+  Eigen::VectorXd x_f = Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd weights = Eigen::VectorXd::Zero(n);
+  for (const auto& g : L.state_groups) {
+    if (!target.has(g.name)) continue;
+    x_f.segment(g.offset, g.size) = target.vector(g.name, g.size);
+    weights.segment(g.offset, g.size).setOnes();
+  }
+  target.finish();
+
+  // [simulation]
+  TableReader simt = root.table("simulation");
+  sim::LoopSettings& s = sc.loop;
+  s.dt = simt.number("dt", s.dt, Check::Positive);
+  s.t_max = simt.number("t_max", s.t_max, Check::Positive);
+  simt.require(
+      s.dt <= s.t_max, "dt",
+      "must be <= simulation.t_max (" + format_number(s.t_max) + "), got " + format_number(s.dt));
+  s.integrator = simt.choice("integrator", {"dopri5", "rk4"}, "dopri5") == "rk4"
+                     ? sim::Integrator::Rk4
+                     : sim::Integrator::Dopri5;
+  s.dopri5.rtol = simt.number("rtol", s.dopri5.rtol, Check::Positive);
+  s.dopri5.atol = simt.number("atol", s.dopri5.atol, Check::Positive);
+  s.dopri5.h_min = simt.number("h_min", s.dopri5.h_min, Check::Positive);
+  s.dopri5.max_steps = simt.integer("max_substeps", s.dopri5.max_steps, 1);
+  s.rk4_substeps = static_cast<int>(simt.integer("rk4_substeps", s.rk4_substeps, 1));
+  s.stop_epsilon = simt.number("stop_epsilon", 0.0, Check::NonNegative);
+  TableReader sw = simt.table("stop_weights");
+  for (const auto& g : L.state_groups) {
+    if (!sw.has(g.name)) continue;
+    Eigen::VectorXd w = sw.is_array(g.name) ? sw.vector(g.name, g.size, Check::NonNegative)
+                                            : Eigen::VectorXd::Constant(
+                                                  g.size, sw.number(g.name, Check::NonNegative));
+    weights.segment(g.offset, g.size) = w;
+  }
+  if (sw.present()) {
+    for (const auto& k : sw.keys())
+      if (L.group(k) == nullptr)
+        sw.fail(k, "is not a state group (state groups: " + join(group_names) + ")");
+  }
+  if (s.stop_epsilon > 0.0 && !(weights.array() > 0.0).any())
+    simt.fail("stop_epsilon", "is " + format_number(s.stop_epsilon) +
+                                  " but no state group is checked: list the goal in [target] "
+                                  "(or give positive simulation.stop_weights)");
+  s.target = x_f;
+  s.stop_weights = weights;
+  const std::string policy =
+      simt.choice("failure_policy", {"stop", "hold_last_input", "zero_input", "fallback_input"},
+                  "hold_last_input");
+  s.failure_policy = policy == "stop"             ? sim::FailurePolicy::Stop
+                     : policy == "zero_input"     ? sim::FailurePolicy::ZeroInput
+                     : policy == "fallback_input" ? sim::FailurePolicy::FallbackInput
+                                                  : sim::FailurePolicy::HoldLastInput;
+  if (policy == "fallback_input" && !simt.has("fallback_input"))
+    simt.fail("failure_policy", "is \"fallback_input\" but simulation.fallback_input is not given");
+  s.fallback_input = simt.vector("fallback_input", m, Eigen::VectorXd::Zero(m));
+  const std::vector<std::string> events = simt.strings("stop_events", L.events);
+  s.stop_on_all_events = false;
+  s.stop_events.clear();
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    const auto it = std::find(L.events.begin(), L.events.end(), events[i]);
+    if (it == L.events.end())
+      simt.fail("stop_events", cat({"[", std::to_string(i), "] is not an event of model \""}) +
+                                   sc.model + "\": \"" + events[i] + "\" (events: " +
+                                   (L.events.empty() ? std::string("none") : join(L.events)) + ")");
+    s.stop_events.push_back(static_cast<int>(it - L.events.begin()));
+  }
+  simt.finish();
+
+  // [output]
+  TableReader out = root.table("output");
+  const std::string dir = out.string("dir", "results/" + sc.name);
+  out.require(!dir.empty(), "dir", "must not be empty");
+  sc.output_dir = dir;
+  out.finish();
+
+  root.finish();
+  return sc;
+}
+
+}  // namespace hoclbf::io

@@ -1,0 +1,103 @@
+// The [controller] table (docs/scenarios.md §[controller]).
+#include "hoclbf/io/scenario_controller.hpp"
+
+#include <algorithm>
+
+namespace hoclbf::io {
+
+namespace {
+std::string names_of(const auto& specs) {
+  std::string out;
+  for (const auto& s : specs) out += (out.empty() ? "\"" : ", \"") + s.name + "\"";
+  return out.empty() ? std::string("none") : out;
+}
+
+// A per-coefficient CBF setting: a number (all coefficients) or an array of m numbers.
+void read_coefficients(TableReader& t, const char* key, int m, double& scalar,
+                       std::vector<double>& per_k, Check check) {
+  if (!t.has(key)) return;
+  if (!t.is_array(key)) {  // a number applies to every coefficient
+    scalar = t.number(key, check);
+    per_k.clear();
+    return;
+  }
+  const Eigen::VectorXd v = t.vector(key, m, check);
+  if (m == 1) {
+    scalar = v(0);
+    per_k.clear();
+  } else {
+    per_k.assign(v.data(), v.data() + v.size());
+  }
+}
+}  // namespace
+
+void read_controller_table(TableReader& c, std::vector<control::ClfSpec>& clfs,
+                           std::vector<control::CbfSpec>& cbfs, control::ControllerSettings& s,
+                           int input_dim) {
+  const std::string mode =
+      c.choice("mode", {"hoclbf", "base"}, s.mode == control::Mode::Base ? "base" : "hoclbf");
+  s.mode = mode == "base" ? control::Mode::Base : control::Mode::Hoclbf;
+  if (c.has("input_weight")) {
+    const Eigen::VectorXd w = c.vector("input_weight", input_dim, Check::NonNegative);
+    s.H = w.asDiagonal();
+  }
+
+  TableReader solver = c.table("solver");
+  s.solver.max_iter = static_cast<int>(solver.integer("max_iter", s.solver.max_iter, 1));
+  if (solver.has("tolerance")) {
+    const double tol = solver.number("tolerance", Check::Positive);
+    s.solver.tol_gap_abs = s.solver.tol_gap_rel = s.solver.tol_feas = tol;
+    s.solver.tol_infeas_abs = s.solver.tol_infeas_rel = tol;
+  }
+  solver.finish();
+
+  TableReader clf_tables = c.table("clf");
+  for (const auto& key : clf_tables.keys()) {
+    auto it = std::find_if(clfs.begin(), clfs.end(), [&](const auto& x) { return x.name == key; });
+    if (it == clfs.end())
+      clf_tables.fail(key, "is not a CLF of this model (CLFs: " + names_of(clfs) + ")");
+    TableReader t = clf_tables.table(key);
+    control::ClfSpec& spec = *it;
+    spec.relaxed = t.boolean("relaxed", spec.relaxed);
+    spec.delta_weight = t.number("delta_weight", spec.delta_weight, Check::Positive);
+    spec.rate_reward = t.number("rate_reward", spec.rate_reward, Check::NonNegative);
+    spec.rate_min = t.number("rate_min", spec.rate_min, Check::NonNegative);
+    spec.rate_max = t.number("rate_max", spec.rate_max, Check::Positive);
+    spec.rate_fixed = t.number("rate_fixed", spec.rate_fixed, Check::NonNegative);
+    spec.scale = t.number("scale", spec.scale, Check::Positive);
+    spec.gains.kp = t.number("kp", spec.gains.kp, Check::NonNegative);
+    spec.gains.ki = t.number("ki", spec.gains.ki, Check::NonNegative);
+    spec.gains.kd = t.number("kd", spec.gains.kd, Check::NonNegative);
+    if (spec.rate_min > spec.rate_max)
+      t.fail(t.has("rate_min") ? "rate_min" : "rate_max",
+             "must satisfy rate_min <= rate_max, got " + format_number(spec.rate_min) + " > " +
+                 format_number(spec.rate_max));
+    t.finish();
+  }
+
+  TableReader cbf_tables = c.table("cbf");
+  for (const auto& key : cbf_tables.keys()) {
+    auto it = std::find_if(cbfs.begin(), cbfs.end(), [&](const auto& x) { return x.name == key; });
+    if (it == cbfs.end())
+      cbf_tables.fail(key, "is not a CBF of this model (CBFs: " + names_of(cbfs) + ")");
+    TableReader t = cbf_tables.table(key);
+    control::CbfSpec& spec = *it;
+    const int m = spec.relative_degree;
+    read_coefficients(t, "reward", m, spec.reward, spec.reward_k, Check::NonNegative);
+    read_coefficients(t, "p_min", m, spec.p_min, spec.p_min_k, Check::NonNegative);
+    read_coefficients(t, "p_max", m, spec.p_max, spec.p_max_k, Check::Positive);
+    read_coefficients(t, "p_fixed", m, spec.p_fixed, spec.p_fixed_k, Check::NonNegative);
+    for (int k = 0; k < m; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      const double lo = spec.p_min_k.empty() ? spec.p_min : spec.p_min_k[uk];
+      const double hi = spec.p_max_k.empty() ? spec.p_max : spec.p_max_k[uk];
+      if (lo > hi)
+        t.fail(t.has("p_min") ? "p_min" : "p_max",
+               "must satisfy p_min <= p_max (coefficient " + std::to_string(k + 1) + "), got " +
+                   format_number(lo) + " > " + format_number(hi));
+    }
+    t.finish();
+  }
+}
+
+}  // namespace hoclbf::io

@@ -1,0 +1,265 @@
+// Strict TOML table reading for scenario files (docs/scenarios.md, "Errors").
+#include "hoclbf/io/scenario_reader.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+
+namespace hoclbf::io {
+
+std::string format_number(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+namespace {
+// Concatenation by appends: GCC 12 reports a false -Wrestrict for `"lit" + std::string&&`.
+std::string cat(std::initializer_list<std::string_view> parts) {
+  std::string out;
+  for (auto p : parts) out += p;
+  return out;
+}
+
+std::string type_name(const toml::node& n) {
+  if (n.is_string()) return "string";
+  if (n.is_integer()) return "integer";
+  if (n.is_floating_point()) return "float";
+  if (n.is_boolean()) return "boolean";
+  if (n.is_array()) return "array";
+  if (n.is_table()) return "table";
+  return "date/time";
+}
+
+int node_line(const toml::node& n) {
+  return static_cast<int>(n.source().begin.line);
+}
+
+std::string quoted(std::string_view s) {
+  return cat({"\"", s, "\""});
+}
+}  // namespace
+
+TableReader::TableReader(const toml::table* table, std::string path, std::string file)
+    : table_(table),
+      path_(std::move(path)),
+      file_(std::move(file)),
+      used_(std::make_shared<std::vector<std::string>>()) {}
+
+bool TableReader::has(std::string_view key) const {
+  return table_ != nullptr && table_->get(key) != nullptr;
+}
+
+bool TableReader::is_array(std::string_view key) const {
+  const toml::node* n = table_ != nullptr ? table_->get(key) : nullptr;
+  return n != nullptr && n->is_array();
+}
+
+std::vector<std::string> TableReader::keys() const {
+  std::vector<std::string> out;
+  if (table_ == nullptr) return out;
+  for (auto&& [k, v] : *table_) out.emplace_back(k.str());
+  return out;
+}
+
+std::string TableReader::key_path(std::string_view key) const {
+  return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+}
+
+int TableReader::line(std::string_view key) const {
+  if (table_ == nullptr) return 0;
+  if (const toml::node* n = table_->get(key)) {
+    if (const int l = node_line(*n); l > 0) return l;
+  }
+  return node_line(*table_);
+}
+
+void TableReader::fail(std::string_view key, std::string_view message) const {
+  const int l = line(key);
+  std::string where = file_;
+  if (l > 0) where += cat({":", std::to_string(l)});
+  throw ScenarioError(where + ": " + key_path(key) + " " + std::string(message));
+}
+
+void TableReader::fail_table(std::string_view message) const {
+  std::string where = file_;
+  if (table_ != nullptr && node_line(*table_) > 0)
+    where += cat({":", std::to_string(node_line(*table_))});
+  throw ScenarioError(where + ": [" + path_ + "] " + std::string(message));
+}
+
+void TableReader::require(bool ok, std::string_view key, std::string_view message) const {
+  if (!ok) fail(key, message);
+}
+
+const toml::node* TableReader::node(std::string_view key) {
+  if (table_ == nullptr) return nullptr;
+  const toml::node* n = table_->get(key);
+  if (n != nullptr) mark_used(key);
+  return n;
+}
+
+void TableReader::mark_used(std::string_view key) {
+  if (std::find(used_->begin(), used_->end(), key) == used_->end()) used_->emplace_back(key);
+}
+
+double TableReader::to_number(const toml::node& n, const std::string& name, int l,
+                              Check check) const {
+  auto failure = [&](const std::string& msg) {
+    std::string where = file_;
+    if (l > 0) where += cat({":", std::to_string(l)});
+    throw ScenarioError(where + ": " + name + " " + msg);
+  };
+  double v = 0.0;
+  if (const auto* i = n.as_integer()) {
+    v = static_cast<double>(i->get());
+  } else if (const auto* f = n.as_floating_point()) {
+    v = f->get();
+  } else {
+    failure("must be a number, got " + type_name(n));
+  }
+  if (!std::isfinite(v)) failure("must be a finite number, got " + format_number(v));
+  if (check == Check::Positive && !(v > 0.0)) failure("must be > 0, got " + format_number(v));
+  if (check == Check::NonNegative && !(v >= 0.0)) failure("must be >= 0, got " + format_number(v));
+  return v;
+}
+
+double TableReader::number(std::string_view key, Check check) {
+  const toml::node* n = node(key);
+  if (n == nullptr) fail(key, "is required (a number)");
+  return to_number(*n, key_path(key), line(key), check);
+}
+
+double TableReader::number(std::string_view key, double fallback, Check check) {
+  const toml::node* n = node(key);
+  if (n == nullptr) return fallback;
+  return to_number(*n, key_path(key), line(key), check);
+}
+
+double TableReader::number_in(std::string_view key, double fallback, double lo, double hi) {
+  const double v = number(key, fallback);
+  if (!(v >= lo && v <= hi))
+    fail(key, "must be in [" + format_number(lo) + ", " + format_number(hi) + "], got " +
+                  format_number(v));
+  return v;
+}
+
+long TableReader::integer(std::string_view key, long fallback, long min_value) {
+  const toml::node* n = node(key);
+  if (n == nullptr) return fallback;
+  const auto* i = n->as_integer();
+  if (i == nullptr) fail(key, "must be an integer, got " + type_name(*n));
+  const long v = static_cast<long>(i->get());
+  if (v < min_value)
+    fail(key, "must be >= " + std::to_string(min_value) + ", got " + std::to_string(v));
+  return v;
+}
+
+bool TableReader::boolean(std::string_view key, bool fallback) {
+  const toml::node* n = node(key);
+  if (n == nullptr) return fallback;
+  const auto* b = n->as_boolean();
+  if (b == nullptr) fail(key, "must be true or false, got " + type_name(*n));
+  return b->get();
+}
+
+std::string TableReader::string(std::string_view key) {
+  if (!has(key)) fail(key, "is required (a string)");
+  return string(key, std::string());
+}
+
+std::string TableReader::string(std::string_view key, std::string fallback) {
+  const toml::node* n = node(key);
+  if (n == nullptr) return fallback;
+  const auto* s = n->as_string();
+  if (s == nullptr) fail(key, "must be a string, got " + type_name(*n));
+  return s->get();
+}
+
+std::string TableReader::choice(std::string_view key,
+                                std::initializer_list<std::string_view> allowed,
+                                std::string fallback) {
+  std::string v = string(key, std::move(fallback));
+  if (std::find(allowed.begin(), allowed.end(), v) == allowed.end()) {
+    std::string list;
+    for (auto a : allowed) list += (list.empty() ? "" : ", ") + quoted(a);
+    fail(key, "must be one of " + list + ", got " + quoted(v));
+  }
+  return v;
+}
+
+Eigen::VectorXd TableReader::vector(std::string_view key, int size, Check check) {
+  if (!has(key))
+    fail(key, size > 0 ? "is required (an array of " + std::to_string(size) + " numbers)"
+                       : std::string("is required (an array of numbers)"));
+  return vector(key, size, Eigen::VectorXd(), check);
+}
+
+Eigen::VectorXd TableReader::vector(std::string_view key, int size, const Eigen::VectorXd& fallback,
+                                    Check check) {
+  const toml::node* n = node(key);
+  if (n == nullptr) return fallback;
+  const std::string name = key_path(key);
+  if (!n->is_array()) {
+    if (size == 1 && (n->is_integer() || n->is_floating_point())) {
+      Eigen::VectorXd v(1);
+      v(0) = to_number(*n, name, line(key), check);
+      return v;
+    }
+    fail(key, "must be an array of numbers, got " + type_name(*n));
+  }
+  const toml::array& arr = *n->as_array();
+  const auto len = static_cast<int>(arr.size());
+  if (size >= 0 && len != size)
+    fail(key, "must have " + std::to_string(size) + " entries, got " + std::to_string(len));
+  if (size < 0 && len == 0) fail(key, "must not be empty");
+  Eigen::VectorXd v(len);
+  for (int i = 0; i < len; ++i) {
+    const toml::node& el = *arr.get(static_cast<std::size_t>(i));
+    const int l = node_line(el) > 0 ? node_line(el) : line(key);
+    v(i) = to_number(el, cat({name, "[", std::to_string(i), "]"}), l, check);
+  }
+  return v;
+}
+
+std::vector<std::string> TableReader::strings(std::string_view key,
+                                              std::vector<std::string> fallback) {
+  const toml::node* n = node(key);
+  if (n == nullptr) return fallback;
+  const auto* arr = n->as_array();
+  if (arr == nullptr) fail(key, "must be an array of strings, got " + type_name(*n));
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < arr->size(); ++i) {
+    const auto* s = arr->get(i)->as_string();
+    if (s == nullptr)
+      fail(key, cat({"[", std::to_string(i), "] must be a string, got ", type_name(*arr->get(i))}));
+    out.push_back(s->get());
+  }
+  return out;
+}
+
+TableReader TableReader::table(std::string_view key) {
+  const toml::node* n = node(key);
+  if (n != nullptr && !n->is_table()) fail(key, "must be a table, got " + type_name(*n));
+  return TableReader(n != nullptr ? n->as_table() : nullptr, key_path(key), file_);
+}
+
+void TableReader::finish() const {
+  if (table_ == nullptr) return;
+  for (auto&& [k, v] : *table_) {
+    const std::string_view name = k.str();
+    if (std::find(used_->begin(), used_->end(), name) == used_->end()) {
+      const int l = node_line(v) > 0 ? node_line(v) : static_cast<int>(k.source().begin.line);
+      std::string where = file_;
+      if (l > 0) where += cat({":", std::to_string(l)});
+      if (path_.empty())
+        throw ScenarioError(where + ": [" + std::string(name) + "] is not a known " +
+                            (v.is_table() ? "table" : "top-level key"));
+      throw ScenarioError(where + ": " + key_path(name) + " is not a known key of [" + path_ + "]");
+    }
+  }
+}
+
+}  // namespace hoclbf::io

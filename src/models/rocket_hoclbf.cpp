@@ -1,0 +1,359 @@
+// The rocket's CLFs, CBFs, input limits and guidance (docs/method.md §8.1–§8.3; the choices
+// and their reasons: docs/rocket.md).
+#include "hoclbf/models/rocket_hoclbf.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "hoclbf/math/quaternion.hpp"
+
+namespace hoclbf::models {
+
+namespace {
+
+using control::SetupError;
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+void check_finite(double v, const std::string& field) {
+  if (!std::isfinite(v))
+    throw SetupError("rocket settings: " + field + " = " + num(v) + " must be finite");
+}
+void check_positive(double v, const std::string& field) {
+  if (!(std::isfinite(v) && v > 0.0))
+    throw SetupError("rocket settings: " + field + " = " + num(v) + " must be > 0");
+}
+void check_nonnegative(double v, const std::string& field) {
+  if (!(std::isfinite(v) && v >= 0.0))
+    throw SetupError("rocket settings: " + field + " = " + num(v) + " must be >= 0");
+}
+
+void check_clf(const RocketClfTuning& c, const std::string& name) {
+  check_nonnegative(c.delta_weight, name + ".delta_weight");
+  check_finite(c.rate_reward, name + ".rate_reward");
+  check_positive(c.rate_min, name + ".rate_min");
+  check_positive(c.rate_max, name + ".rate_max");
+  if (c.rate_min > c.rate_max)
+    throw SetupError("rocket settings: " + name + ".rate_min = " + num(c.rate_min) +
+                     " > rate_max = " + num(c.rate_max));
+  check_positive(c.rate_fixed, name + ".rate_fixed");
+  check_finite(c.gains.kp, name + ".kp");
+  check_finite(c.gains.ki, name + ".ki");
+  check_finite(c.gains.kd, name + ".kd");
+}
+
+void check_cbf(const RocketCbfTuning& c, const std::string& name, std::size_t m) {
+  auto vec = [&](const std::vector<double>& v, const char* field, bool positive) {
+    if (v.size() != m)
+      throw SetupError("rocket settings: " + name + "." + field + " has " +
+                       std::to_string(v.size()) + " entries, expected " + std::to_string(m) +
+                       " (the relative degree)");
+    for (std::size_t j = 0; j < m; ++j) {
+      const std::string f = name + "." + field + "[" + std::to_string(j) + "]";
+      if (positive)
+        check_positive(v[j], f);
+      else
+        check_finite(v[j], f);
+    }
+  };
+  vec(c.reward, "reward", false);
+  vec(c.p_min, "p_min", true);
+  vec(c.p_max, "p_max", true);
+  vec(c.p_fixed, "p_fixed", true);
+  for (std::size_t j = 0; j < m; ++j)
+    if (c.p_min[j] > c.p_max[j])
+      throw SetupError("rocket settings: " + name + ".p_min[" + std::to_string(j) +
+                       "] = " + num(c.p_min[j]) + " > p_max = " + num(c.p_max[j]));
+}
+
+double cot_squared(double glide_slope) {
+  const double t = std::tan(glide_slope);
+  return 1.0 / (t * t);
+}
+
+// Saturates v to norm ≤ limit in place.
+template <class V>
+void saturate(V& v, double limit) {
+  const double n = v.norm();
+  if (n > limit && n > 0.0) v *= limit / n;
+}
+
+}  // namespace
+
+void validate(const RocketHoclbfSettings& s) {
+  try {
+    validate(s.vehicle);
+  } catch (const std::invalid_argument& e) {
+    throw SetupError(std::string("rocket settings: ") + e.what());
+  }
+  const RocketGuidance& g = s.guidance;
+  for (int i = 0; i < 3; ++i) {
+    check_finite(g.r_f(i), "guidance.r_f[" + std::to_string(i) + "]");
+    check_finite(g.v_f(i), "guidance.v_f[" + std::to_string(i) + "]");
+  }
+  check_nonnegative(g.k_xy, "guidance.k_xy");
+  check_positive(g.v_xy_max, "guidance.v_xy_max");
+  check_nonnegative(g.k_z, "guidance.k_z");
+  check_positive(g.v_z_max, "guidance.v_z_max");
+  check_nonnegative(g.descent_cone, "guidance.descent_cone");
+  check_positive(g.k_v, "guidance.k_v");
+  check_positive(g.a_max, "guidance.a_max");
+  if (!(g.tilt_max > 0.0 && g.tilt_max < std::numbers::pi / 2.0))
+    throw SetupError("rocket settings: guidance.tilt_max = " + num(g.tilt_max) +
+                     " must lie in (0, pi/2) rad");
+  check_nonnegative(g.k_q, "guidance.k_q");
+  if (!(g.omega_fraction > 0.0 && g.omega_fraction <= 1.0))
+    throw SetupError("rocket settings: guidance.omega_fraction = " + num(g.omega_fraction) +
+                     " must lie in (0, 1]");
+  check_clf(s.position, "position");
+  check_clf(s.velocity, "velocity");
+  check_clf(s.attitude, "attitude");
+  check_clf(s.rate, "rate");
+  check_cbf(s.dry_mass, "dry_mass", 1);
+  check_cbf(s.rate_limit, "rate_limit", 1);
+  check_cbf(s.glide_slope, "glide_slope", 2);
+  check_nonnegative(s.thrust_weight, "thrust_weight");
+  check_nonnegative(s.tracking_weight, "tracking_weight");
+  if (!(s.thrust_weight + s.tracking_weight > 0.0))
+    throw SetupError("rocket settings: thrust_weight + tracking_weight must be > 0");
+  check_nonnegative(s.theorem1_tolerance, "theorem1_tolerance");
+}
+
+double glide_slope_h(const Eigen::Vector3d& r, double glide_slope) {
+  return r(2) * r(2) - cot_squared(glide_slope) * (r(0) * r(0) + r(1) * r(1));
+}
+
+control::System rocket_system(const Rocket6DoF& model) {
+  return control::System::from_model(Rocket6DoF::kStateDim, Rocket6DoF::kInputDim,
+                                     {control::Atom::norm("thrust_norm", {0, 1, 2})}, model);
+}
+
+std::vector<control::ClfSpec> rocket_clfs(const RocketHoclbfSettings& s) {
+  auto spec = [](std::string name, int m, int dim, control::VectorField group,
+                 Eigen::VectorXd target, const RocketClfTuning& t, bool quaternion) {
+    control::ClfSpec c;
+    c.name = std::move(name);
+    c.relative_degree = m;
+    c.group_dim = dim;
+    c.group = std::move(group);
+    c.target = std::move(target);
+    c.quaternion = quaternion;
+    c.gains = t.gains;
+    c.relaxed = true;
+    c.delta_weight = t.delta_weight;
+    c.rate_reward = t.rate_reward;
+    c.rate_min = t.rate_min;
+    c.rate_max = t.rate_max;
+    c.rate_fixed = t.rate_fixed;
+    return c;
+  };
+  using R = Rocket6DoF;
+  // Groups of method.md §8.1. The velocity group is the BODY-frame v_B of the state; its
+  // target is the guidance velocity rotated into the body frame each step (docs/rocket.md).
+  control::VectorField r_group([](const auto& x, auto& s) {
+    for (int i = 0; i < 3; ++i) s(i) = x(R::kPosition + i);
+  });
+  control::VectorField v_group([](const auto& x, auto& s) {
+    for (int i = 0; i < 3; ++i) s(i) = x(R::kVelocity + i);
+  });
+  control::VectorField q_group([](const auto& x, auto& s) {
+    for (int i = 0; i < 4; ++i) s(i) = x(R::kAttitude + i);
+  });
+  control::VectorField w_group([](const auto& x, auto& s) {
+    for (int i = 0; i < 3; ++i) s(i) = x(R::kRate + i);
+  });
+  Eigen::Vector4d q_up(1.0, 0.0, 0.0, 0.0);
+  std::vector<control::ClfSpec> out;
+  out.push_back(spec("position", 2, 3, r_group, s.guidance.r_f, s.position, false));
+  out.push_back(spec("velocity", 1, 3, v_group, s.guidance.v_f, s.velocity, false));
+  out.push_back(spec("attitude", 2, 4, q_group, q_up, s.attitude, true));
+  out.push_back(spec("rate", 1, 3, w_group, Eigen::Vector3d::Zero(), s.rate, false));
+  return out;
+}
+
+std::vector<control::CbfSpec> rocket_cbfs(const RocketHoclbfSettings& s, bool glide_slope) {
+  auto spec = [](std::string name, int m, control::ScalarField h, const RocketCbfTuning& t) {
+    control::CbfSpec c;
+    c.name = std::move(name);
+    c.relative_degree = m;
+    c.h = std::move(h);
+    c.reward_k = t.reward;
+    c.p_min_k = t.p_min;
+    c.p_max_k = t.p_max;
+    c.p_fixed_k = t.p_fixed;
+    return c;
+  };
+  using R = Rocket6DoF;
+  const double m_dry = s.vehicle.m_dry;
+  const double w2 = s.vehicle.omega_max * s.vehicle.omega_max;
+  const double k = cot_squared(s.vehicle.glide_slope);
+  std::vector<control::CbfSpec> out;
+  // method.md §8.2. Dry mass: ḣ = −α‖T‖, the ‖T‖ atom enters with a negative coefficient in
+  // a ≥ row, which Theorem 1 accepts (epigraph τ ≥ ‖T‖ is exact).
+  out.push_back(spec("dry_mass", 1,
+                     control::ScalarField([m_dry](const auto& x) { return x(R::kMass) - m_dry; }),
+                     s.dry_mass));
+  out.push_back(spec("rate_limit", 1, control::ScalarField([w2](const auto& x) {
+                       const auto wx = x(R::kRate), wy = x(R::kRate + 1), wz = x(R::kRate + 2);
+                       return w2 - (wx * wx + wy * wy + wz * wz);
+                     }),
+                     s.rate_limit));
+  if (glide_slope)
+    out.push_back(spec("glide_slope", 2, control::ScalarField([k](const auto& x) {
+                         const auto rx = x(R::kPosition), ry = x(R::kPosition + 1),
+                                    rz = x(R::kPosition + 2);
+                         return rz * rz - k * (rx * rx + ry * ry);
+                       }),
+                       s.glide_slope));
+  return out;
+}
+
+control::InputLimits rocket_input_limits(const Rocket6DoFParameters& p) {
+  control::InputLimits L;
+  // ‖T‖ ≤ T_max and cos δ_max ‖T‖ ≤ T_z (method.md §8.3), both second-order cones on T.
+  L.cones.push_back({"thrust_max", Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(),
+                     Eigen::RowVector3d::Zero(), p.T_max});
+  L.cones.push_back({"gimbal", std::cos(p.gimbal_max) * Eigen::Matrix3d::Identity(),
+                     Eigen::Vector3d::Zero(), Eigen::RowVector3d(0.0, 0.0, 1.0), 0.0});
+  // T_z ≥ T_min: the convex inner approximation of ‖T‖ ≥ T_min (method.md §8.3).
+  L.box(2, p.T_min, std::numeric_limits<double>::infinity(), "thrust_z");
+  return L;
+}
+
+RocketController::RocketController(const RocketHoclbfSettings& settings,
+                                   const Eigen::VectorXd& x_nominal)
+    : settings_(settings), model_((validate(settings), settings.vehicle)) {
+  control::ControllerSettings cs;
+  cs.mode = settings_.mode;
+  cs.H = settings_.thrust_weight * Eigen::Matrix3d::Identity();
+  if (settings_.tracking_weight > 0.0)
+    cs.W = settings_.tracking_weight * Eigen::Matrix3d::Identity();
+  if (x_nominal.size() != Rocket6DoF::kStateDim)
+    throw SetupError("rocket controller: x_nominal has size " + std::to_string(x_nominal.size()) +
+                     ", expected 14");
+  // Before the first solved step (a failed first step), hold the hover thrust at x_nominal.
+  cs.fallback_input = model_.hover_thrust(x_nominal);
+  cs.u_ref = cs.fallback_input;
+  cs.solver = settings_.solver;
+  cs.theorem1_tolerance = settings_.theorem1_tolerance;
+  const control::System sys = rocket_system(model_);
+  const auto limits = rocket_input_limits(settings_.vehicle);
+  without_glide_ = std::make_unique<control::Controller>(
+      sys, rocket_clfs(settings_), rocket_cbfs(settings_, false), limits, cs, x_nominal);
+  // γ = 90° is "no constraint" (method.md §8.2): h = z² would still restrict the descent.
+  if (settings_.vehicle.glide_slope < std::numbers::pi / 2.0)
+    with_glide_ = std::make_unique<control::Controller>(
+        sys, rocket_clfs(settings_), rocket_cbfs(settings_, true), limits, cs, x_nominal);
+  target3_ = Eigen::VectorXd::Zero(3);
+  target4_ = Eigen::VectorXd::Zero(4);
+  g_.v_d.setZero();
+  g_.a_cmd.setZero();
+  g_.thrust_I.setZero();
+  g_.q_d = Eigen::Vector4d(1.0, 0.0, 0.0, 0.0);
+  g_.omega_d.setZero();
+  g_.thrust_B.setZero();
+  reset(x_nominal);
+}
+
+RocketController::~RocketController() = default;
+RocketController::RocketController(RocketController&&) noexcept = default;
+RocketController& RocketController::operator=(RocketController&&) noexcept = default;
+
+const control::Controller& RocketController::active() const noexcept {
+  return glide_active_ ? *with_glide_ : *without_glide_;
+}
+
+void RocketController::reset(const Eigen::VectorXd& x0) noexcept {
+  without_glide_->reset();
+  if (with_glide_) with_glide_->reset();
+  glide_active_ = false;
+  if (with_glide_ && x0.size() == Rocket6DoF::kStateDim) {
+    const Eigen::Vector3d r = x0.segment<3>(Rocket6DoF::kPosition);
+    glide_active_ = r(2) > 0.0 && glide_slope_h(r, settings_.vehicle.glide_slope) >= 0.0;
+  }
+}
+
+void RocketController::guidance(const Eigen::VectorXd& x,
+                                RocketGuidanceOutput& out) const noexcept {
+  using R = Rocket6DoF;
+  const RocketGuidance& G = settings_.guidance;
+  const Rocket6DoFParameters& P = settings_.vehicle;
+  const double m = x(R::kMass);
+  const Eigen::Vector3d r = x.segment<3>(R::kPosition);
+  const Eigen::Vector4d q = x.segment<4>(R::kAttitude);
+  const Eigen::Matrix3d c_ib = math::dcm(q);
+  const Eigen::Vector3d v_I = c_ib * x.segment<3>(R::kVelocity);
+  const Eigen::Vector3d e = r - G.r_f;
+  // Desired velocity field: converge horizontally and vertically (docs/rocket.md §3).
+  Eigen::Vector2d v_xy = -G.k_xy * e.head<2>();
+  saturate(v_xy, G.v_xy_max);
+  const double above = e(2) - G.descent_cone * e.head<2>().norm();
+  const double v_z = std::clamp(-G.k_z * above, -G.v_z_max, G.v_z_max);
+  out.v_d = G.v_f + Eigen::Vector3d(v_xy(0), v_xy(1), v_z);
+  out.a_cmd = G.k_v * (out.v_d - v_I);
+  saturate(out.a_cmd, G.a_max);
+  // Desired thrust m(a − g), with its tilt and magnitude limited to what the vehicle can do.
+  Eigen::Vector3d T = m * (out.a_cmd - P.g_I);
+  T(2) = std::max(T(2), P.T_min);
+  Eigen::Vector2d T_xy = T.head<2>();
+  saturate(T_xy, std::tan(G.tilt_max) * T(2));
+  T.head<2>() = T_xy;
+  saturate(T, P.T_max);
+  out.thrust_I = T;
+  const Eigen::Vector3d b = T.normalized();
+  // q_d = swing(e_z → b) ⊗ twist(q): body z along the thrust, the current (uncontrollable)
+  // roll about body z kept, so the attitude CLF asks nothing of roll.
+  Eigen::Vector4d swing(1.0 + b(2), -b(1), b(0), 0.0);
+  swing.normalize();
+  Eigen::Vector4d twist(q(0), 0.0, 0.0, q(3));
+  const double tn = twist.norm();
+  if (tn > 1e-9)
+    twist /= tn;
+  else
+    twist = Eigen::Vector4d(1.0, 0.0, 0.0, 0.0);
+  out.q_d = math::product(swing, twist);
+  if (out.q_d.dot(q) < 0.0) out.q_d = -out.q_d;
+  // Body-rate target toward q_d (small-angle: ω ≈ 2 vec(q* ⊗ q_d) per unit time).
+  const Eigen::Vector4d q_err = math::product(math::conjugate(q), out.q_d);
+  out.omega_d = 2.0 * G.k_q * q_err.tail<3>();
+  out.omega_d(2) = 0.0;
+  saturate(out.omega_d, G.omega_fraction * P.omega_max);
+  // Thrust reference along the CURRENT body z only: a lateral (gimbal) reference would
+  // torque the vehicle away from the direction it should tilt to (for translation the
+  // gimbal is non-minimum-phase); tilting is the attitude/rate CLFs' job.
+  const double along_z = (c_ib.transpose() * T)(2);
+  out.thrust_B = Eigen::Vector3d(0.0, 0.0, std::clamp(along_z, P.T_min, P.T_max));
+}
+
+const control::StepResult& RocketController::step(double t, const Eigen::VectorXd& x) noexcept {
+  using R = Rocket6DoF;
+  if (x.size() == R::kStateDim && x.allFinite()) {
+    if (!glide_active_ && with_glide_) {
+      const Eigen::Vector3d r = x.segment<3>(R::kPosition);
+      glide_active_ = r(2) > 0.0 && glide_slope_h(r, settings_.vehicle.glide_slope) >= 0.0;
+    }
+    guidance(x, g_);
+    control::Controller& c = glide_active_ ? *with_glide_ : *without_glide_;
+    const Eigen::Matrix3d c_bi = math::dcm(x.segment<4>(R::kAttitude)).transpose();
+    target3_ = c_bi * g_.v_d;
+    c.set_target(kClfVelocity, target3_);
+    target4_ = g_.q_d;
+    c.set_target(kClfAttitude, target4_);
+    target3_ = g_.omega_d;
+    c.set_target(kClfRate, target3_);
+    target3_ = g_.thrust_B;
+    c.set_reference_input(target3_);
+    return c.step(t, x);
+  }
+  // Invalid state: the controller reports it (status InvalidState) without stepping guidance.
+  control::Controller& c = glide_active_ ? *with_glide_ : *without_glide_;
+  return c.step(t, x);
+}
+
+}  // namespace hoclbf::models

@@ -1,0 +1,187 @@
+// Run outputs (docs/simulation.md §Outputs): CSV columns and values, JSON summary content,
+// atomic writes.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "hoclbf/io/run_output.hpp"
+
+namespace hoclbf::io {
+namespace {
+
+// ẋ = u with u = 1 and h(x) = 0.5 − x: h crosses zero at t = 0.5 inside a control period
+// when dt = 0.3 (steps at 0, 0.3, 0.6, 0.9), so at_steps and at_substeps differ.
+class Ramp final : public sim::ControlledSystem {
+ public:
+  Ramp() {
+    layout_.state = {"x"};
+    layout_.state_groups = {{"x", 0, 1}};
+    layout_.input = {"u"};
+    layout_.clf = {"V"};
+    layout_.cbf = {"wall"};
+    layout_.delta = {"V"};
+    layout_.rate = {"V"};
+    layout_.class_k = {"wall_1", "wall_2"};
+  }
+  const sim::SignalLayout& layout() const noexcept override { return layout_; }
+  void dynamics(double, const Eigen::VectorXd&, const Eigen::VectorXd& u,
+                Eigen::VectorXd& xdot) noexcept override {
+    xdot(0) = u(0);
+  }
+  void control(double t, const Eigen::VectorXd& x, Eigen::VectorXd& u,
+               sim::StepReport& r) noexcept override {
+    u(0) = 1.0;
+    r.clf(0) = x(0) * x(0);
+    r.delta(0) = t;
+    r.rate(0) = 2.0;
+    r.class_k << 3.0, 4.0;
+    r.solver_iterations = 7;
+    if (t > 0.5) r.status = sim::StepStatus::Infeasible;
+  }
+  void safety(double, const Eigen::VectorXd& x, Eigen::VectorXd& h) noexcept override {
+    h(0) = 0.5 - x(0);
+  }
+
+ private:
+  sim::SignalLayout layout_;
+};
+
+struct RampRun {
+  Ramp sys;
+  sim::ClosedLoop loop;
+  sim::RunSummary summary;
+  RampRun() {
+    sim::LoopSettings s;
+    s.dt = 0.3;
+    s.t_max = 1.2;
+    s.integrator = sim::Integrator::Rk4;
+    s.rk4_substeps = 3;  // sub-steps every 0.1: one lands on t = 0.5 exactly (h = 0)
+    loop.setup(sys, s, Eigen::VectorXd::Zero(1));
+    summary = loop.run();
+  }
+};
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  return out;
+}
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  const auto d = std::filesystem::temp_directory_path() / ("hoclbf_run_output_" + name);
+  std::filesystem::remove_all(d);
+  return d;
+}
+
+TEST(RunCsv, HeaderNamesEveryColumnGroup) {
+  RampRun run;
+  const std::string csv = run_csv(run.loop.layout(), run.loop.log());
+  const std::string header = csv.substr(0, csv.find('\n'));
+  EXPECT_EQ(header,
+            "t,x.x,u.u,V.V,h.wall,delta.V,c.V,p.wall_1,p.wall_2,status,policy,iterations,"
+            "step_us,distance");
+}
+
+TEST(RunCsv, OneRowPerControlStepWithExactValues) {
+  RampRun run;
+  std::istringstream in(run_csv(run.loop.layout(), run.loop.log()));
+  std::string line;
+  std::getline(in, line);
+  int rows = 0;
+  while (std::getline(in, line)) {
+    const auto cells = split(line);
+    ASSERT_EQ(cells.size(), 14u) << line;
+    const double t = std::strtod(cells[0].c_str(), nullptr);
+    EXPECT_EQ(t, run.loop.log().time(rows));  // shortest round-trip text: exact
+    EXPECT_EQ(std::strtod(cells[1].c_str(), nullptr), run.loop.log().state(0, rows));
+    EXPECT_EQ(std::strtod(cells[5].c_str(), nullptr), t);  // δ reported = t
+    EXPECT_EQ(cells[11], "7");
+    EXPECT_EQ(cells[9], t > 0.5 ? "infeasible" : "ok");
+    EXPECT_EQ(cells[10], t > 0.5 ? "hold_last_input" : "none");
+    ++rows;
+  }
+  EXPECT_EQ(rows, 4);
+}
+
+TEST(RunSummaryJson, CarriesOutcomeMarginsCountsAndTimes) {
+  RampRun run;
+  RunInfo info{"ramp", "scenarios/ramp.toml", "ramp", "hoclbf", ""};
+  const auto j = run_summary_json(info, run.loop.layout(), run.summary, run.loop.settings());
+  EXPECT_EQ(j["outcome"], "time_limit");
+  EXPECT_EQ(j["scenario"]["name"], "ramp");
+  EXPECT_EQ(j["scenario"]["file"], "scenarios/ramp.toml");
+  EXPECT_DOUBLE_EQ(j["final_state"]["x"].get<double>(), 1.2);
+  ASSERT_EQ(j["safety"].size(), 1u);
+  const auto& wall = j["safety"][0];
+  EXPECT_EQ(wall["name"], "wall");
+  // Control steps at x = 0, 0.3, 0.6, 0.9: worst h = 0.5 − 0.9 at t = 0.9.
+  EXPECT_NEAR(wall["at_steps"]["min"].get<double>(), -0.4, 1e-12);
+  EXPECT_NEAR(wall["at_steps"]["time"].get<double>(), 0.9, 1e-12);
+  // Sub-steps reach x = 1.2 at t = 1.2 (after the last control step).
+  EXPECT_NEAR(wall["at_substeps"]["min"].get<double>(), -0.7, 1e-12);
+  EXPECT_NEAR(wall["at_substeps"]["time"].get<double>(), 1.2, 1e-12);
+  EXPECT_TRUE(wall["violated"].get<bool>());
+  EXPECT_EQ(j["status_counts"]["ok"], 2);
+  EXPECT_EQ(j["status_counts"]["infeasible"], 2);
+  EXPECT_EQ(j["failure_policy"]["policy"], "hold_last_input");
+  EXPECT_EQ(j["failure_policy"]["actions"]["hold_last_input"], 2);
+  EXPECT_GE(j["step_time_us"]["max"].get<double>(), j["step_time_us"]["p99"].get<double>());
+  EXPECT_GE(j["step_time_us"]["p99"].get<double>(), j["step_time_us"]["median"].get<double>());
+  EXPECT_EQ(j["settings"]["integrator"], "rk4");
+  EXPECT_EQ(j["signals"]["class_k"], (std::vector<std::string>{"wall_1", "wall_2"}));
+}
+
+TEST(WriteRunOutputs, WritesBothFilesAndNoTemporaries) {
+  RampRun run;
+  const auto dir = fresh_dir("ok") / "nested";
+  const auto p = write_run_outputs(dir, RunInfo{"ramp", "f", "ramp", "", ""}, run.loop.layout(),
+                                   run.loop.log(), run.summary, run.loop.settings());
+  EXPECT_TRUE(std::filesystem::exists(p.csv));
+  EXPECT_TRUE(std::filesystem::exists(p.summary));
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    (void)e;
+    ++files;
+  }
+  EXPECT_EQ(files, 2);
+  std::ifstream in(p.summary);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["outcome"], "time_limit");
+  std::filesystem::remove_all(dir.parent_path());
+}
+
+TEST(WriteRunOutputs, FailureLeavesNoFileBehind) {
+  RampRun run;
+  const auto base = fresh_dir("blocked");
+  std::filesystem::create_directories(base);
+  // summary.json exists as a non-empty folder: the rename onto it fails after the CSV is
+  // staged, and neither output nor temporary may remain.
+  std::filesystem::create_directories(base / "summary.json" / "x");
+  EXPECT_THROW(write_run_outputs(base, RunInfo{}, run.loop.layout(), run.loop.log(), run.summary,
+                                 run.loop.settings()),
+               std::runtime_error);
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(base))
+    names.push_back(e.path().filename().string());
+  EXPECT_EQ(names, std::vector<std::string>{"summary.json"});
+  std::filesystem::remove_all(base);
+}
+
+TEST(WriteFileAtomically, ReplacesAnExistingFileWhole) {
+  const auto dir = fresh_dir("atomic");
+  std::filesystem::create_directories(dir);
+  write_file_atomically(dir / "a.txt", "first version, longer");
+  write_file_atomically(dir / "a.txt", "second");
+  std::ifstream in(dir / "a.txt");
+  std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(s, "second");
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace hoclbf::io

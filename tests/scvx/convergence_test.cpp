@@ -1,0 +1,173 @@
+// SCvx converges on the Szmuk-style and the paper's 60° cases, and the converged trajectory
+// is dynamically consistent: an independent adaptive re-integration (Dormand–Prince,
+// rtol 1e-10) of the nonlinear model with the optimised FOH input from x(0) reaches the
+// target, and every constraint holds at the nodes and between them (docs/scvx.md §6).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "allocation_counter.hpp"
+#include "hoclbf/scvx/scvx.hpp"
+
+namespace {
+
+using namespace hoclbf::scvx;
+
+// Terminal tolerances of the single-shooting re-integration (docs/scvx.md §6): 1e-3 in
+// position as required, the same for velocity, attitude and rate.
+constexpr double kTerminalTol = 1e-3;
+// Constraint margins on the dense trajectory (10 samples per interval): every convex bound
+// holds between nodes for the FOH thrust (norm and cone are convex), and the states differ
+// from the SOCP's by the defect only. The non-convex ‖T‖ ≥ T_min is imposed linearised at
+// the nodes, so between nodes it may dip by a second-order amount.
+constexpr double kConstraintTol = 1e-5;
+constexpr double kThrustMinTol = 2e-3;
+
+struct Solved {
+  LandingProblem problem;
+  Settings settings;
+  Result result;
+};
+
+void print_progress(const IterationInfo& i) {
+  std::printf(
+      "  it %2d cost %.6f |nu|1 %.2e sum_eta %.2e defect %.2e socp %.1f ms (%d) "
+      "disc %.1f ms\n",
+      i.iteration, i.cost, i.nu_norm1, i.trust_sum, i.defect, 1e3 * i.socp_time_s,
+      i.socp_iterations, 1e3 * i.discretisation_time_s);
+}
+
+// Each case is solved once per test executable.
+const Solved& solved(const std::string& name) {
+  static std::map<std::string, Solved> cache;
+  auto it = cache.find(name);
+  if (it != cache.end()) return it->second;
+  Solved s;
+  s.problem = name == "paper60" ? paper60_case() : szmuk_case();
+  if (name == "szmuk_fuel") s.settings.objective = Objective::MinimumFuel;
+  if (name == "szmuk_body") s.settings.velocity_frame = VelocityFrame::Body;
+  Solver solver;
+  solver.setup(s.problem, s.settings);
+  solver.set_progress_callback(print_progress);
+  s.result = solver.solve();
+  std::printf("  %s: %s after %d iterations, t_f %.4f, m_f %.4f\n", name.c_str(),
+              std::string(to_string(s.result.status)).c_str(), s.result.iterations, s.result.sigma,
+              s.result.final_mass());
+  return cache.emplace(name, std::move(s)).first->second;
+}
+
+void expect_converged(const Solved& s) {
+  EXPECT_EQ(s.result.status, Status::Converged) << to_string(s.result.status);
+  EXPECT_LE(s.result.iterations, s.settings.max_iterations);
+  EXPECT_LT(s.result.nu_norm1, s.settings.nu_tol);
+  EXPECT_LT(s.result.trust_sum, s.settings.delta_tol);
+}
+
+void expect_reaches_target(const Solved& s) {
+  const Trajectory dense = reintegrate(s.problem, s.result, 10);
+  const TerminalError e = terminal_error(s.problem, dense);
+  std::printf("  re-integration terminal error: r %.2e v %.2e q %.2e w %.2e\n", e.position,
+              e.velocity, e.attitude, e.rate);
+  EXPECT_LT(e.position, kTerminalTol);
+  EXPECT_LT(e.velocity, kTerminalTol);
+  EXPECT_LT(e.attitude, kTerminalTol);
+  EXPECT_LT(e.rate, kTerminalTol);
+}
+
+void expect_constraints_hold(const LandingProblem& p, const Trajectory& tr) {
+  const ConstraintReport c = check_constraints(p, tr);
+  EXPECT_GT(c.mass.value, -kConstraintTol) << "at t = " << c.mass.time;
+  EXPECT_GT(c.glide_slope.value, -kConstraintTol) << "at t = " << c.glide_slope.time;
+  EXPECT_GT(c.rate.value, -kConstraintTol) << "at t = " << c.rate.time;
+  EXPECT_GT(c.thrust_max.value, -kConstraintTol) << "at t = " << c.thrust_max.time;
+  EXPECT_GT(c.gimbal.value, -kConstraintTol) << "at t = " << c.gimbal.time;
+  EXPECT_GT(c.tilt.value, -kConstraintTol) << "at t = " << c.tilt.time;
+  EXPECT_GT(c.thrust_min.value, -kThrustMinTol) << "at t = " << c.thrust_min.time;
+}
+
+TEST(ScvxConvergence, SzmukCaseConvergesWithinTheIterationLimit) {
+  const Solved& s = solved("szmuk");
+  expect_converged(s);
+  // Not slower than the 3-DoF point-mass minimum time (3.14 s, tools: docs/scvx.md §7) and
+  // well inside the σ bounds: a genuine free-final-time solution.
+  EXPECT_GT(s.result.sigma, 3.1);
+  EXPECT_LT(s.result.sigma, 20.0);
+}
+
+TEST(ScvxConvergence, SzmukReintegrationReachesTheTarget) {
+  expect_reaches_target(solved("szmuk"));
+}
+
+TEST(ScvxConvergence, SzmukConstraintsHoldAtTheNodes) {
+  const Solved& s = solved("szmuk");
+  expect_constraints_hold(s.problem, node_trajectory(s.result));
+}
+
+TEST(ScvxConvergence, SzmukConstraintsHoldBetweenTheNodes) {
+  const Solved& s = solved("szmuk");
+  expect_constraints_hold(s.problem, reintegrate(s.problem, s.result, 10));
+}
+
+TEST(ScvxConvergence, SzmukNodalDefectIsSmall) {
+  // The nodes themselves are a multiple-shooting solution of the nonlinear dynamics.
+  EXPECT_LT(solved("szmuk").result.defect, 1e-4);
+}
+
+TEST(ScvxConvergence, Paper60CaseConvergesWithinTheIterationLimit) {
+  expect_converged(solved("paper60"));
+}
+
+TEST(ScvxConvergence, Paper60ReintegrationReachesTheTarget) {
+  expect_reaches_target(solved("paper60"));
+}
+
+TEST(ScvxConvergence, Paper60ConstraintsHoldBetweenTheNodes) {
+  const Solved& s = solved("paper60");
+  expect_constraints_hold(s.problem, reintegrate(s.problem, s.result, 10));
+}
+
+TEST(ScvxConvergence, MinimumFuelConvergesWithinTheIterationLimit) {
+  expect_converged(solved("szmuk_fuel"));
+}
+
+TEST(ScvxConvergence, MinimumFuelReintegrationReachesTheTarget) {
+  expect_reaches_target(solved("szmuk_fuel"));
+}
+
+TEST(ScvxConvergence, BodyVelocityCoordinatesConvergeToAConsistentTrajectory) {
+  // The model's own coordinates (ṙ = C_IB v_B bilinear) also converge, to a local solution
+  // of their own (docs/scvx.md §3).
+  const Solved& s = solved("szmuk_body");
+  expect_converged(s);
+  expect_reaches_target(s);
+}
+
+TEST(ScvxConvergence, IterationsAllocateNothing) {
+  Solver solver;
+  Settings settings;
+  settings.max_iterations = 3;
+  solver.setup(szmuk_case(), settings);
+  solver.solve();  // first run: lazy buffers of the conic solver, if any
+  hoclbf::testing::AllocationCounter counter;
+  const Result& r = solver.solve();
+  EXPECT_EQ(counter.count(), 0u);
+  EXPECT_EQ(r.iterations, 3);
+}
+
+TEST(ScvxConvergence, RepeatedSolveIsReproducible) {
+  // setup once, solve twice: the update-then-solve path leaks no state between solves.
+  Solver solver;
+  Settings settings;
+  settings.max_iterations = 4;
+  solver.setup(szmuk_case(), settings);
+  const Result first = solver.solve();
+  const Result& second = solver.solve();
+  EXPECT_EQ(first.iterations, second.iterations);
+  EXPECT_DOUBLE_EQ(first.sigma, second.sigma);
+  EXPECT_LT((first.X - second.X).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+}  // namespace
