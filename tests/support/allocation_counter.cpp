@@ -19,7 +19,9 @@ thread_local std::size_t allocations = 0;
 }  // namespace
 
 namespace hoclbf::testing {
-std::size_t thread_allocation_count() noexcept { return allocations; }
+std::size_t thread_allocation_count() noexcept {
+  return allocations;
+}
 }  // namespace hoclbf::testing
 
 extern "C" {

@@ -1,6 +1,6 @@
 // A downstream program: maximise x1 + x2 subject to 0 ≤ x ≤ 1, through the installed package.
-#include <hoclbf/conic/solver.hpp>
 #include <cmath>
+#include <hoclbf/conic/solver.hpp>
 #include <iostream>
 
 int main() {
