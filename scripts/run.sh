@@ -1,11 +1,19 @@
 #!/usr/bin/env bash
-# The main job: installs missing packages, builds, and runs the headline example,
-# writing its results under results/.
+# The main job: installs missing packages, builds, and runs the headline — the paper's
+# high-velocity 60° glide-slope landing with HOCLBF and with the base CLF-CBF controller,
+# every rocket scenario in the comparison table, the base controller's feasibility map, and
+# all figures. Everything lands in results/rocket/ (figures in results/rocket/figures/).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${HOCLBF_BUILD_DIR:-$root/build}"
 HOCLBF_BUILD_DIR="$build" bash "$root/scripts/build.sh"
-out="$root/results"
+cd "$root"
+out="results/rocket"
 mkdir -p "$out"
-"$build/bin/hoclbf" solve "$root/examples/problems/control_step.json" --output "$out/control_step.result.json"
-echo "hoclbf: result written to $out/control_step.result.json"
+"$build/bin/hoclbf" compare --out "$out"
+"$build/bin/hoclbf" sweep --out "$out"
+/usr/bin/python3 tools/plot/plot_rocket.py "$out"
+echo
+cat "$out/comparison.md"
+echo
+echo "hoclbf: results in $out/, figures in $out/figures/"
