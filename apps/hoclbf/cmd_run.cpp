@@ -5,6 +5,7 @@
 #include <string>
 
 #include "command_registry.hpp"
+#include "hoclbf/io/conic_json.hpp"
 #include "hoclbf/io/run_output.hpp"
 #include "hoclbf/io/scenario.hpp"
 #include "hoclbf/sim/closed_loop.hpp"
@@ -17,12 +18,40 @@ std::string fmt(double v) {
   return buf;
 }
 
-int run(const std::string& file, const std::string& out_dir, bool quiet) {
+// Writes the program of the step just taken as a `hoclbf solve` file when that step failed,
+// so a user can re-solve it (verbose) and see which constraints conflict. Runs after the
+// step, outside the allocation-free path; at most `max_dumps` files.
+int dump_if_failed(const hoclbf::sim::ClosedLoop& loop, const hoclbf::sim::ControlledSystem& sys,
+                   const std::filesystem::path& dir, int dumped, int max_dumps) {
+  using namespace hoclbf;
+  const sim::RunLog& log = loop.log();
+  if (dumped >= max_dumps || log.rows == 0) return dumped;
+  const auto k = static_cast<std::size_t>(log.rows - 1);
+  if (sim::is_ok(log.status[k]) || sys.latest_program() == nullptr) return dumped;
+  std::filesystem::create_directories(dir);
+  const std::string name = "step_" + std::to_string(k) + "_" +
+                           std::string(sim::to_string(log.status[k])) + "_t" +
+                           fmt(log.time(static_cast<Eigen::Index>(k)));
+  const conic::Settings settings =
+      sys.latest_program_settings() != nullptr ? *sys.latest_program_settings() : conic::Settings{};
+  io::write_conic_problem(dir / (name + ".json"), *sys.latest_program(), settings, name);
+  return dumped + 1;
+}
+
+int run(const std::string& file, const std::string& out_dir, const std::string& dump_dir,
+        int max_dumps, bool quiet) {
   using namespace hoclbf;
   io::Scenario sc = io::load_scenario(file);
   sim::ClosedLoop loop;
   loop.setup(*sc.system, sc.loop, sc.x0);
-  const sim::RunSummary sum = loop.run();
+  int dumped = 0;
+  if (dump_dir.empty()) {
+    while (loop.step()) {
+    }
+  } else {
+    while (loop.step()) dumped = dump_if_failed(loop, *sc.system, dump_dir, dumped, max_dumps);
+  }
+  const sim::RunSummary sum = loop.summary();
   const std::filesystem::path dir =
       out_dir.empty() ? sc.output_dir : std::filesystem::path(out_dir);
   const io::RunInfo info{sc.name, sc.file, sc.model, sc.controller_mode, sc.description};
@@ -53,6 +82,9 @@ int run(const std::string& file, const std::string& out_dir, bool quiet) {
               << fmt(sum.step_time.median_us) << " us, p99 " << fmt(sum.step_time.p99_us)
               << " us, max " << fmt(sum.step_time.max_us) << " us\n";
     std::cout << "  wrote " << paths.csv.string() << ", " << paths.summary.string() << "\n";
+    if (dumped > 0)
+      std::cout << "  dumped " << dumped << " failed step program(s) to " << dump_dir
+                << " (re-solve with: hoclbf solve FILE --verbose)\n";
   }
   // A run that ended in failure is a result, not a usage error; it still gets its own code.
   return sum.outcome == sim::Outcome::Failed ? 2 : 0;
@@ -64,12 +96,21 @@ const hoclbf::app::CommandRegistrar registrar{
       auto file = std::make_shared<std::string>();
       auto out = std::make_shared<std::string>();
       auto quiet = std::make_shared<bool>(false);
+      auto dump = std::make_shared<std::string>();
+      auto max_dumps = std::make_shared<int>(10);
       sub.add_option("scenario", *file, "Scenario file (TOML, see docs/scenarios.md)")->required();
       sub.add_option("--out", *out,
                      "Output folder (default: [output] dir of the scenario, "
                      "else results/<scenario name>)");
       sub.add_flag("--quiet", *quiet, "Print nothing on success");
-      return [file, out, quiet]() { return run(*file, *out, *quiet); };
+      sub.add_option("--dump-failed", *dump,
+                     "Write the conic program of each failed step (infeasible, nonconvex, "
+                     "solver failure) into this folder as a `hoclbf solve` JSON file");
+      sub.add_option("--max-dumps", *max_dumps, "At most this many dumped steps (default 10)")
+          ->check(CLI::PositiveNumber);
+      return [file, out, dump, max_dumps, quiet]() {
+        return run(*file, *out, *dump, *max_dumps, *quiet);
+      };
     }};
 
 }  // namespace

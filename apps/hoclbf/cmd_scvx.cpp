@@ -21,6 +21,7 @@
 #include <string>
 
 #include "command_registry.hpp"
+#include "hoclbf/io/conic_json.hpp"
 #include "hoclbf/io/scenario_reader.hpp"
 #include "hoclbf/scvx/scvx.hpp"
 
@@ -38,6 +39,7 @@ struct ScvxOptions {
   std::string case_name;
   std::string out;
   std::string objective;
+  std::string dump_socp;
   int K = 0;
   int max_iterations = 0;
   int samples = 0;
@@ -198,6 +200,10 @@ int run_scvx(const ScvxOptions& o) {
   if (r.X.cols() >= 2 && r.sigma > 0.0)
     dense = scvx::reintegrate(run.problem, r, run.samples_per_interval);
   scvx::write_outputs(run.out_dir, run.problem, run.settings, r, dense);
+  // The last SOCP as given to the conic solver (a failed one, when the run failed).
+  if (!o.dump_socp.empty())
+    io::write_conic_problem(o.dump_socp, solver.socp(), run.settings.socp,
+                            run.problem.name + "_iteration_" + std::to_string(r.iterations));
   if (!o.quiet) {
     std::printf("status %s after %d iterations: t_f %.6f, final mass %.6f, defect %.3e\n",
                 std::string(scvx::to_string(r.status)).c_str(), r.iterations, r.sigma,
@@ -224,6 +230,8 @@ const hoclbf::app::CommandRegistrar registrar{
           ->check(CLI::Range(1, 100000));
       sub.add_option("--samples", o->samples, "dense samples per interval (default 10)")
           ->check(CLI::Range(1, 10000));
+      sub.add_option("--dump-socp", o->dump_socp,
+                     "write the last SOCP as a conic problem file (docs/conic-json.md)");
       sub.add_flag("-q,--quiet", o->quiet, "no progress lines");
       sub.footer("Exit codes: 0 converged, 1 bad input, 4 not converged.");
       return [o]() -> int { return run_scvx(*o); };

@@ -364,9 +364,10 @@ KktStatus SparseKkt::factor() noexcept {
     }
   }
 
-  const DynamicRegularization reg{settings_.dynamic_regularization,
-                                  settings_.dynamic_regularization_eps,
-                                  settings_.dynamic_regularization_delta};
+  DynamicRegularization reg;  // relative_delta: SparseLdl's default (see sparse_ldl.hpp)
+  reg.enabled = settings_.dynamic_regularization;
+  reg.eps = settings_.dynamic_regularization_eps;
+  reg.delta = settings_.dynamic_regularization_delta;
   if (!ldl_.factor(reg)) return KktStatus::FactorError;
   factored_ = true;
   return KktStatus::Ok;

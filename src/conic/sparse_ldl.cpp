@@ -68,8 +68,8 @@ void SparseLdl::analyze(const SparseMatrix& upper, std::span<const int> signs,
   check_input(upper, signs);
   const int n = static_cast<int>(upper.rows());
   if (static_cast<int>(order.size()) != n) {
-    fail("order has " + std::to_string(order.size()) + " entries, matrix has " +
-         std::to_string(n) + " rows");
+    fail("order has " + std::to_string(order.size()) + " entries, matrix has " + std::to_string(n) +
+         " rows");
   }
   std::vector<char> seen(n, 0);
   for (int k = 0; k < n; ++k) {
@@ -210,18 +210,21 @@ bool SparseLdl::factor(const DynamicRegularization& reg) noexcept {
         y[Ci[p]] += Cx[p];
       }
     }
+    double scale = std::abs(d);  // Σ of the magnitudes whose difference d is
     for (int t = Rp[k]; t < Rp[k + 1]; ++t) {
       const RowEntry e = row[t];
       const double yi = y[e.col];
       y[e.col] = 0.0;
       for (int p = e.begin; p < e.slot; ++p) y[Li[p]] -= Lx[p] * yi;
       const double l_ki = yi * Dinv[e.col];
-      d -= l_ki * yi;
+      const double term = l_ki * yi;
+      d -= term;
+      scale += std::abs(term);
       Lx[e.slot] = l_ki;
     }
     const double sign = signs_[k];
     if (reg.enabled && sign * d <= reg.eps) {
-      d = sign * reg.delta;
+      d = sign * std::max(reg.delta, reg.relative_delta * scale);
       ++regularized_pivots_;
     }
     if (d == 0.0 || !std::isfinite(d)) return false;  // y is all zero again here

@@ -24,11 +24,22 @@ namespace hoclbf::conic::detail {
 
 /// How pivots of the wrong sign or too small a magnitude are treated during factor().
 /// With `enabled`, a pivot d whose expected sign is σ ∈ {+1, −1} and σ·d ≤ eps is replaced
-/// by σ·delta (Clarabel's dynamic regularisation); the replacements are counted.
+/// by σ·max(delta, relative_delta·scale) (Clarabel's dynamic regularisation, made relative);
+/// the replacements are counted. `scale` = |C_kk| + Σᵢ |L_ki·D_i·L_ki| is the size of the terms
+/// whose difference is the pivot. Why relative: a wrong-sign pivot of a badly scaled matrix
+/// (interior-point KKT near the optimum: H spans 1e−12 … 1e12) is the rounding error of that
+/// difference; replacing it by a fixed 2e−7 when the terms are 1e12 makes L(:,k) ~ 1e19 and the
+/// rest of the factor overflows (CVXOPT suite LPs p0178, p0372). relative_delta sits a few
+/// orders above the rounding level (≈ 1e−14·scale): the pivot stays well below the terms it
+/// replaces (refinement against K₀ corrects the perturbation), and L stays bounded. Measured
+/// (CVXOPT suite + tests/conic_sparse): 1e−11 passes all; 1e−12 loses SOCP p0502, 3e−11 loses
+/// a staircase SOCP of ConicSparse.ManyConsecutiveUpdatedSolvesMatchFreshSolves — a narrow
+/// window, so change it only against both.
 struct DynamicRegularization {
   bool enabled = true;
   double eps = 1e-13;
   double delta = 2e-7;
+  double relative_delta = 1e-11;
 };
 
 enum class LdlOrdering {

@@ -595,8 +595,8 @@ void Solver::setup(const LandingProblem& problem, const Settings& settings) {
   d.socp_solver.setup(d.socp, settings.socp);
   d.result = Result{};
   d.result.history.reserve(static_cast<std::size_t>(settings.max_iterations));
-  d.result.X.resize(kNx, settings.K);
-  d.result.U.resize(kNu, settings.K);
+  d.result.X = Eigen::MatrixXd::Zero(kNx, settings.K);
+  d.result.U = Eigen::MatrixXd::Zero(kNu, settings.K);
   d.result.nu = Eigen::MatrixXd::Zero(kNx, settings.K - 1);
   d.result.setup_time_s = seconds_since(t0);
 }

@@ -136,6 +136,27 @@ TEST(SparseKkt, AgreesWithDenseBackend) {
   EXPECT_LT(relative_error(seam_solve(sparse, rhs, n, m), seam_solve(dense, rhs, n, m)), 1e-8);
 }
 
+TEST(SparseKkt, DenseLpWithEqualitiesFactorsAtTheInitialPointScaling) {
+  // P = 0 (x pivots only ε), dense A, equality rows, H = I on the orthant: the shape of the
+  // CVXOPT suite LPs (p0168) on which AMD on K eliminated x before the orthant rows and the
+  // factor overflowed. (This random A is benign enough that plain AMD also passes; the
+  // regression itself is caught by the CVXOPT suite, tests/reference.)
+  std::mt19937 gen(7);
+  KktProblem pr = random_kkt_problem(92, 20, 110, {}, 1.0, gen);
+  pr.P = SparseMatrix(92, 92);
+  pr.P.makeCompressed();
+  const int n = 92, m = pr.layout.m;
+  SparseKkt kkt;
+  ASSERT_EQ(kkt.setup(pr.P, pr.A, pr.layout, KktSettings{}), KktStatus::Ok);
+  const Scaling s = random_scaling(pr.layout, 0.0, gen);  // spread 0: h = 1 (the IPM's start)
+  ASSERT_EQ(kkt.update_scaling(s.view()), KktStatus::Ok);
+  ASSERT_EQ(kkt.factor(), KktStatus::Ok);
+  EXPECT_EQ(kkt.ldl().regularized_pivots(), 0);
+  const Eigen::VectorXd rhs = random_vector(n + m, gen);
+  const Eigen::VectorXd ref = dense_K0(pr, s).partialPivLu().solve(rhs);
+  EXPECT_LT(relative_error(seam_solve(kkt, rhs, n, m), ref), 1e-8);
+}
+
 TEST(SparseKkt, RefinementRemovesLargeStaticRegularisation) {
   // With ε = 1e-4 the factor is of a visibly different matrix; refinement against K₀ must
   // still deliver K₀'s solution (kkt.hpp contract).

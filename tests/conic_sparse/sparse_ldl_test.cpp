@@ -4,8 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <random>
+#include <span>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "allocation_counter.hpp"
@@ -228,6 +231,52 @@ TEST(SparseLdl, SchurComplementPivotOfWrongSignIsReplacedByMinusDelta) {
   Eigen::VectorXd x = b;
   ldl.solve(x);
   EXPECT_LT(relative_error(x, regularized.partialPivLu().solve(b)), 1e-10);
+}
+
+TEST(SparseLdl, WrongSignPivotIsReplacedRelativeToTheTermsThatCancelled) {
+  // K = [1 c; c b], c = 1e6, b = 1e12 − 1e9, both pivots expected +: d₂ = b − c² = −1e9 is the
+  // difference of terms of size 1e12, so it becomes relative_delta·(|b| + c²), not δ.
+  const double c = 1e6, b = 1e12 - 1e9;
+  SparseMatrix upper(2, 2);
+  std::vector<Eigen::Triplet<double>> t{{0, 0, 1.0}, {0, 1, c}, {1, 1, b}};
+  upper.setFromTriplets(t.begin(), t.end());
+  upper.makeCompressed();
+  const std::vector<int> signs{1, 1};
+  SparseLdl ldl;
+  ldl.analyze(upper, signs, LdlOrdering::Natural);
+  ASSERT_TRUE(ldl.set_values(values_of(upper)));
+  const DynamicRegularization reg{
+      .enabled = true, .eps = 1e-13, .delta = 2e-7, .relative_delta = 1e-11};
+  ASSERT_TRUE(ldl.factor(reg));
+  EXPECT_EQ(ldl.regularized_pivots(), 1);
+  EXPECT_NEAR(ldl.pivots()[1], 1e-11 * (b + c * c), 1e-6);
+}
+
+TEST(SparseLdl, GivenOrderIsUsedAndSolvesLikeDenseLu) {
+  const QuasiDefinite qd = random_quasi_definite(12, 8, 0.3, 21);
+  std::vector<int> order(20);
+  for (int k = 0; k < 20; ++k) order[k] = (7 * k + 3) % 20;  // a permutation (gcd(7,20)=1)
+  SparseLdl ldl;
+  ldl.analyze(qd.upper, qd.signs, std::span<const int>(order));
+  EXPECT_TRUE(std::equal(order.begin(), order.end(), ldl.perm().begin()));
+  ASSERT_TRUE(ldl.set_values(values_of(qd.upper)));
+  ASSERT_TRUE(ldl.factor(DynamicRegularization{}));
+  const Eigen::VectorXd b = random_vector(20, 22);
+  Eigen::VectorXd x = b;
+  ldl.solve(x);
+  EXPECT_LT(relative_error(x, dense_symmetric(qd.upper).partialPivLu().solve(b)), 1e-10);
+}
+
+TEST(SparseLdl, AnalyzeRejectsOrderThatIsNotAPermutation) {
+  const QuasiDefinite qd = random_quasi_definite(3, 2, 0.5, 23);
+  const std::vector<int> order{0, 1, 2, 2, 4};
+  SparseLdl ldl;
+  try {
+    ldl.analyze(qd.upper, qd.signs, std::span<const int>(order));
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("order[3] = 2"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SparseLdl, TinyAndWrongSignDiagonalPivotsAreRegularizedWithAmd) {

@@ -55,6 +55,11 @@ class ControllerSystem final : public ControlledSystem {
   void reset() override;
   EventVerdict classify_event(int index, double t, const Eigen::VectorXd& x) const override;
 
+  const conic::Problem* latest_program() const noexcept override { return &controller_.problem(); }
+  const conic::Settings* latest_program_settings() const noexcept override {
+    return &controller_.settings().solver;
+  }
+
   control::Controller& controller() noexcept { return controller_; }
   const control::Controller& controller() const noexcept { return controller_; }
 

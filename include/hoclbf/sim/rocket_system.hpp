@@ -57,11 +57,25 @@ class RocketSystem final : public ControlledSystem {
   void reset() override;
   EventVerdict classify_event(int index, double t, const Eigen::VectorXd& x) const override;
 
+  /// The program of whichever controller (with or without the glide-slope HOCBF) ran last.
+  const conic::Problem* latest_program() const noexcept override {
+    return &active_controller().problem();
+  }
+  const conic::Settings* latest_program_settings() const noexcept override {
+    return &active_controller().settings().solver;
+  }
+
   models::RocketController& controller() noexcept { return controller_; }
   const models::RocketController& controller() const noexcept { return controller_; }
   const RocketLandingRule& landing_rule() const noexcept { return rule_; }
 
  private:
+  const control::Controller& active_controller() const noexcept {
+    return controller_.glide_slope_active() && controller_.with_glide_slope() != nullptr
+               ? *controller_.with_glide_slope()
+               : controller_.without_glide_slope();
+  }
+
   models::RocketController controller_;
   RocketLandingRule rule_;
   SignalLayout layout_;

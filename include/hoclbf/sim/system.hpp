@@ -22,10 +22,12 @@
 #pragma once
 
 #include <Eigen/Core>
+
 #include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
+#include "hoclbf/conic/solver.hpp"
 
 namespace hoclbf::sim {
 
@@ -121,6 +123,11 @@ class ControlledSystem {
 
   /// What event `index` firing at (t, x) means; the default: the run "stopped".
   virtual EventVerdict classify_event(int index, double t, const Eigen::VectorXd& x) const;
+
+  /// The conic program of the latest control step and its solver settings, for dumping a
+  /// failed step as a `hoclbf solve` file; nullptr for a control law without a program.
+  virtual const conic::Problem* latest_program() const noexcept { return nullptr; }
+  virtual const conic::Settings* latest_program_settings() const noexcept { return nullptr; }
 };
 
 }  // namespace hoclbf::sim
