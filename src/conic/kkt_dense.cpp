@@ -5,14 +5,20 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 namespace hoclbf::conic::detail {
 
 namespace {
+// NaN-propagating: std::max(r, NaN) would return r and let a NaN residual pass as converged.
 double inf_norm(const double* v, int len) noexcept {
   double r = 0.0;
-  for (int i = 0; i < len; ++i) r = std::max(r, std::abs(v[i]));
+  for (int i = 0; i < len; ++i) {
+    const double a = std::abs(v[i]);
+    if (!(a <= r)) r = a;
+    if (std::isnan(a)) return a;
+  }
   return r;
 }
 
@@ -93,6 +99,13 @@ constexpr std::array<DenseKkt::SolveFn, sizeof...(Ns)> solve_table(
 // Index 0 is the run-time-size kernel; index N ≤ kFixedMax the unrolled one.
 constexpr auto kFactorTable = factor_table(std::make_integer_sequence<int, kFixedMax + 1>{});
 constexpr auto kSolveTable = solve_table(std::make_integer_sequence<int, kFixedMax + 1>{});
+
+// A reduced answer whose K₀ residual is below this (relative to 1 + ‖rhs‖∞) is kept even when
+// refinement stopped short of its tolerance: the IPM absorbs such errors, and switching factors
+// for some solves of an iteration but not others perturbs the path. Measured on the 10,000
+// control-step instances and the CVXOPT dense suite: any switch point in [1e-8, 1e-4] solves
+// all of them; 1e-9 and tighter stall 1–2 control steps, never switching stalls 3 LPs.
+constexpr double kFullFallbackResidual = 1e-6;
 
 }  // namespace
 
@@ -187,6 +200,12 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
   try_z_.setZero(m_);
   try_rx_.setZero(n_);
   try_rz_.setZero(m_);
+  K_.setZero(n_ + m_, n_ + m_);
+  piv_.assign(n_ + m_, 0);
+  full_v_.setZero(n_ + m_);
+  alt_x_.setZero(n_);
+  alt_z_.setZero(m_);
+  full_ready_ = false;
   factored_ = false;
   return update_values();
 }
@@ -229,6 +248,8 @@ void DenseKkt::soc_hinv(int k, const double* v, double* out) const noexcept {
 
 KktStatus DenseKkt::factor() noexcept {
   factored_ = false;
+  full_ready_ = false;
+  reduced_ok_ = true;
   const ConeLayout& L = *layout_;
   double* M = M_.data();
   const int N = N_;
@@ -253,6 +274,7 @@ KktStatus DenseKkt::factor() noexcept {
                          ? settings_.static_regularization_constant +
                                settings_.static_regularization_proportional * max_diag
                          : 0.0;
+  eps_ = eps;
 
   // Nonnegative rows: Σ h⁻¹ a aᵀ over each row's pattern (lower triangle: row ≥ col).
   for (int i : nn_rows_) {
@@ -314,8 +336,15 @@ KktStatus DenseKkt::factor() noexcept {
 
   LdlParams lp{n_, settings_.dynamic_regularization, settings_.dynamic_regularization_eps,
                settings_.dynamic_regularization_delta};
-  if (!factor_fn_(N, M, D_.data(), Dinv_.data(), Lt_.data(), tmp_col_.data(), pert_.data(), lp))
-    return KktStatus::FactorError;
+  if (!factor_fn_(N, M, D_.data(), Dinv_.data(), Lt_.data(), tmp_col_.data(), pert_.data(), lp)) {
+    // The reduced matrix overflowed (H⁻¹ up to 1e16+ on active rows in the last iterations):
+    // the full K̃ holds H itself, not its inverse, and stays finite.
+    if (!factor_full()) return KktStatus::FactorError;
+    reduced_ok_ = false;
+    full_ready_ = true;
+    factored_ = true;
+    return KktStatus::Ok;
+  }
   // The factor is exactly that of M₀ + diag(pert): static ±ε plus the pivot replacements.
   for (int j = 0; j < n_; ++j) pert_[j] += eps;
   for (int e = 0; e < neq_; ++e) pert_[n_ + e] -= eps;
@@ -445,34 +474,152 @@ double DenseKkt::residual(const double* rhs_x, const double* rhs_z, const double
   return std::max(inf_norm(res_x, n_), inf_norm(res_z, m_));
 }
 
+// K̃ = [P + εI, Aᵀ; A, −(H + εI)] in full, LU-factored in place with partial (row) pivoting.
+// Column-major right-looking elimination; piv_[k] is the row swapped into position k.
+bool DenseKkt::factor_full() noexcept {
+  const ConeLayout& L = *layout_;
+  const int N = n_ + m_;
+  double* K = K_.data();
+  K_.setZero();
+  for (int j = 0; j < n_; ++j) {
+    for (int k = P_->outerIndexPtr()[j]; k < P_->outerIndexPtr()[j + 1]; ++k) {
+      const int i = P_->innerIndexPtr()[k];
+      K[j * N + i] += P_->valuePtr()[k];
+      if (i != j) K[i * N + j] += P_->valuePtr()[k];
+    }
+    K[j * N + j] += eps_;
+    for (int k = A_->outerIndexPtr()[j]; k < A_->outerIndexPtr()[j + 1]; ++k) {
+      const int r = n_ + A_->innerIndexPtr()[k];
+      K[j * N + r] = A_->valuePtr()[k];  // A below the x block
+      K[r * N + j] = A_->valuePtr()[k];  // Aᵀ right of it
+    }
+  }
+  for (int i = 0; i < m_; ++i) K[(n_ + i) * N + n_ + i] = -eps_;  // zero rows: H = 0
+  for (int i : nn_rows_) K[(n_ + i) * N + n_ + i] -= h_[i];
+  for (int k = 0; k < L.num_soc; ++k) {
+    const int d = L.soc_dim[k], r0 = n_ + L.soc_row[k];
+    const double* Hk = soc_H_.data() + L.soc_dense_offset[k];
+    for (int c = 0; c < d; ++c)
+      for (int r = 0; r < d; ++r) K[(r0 + c) * N + r0 + r] -= Hk[c * d + r];
+  }
+  for (int k = 0; k < N; ++k) {
+    double* ck = K + k * N;
+    int p = k;
+    double best = std::abs(ck[k]);
+    for (int i = k + 1; i < N; ++i)
+      if (std::abs(ck[i]) > best) {
+        best = std::abs(ck[i]);
+        p = i;
+      }
+    if (!(best > 0.0) || !std::isfinite(best)) return false;
+    piv_[k] = p;
+    if (p != k)
+      for (int j = 0; j < N; ++j) std::swap(K[j * N + k], K[j * N + p]);
+    const double inv = 1.0 / ck[k];
+    for (int i = k + 1; i < N; ++i) ck[i] *= inv;
+    for (int j = k + 1; j < N; ++j) {
+      double* cj = K + j * N;
+      const double f = cj[k];
+      if (f == 0.0) continue;
+      for (int i = k + 1; i < N; ++i) cj[i] -= ck[i] * f;
+    }
+  }
+  return true;
+}
+
+void DenseKkt::full_solve(const double* rx, const double* rz, double* dx, double* dz) noexcept {
+  const int N = n_ + m_;
+  const double* K = K_.data();
+  double* v = full_v_.data();
+  for (int j = 0; j < n_; ++j) v[j] = rx[j];
+  for (int i = 0; i < m_; ++i) v[n_ + i] = rz[i];
+  for (int k = 0; k < N; ++k)
+    if (piv_[k] != k) std::swap(v[k], v[piv_[k]]);
+  for (int k = 0; k < N; ++k) {
+    const double vk = v[k];
+    if (vk == 0.0) continue;
+    const double* ck = K + k * N;
+    for (int i = k + 1; i < N; ++i) v[i] -= ck[i] * vk;
+  }
+  for (int k = N - 1; k >= 0; --k) {
+    const double* ck = K + k * N;
+    v[k] /= ck[k];
+    const double vk = v[k];
+    for (int i = 0; i < k; ++i) v[i] -= ck[i] * vk;
+  }
+  for (int j = 0; j < n_; ++j) dx[j] = v[j];
+  for (int i = 0; i < m_; ++i) dz[i] = v[n_ + i];
+}
+
+double DenseKkt::refine(const double* rhs_x, const double* rhs_z, double* sx, double* sz,
+                        double norm, double tol, bool full) noexcept {
+  for (int it = 0; it < settings_.iterative_refinement_max_iter && norm > tol; ++it) {
+    if (full) {
+      full_solve(res_x_.data(), res_z_.data(), cor_x_.data(), cor_z_.data());
+    } else {
+      reduced_solve(res_x_.data(), res_z_.data(), cor_x_.data(), cor_z_.data(), false);
+    }
+    for (int j = 0; j < n_; ++j) try_x_[j] = sx[j] + cor_x_[j];
+    for (int i = 0; i < m_; ++i) try_z_[i] = sz[i] + cor_z_[i];
+    const double new_norm = residual(rhs_x, rhs_z, try_x_.data(), try_z_.data(), try_rx_.data(),
+                                     try_rz_.data(), nullptr);
+    if (!(new_norm < norm)) break;  // no improvement: keep the previous solution
+    for (int j = 0; j < n_; ++j) sx[j] = try_x_[j];
+    for (int i = 0; i < m_; ++i) sz[i] = try_z_[i];
+    res_x_.swap(try_rx_);
+    res_z_.swap(try_rz_);
+    const double ratio = norm / new_norm;
+    norm = new_norm;
+    if (ratio < settings_.iterative_refinement_stop_ratio) break;
+  }
+  return norm;
+}
+
 KktStatus DenseKkt::solve(std::span<const double> rhs_x, std::span<const double> rhs_z,
                           std::span<double> dx, std::span<double> dz) noexcept {
   if (!factored_) return KktStatus::SolveError;
   double* sx = dx.data();
   double* sz = dz.data();
-  reduced_solve(rhs_x.data(), rhs_z.data(), sx, sz, settings_.iterative_refinement);
-  if (settings_.iterative_refinement) {
+  if (!settings_.iterative_refinement) {
+    if (!reduced_ok_) {
+      full_solve(rhs_x.data(), rhs_z.data(), sx, sz);
+    } else {
+      reduced_solve(rhs_x.data(), rhs_z.data(), sx, sz, false);
+    }
+  } else {
     const double rhs_norm = std::max(inf_norm(rhs_x.data(), n_), inf_norm(rhs_z.data(), m_));
     const double tol =
         settings_.iterative_refinement_abstol + settings_.iterative_refinement_reltol * rhs_norm;
+    // reduced_ok: the reduced LDLᵀ succeeded (false only when factor() fell back to K̃).
+    double reduced_norm = std::numeric_limits<double>::infinity();
+    if (reduced_ok_) {
+      reduced_solve(rhs_x.data(), rhs_z.data(), sx, sz, true);
+      const double norm =
+          residual(rhs_x.data(), rhs_z.data(), sx, sz, res_x_.data(), res_z_.data(), tmp_m_.data());
+      reduced_norm = refine(rhs_x.data(), rhs_z.data(), sx, sz, norm, tol, false);
+      if (reduced_norm <= std::max(tol, kFullFallbackResidual * (1.0 + rhs_norm)))
+        return finite_or_error(sx, sz);
+      // The reduced factor is far too inaccurate for this scaling: try the full K̃ (built once
+      // per factor()) and keep whichever answer has the smaller K₀ residual.
+      if (!full_ready_) full_ready_ = factor_full();
+      if (!full_ready_) return finite_or_error(sx, sz);
+      for (int j = 0; j < n_; ++j) alt_x_[j] = sx[j];
+      for (int i = 0; i < m_; ++i) alt_z_[i] = sz[i];
+    }
+    full_solve(rhs_x.data(), rhs_z.data(), sx, sz);
     double norm =
-        residual(rhs_x.data(), rhs_z.data(), sx, sz, res_x_.data(), res_z_.data(), tmp_m_.data());
-    for (int it = 0; it < settings_.iterative_refinement_max_iter && norm > tol; ++it) {
-      reduced_solve(res_x_.data(), res_z_.data(), cor_x_.data(), cor_z_.data(), false);
-      for (int j = 0; j < n_; ++j) try_x_[j] = sx[j] + cor_x_[j];
-      for (int i = 0; i < m_; ++i) try_z_[i] = sz[i] + cor_z_[i];
-      const double new_norm = residual(rhs_x.data(), rhs_z.data(), try_x_.data(), try_z_.data(),
-                                       try_rx_.data(), try_rz_.data(), nullptr);
-      if (!(new_norm < norm)) break;  // no improvement: keep the previous solution
-      for (int j = 0; j < n_; ++j) sx[j] = try_x_[j];
-      for (int i = 0; i < m_; ++i) sz[i] = try_z_[i];
-      res_x_.swap(try_rx_);
-      res_z_.swap(try_rz_);
-      const double ratio = norm / new_norm;
-      norm = new_norm;
-      if (ratio < settings_.iterative_refinement_stop_ratio) break;
+        residual(rhs_x.data(), rhs_z.data(), sx, sz, res_x_.data(), res_z_.data(), nullptr);
+    norm = refine(rhs_x.data(), rhs_z.data(), sx, sz, norm, tol, true);
+    // A non-finite residual loses.
+    if (reduced_ok_ && std::isfinite(reduced_norm) && !(norm < reduced_norm)) {
+      for (int j = 0; j < n_; ++j) sx[j] = alt_x_[j];
+      for (int i = 0; i < m_; ++i) sz[i] = alt_z_[i];
     }
   }
+  return finite_or_error(sx, sz);
+}
+
+KktStatus DenseKkt::finite_or_error(const double* sx, const double* sz) const noexcept {
   for (int j = 0; j < n_; ++j)
     if (!std::isfinite(sx[j])) return KktStatus::SolveError;
   for (int i = 0; i < m_; ++i)

@@ -18,6 +18,14 @@
 // only the reduced system (against its own unregularised matrix) is not enough: forming
 // P + Σ A_kᵀH_k⁻¹A_k in floating point loses the small eigen-directions when H⁻¹ is large
 // near the end of a solve (tried: 4.7 % of control-step instances then stall short of 1e-8).
+//
+// Even that refinement stalls when the reduced matrix is too ill-conditioned to be a useful
+// preconditioner (LPs in their last iterations: H⁻¹ spans 1e-8 … 1e8 over the rows, so
+// P + Σ AᵀH⁻¹A carries a relative error of order u·κ ≈ 1). When a solve ends above the
+// refinement tolerance, the backend factors the full (n + m) K̃ once for the current scaling by
+// LU with partial pivoting (backward stable on the augmented system, whatever the spread of H)
+// and answers this and the remaining solves of the iteration with it. At control-step sizes the
+// reduced path converges and the fallback never runs.
 #pragma once
 
 #include <Eigen/Core>
@@ -68,6 +76,13 @@ class DenseKkt final : public KktSolver {
                   double* res_x, double* res_z, const double* ax_minus_rhs) const noexcept;
   // out = H_k⁻¹ v on SOC block k (v, out point at the block).
   void soc_hinv(int k, const double* v, double* out) const noexcept;
+  // Fallback (see factor_full): LU with partial pivoting of the full regularised K̃.
+  bool factor_full() noexcept;
+  KktStatus finite_or_error(const double* sx, const double* sz) const noexcept;
+  void full_solve(const double* rx, const double* rz, double* dx, double* dz) noexcept;
+  // Refines (sx, sz) against K₀ with `full` picking the factor; returns the final ‖r‖∞.
+  double refine(const double* rhs_x, const double* rhs_z, double* sx, double* sz, double norm,
+                double tol, bool full) noexcept;
 
   const SparseMatrix* P_ = nullptr;
   const SparseMatrix* A_ = nullptr;
@@ -100,6 +115,14 @@ class DenseKkt final : public KktSolver {
   mutable Eigen::VectorXd tmp_m_;
   Eigen::VectorXd t_eq_;  // H⁻¹ r_z in reduce_rhs; 0 on equality rows, never written there
   Eigen::VectorXd res_x_, res_z_, cor_x_, cor_z_, try_x_, try_z_, try_rx_, try_rz_;
+  // Full (n + m) K̃ and its LU factors, built only when the reduced solve cannot reach the
+  // refinement tolerance (see factor_full); valid until the next factor().
+  Eigen::MatrixXd K_;
+  std::vector<int> piv_;
+  Eigen::VectorXd full_v_, alt_x_, alt_z_;
+  double eps_ = 0.0;
+  bool full_ready_ = false;
+  bool reduced_ok_ = true;
   FactorFn factor_fn_ = nullptr;  // LDLᵀ kernel for N_ (unrolled when N_ ≤ kFixedMax)
   SolveFn solve_fn_ = nullptr;
   bool factored_ = false;
