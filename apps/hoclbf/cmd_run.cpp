@@ -45,11 +45,16 @@ int run(const std::string& file, const std::string& out_dir, const std::string& 
   sim::ClosedLoop loop;
   loop.setup(*sc.system, sc.loop, sc.x0);
   int dumped = 0;
-  if (dump_dir.empty()) {
-    while (loop.step()) {
-    }
-  } else {
-    while (loop.step()) dumped = dump_if_failed(loop, *sc.system, dump_dir, dumped, max_dumps);
+  // The first failed step's explanation (which constraints conflict), kept for the summary.
+  std::string first_failure;
+  while (loop.step()) {
+    const sim::RunLog& log = loop.log();
+    const auto k = static_cast<std::size_t>(log.rows - 1);
+    if (first_failure.empty() && !sim::is_ok(log.status[k]))
+      first_failure = "t = " + fmt(log.time(static_cast<Eigen::Index>(k))) + ": " +
+                      std::string(sim::to_string(log.status[k])) + " — " +
+                      std::string(sc.system->latest_message());
+    if (!dump_dir.empty()) dumped = dump_if_failed(loop, *sc.system, dump_dir, dumped, max_dumps);
   }
   const sim::RunSummary sum = loop.summary();
   const std::filesystem::path dir =
@@ -78,6 +83,7 @@ int run(const std::string& file, const std::string& out_dir, const std::string& 
         std::cout << " " << sim::to_string(static_cast<sim::StepStatus>(i)) << " " << c;
     std::cout << "; failure policy " << sim::to_string(sc.loop.failure_policy) << " applied "
               << sum.steps - sum.action_counts[0] << " times\n";
+    if (!first_failure.empty()) std::cout << "  first failed step: " << first_failure << "\n";
     std::cout << "  step time (derivatives + update + solve): median "
               << fmt(sum.step_time.median_us) << " us, p99 " << fmt(sum.step_time.p99_us)
               << " us, max " << fmt(sum.step_time.max_us) << " us\n";

@@ -60,6 +60,8 @@ class ControllerSystem final : public ControlledSystem {
     return &controller_.settings().solver;
   }
 
+  std::string_view latest_message() const noexcept override { return controller_.result().message; }
+
   control::Controller& controller() noexcept { return controller_; }
   const control::Controller& controller() const noexcept { return controller_; }
 

@@ -65,6 +65,10 @@ class RocketSystem final : public ControlledSystem {
     return &active_controller().settings().solver;
   }
 
+  std::string_view latest_message() const noexcept override {
+    return active_controller().result().message;
+  }
+
   models::RocketController& controller() noexcept { return controller_; }
   const models::RocketController& controller() const noexcept { return controller_; }
   const RocketLandingRule& landing_rule() const noexcept { return rule_; }

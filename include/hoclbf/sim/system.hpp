@@ -128,6 +128,9 @@ class ControlledSystem {
   /// failed step as a `hoclbf solve` file; nullptr for a control law without a program.
   virtual const conic::Problem* latest_program() const noexcept { return nullptr; }
   virtual const conic::Settings* latest_program_settings() const noexcept { return nullptr; }
+  /// The latest control step's explanation of a failure (e.g. "infeasible: glide_slope
+  /// HOCBF vs thrust_max"); valid until the next step.
+  virtual std::string_view latest_message() const noexcept { return {}; }
 };
 
 }  // namespace hoclbf::sim
