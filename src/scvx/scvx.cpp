@@ -64,7 +64,8 @@ LandingProblem paper60_case() {
   p.name = "paper60";
   p.vehicle.glide_slope = 60.0 * std::numbers::pi / 180.0;
   p.x_initial.segment<3>(models::Rocket6DoF::kPosition) = Eigen::Vector3d(3.0, 3.0, 4.0);
-  p.x_initial.segment<3>(models::Rocket6DoF::kVelocity) = Eigen::Vector3d(0.0, 0.0, -2.0);
+  // The same start as scenarios/rocket_high_velocity_60deg.toml, so the two compare directly.
+  p.x_initial.segment<3>(models::Rocket6DoF::kVelocity) = Eigen::Vector3d(0.0, 0.0, -1.5);
   return p;
 }
 
