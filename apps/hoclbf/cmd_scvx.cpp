@@ -109,6 +109,20 @@ void read_scvx(TableReader t, scvx::Settings& s, scvx::LandingProblem& p, int& s
   s.w_trust_sigma = t.number("w_trust_sigma", s.w_trust_sigma, Check::Positive);
   s.nu_tol = t.number("nu_tol", s.nu_tol, Check::Positive);
   s.delta_tol = t.number("delta_tol", s.delta_tol, Check::Positive);
+  const std::string tr = t.choice("trust_region", {"penalty", "adaptive", "adaptive_radius"},
+                                  std::string(scvx::to_string(s.trust_region)));
+  s.trust_region = tr == "adaptive"          ? scvx::TrustRegion::Adaptive
+                   : tr == "adaptive_radius" ? scvx::TrustRegion::AdaptiveRadius
+                                             : scvx::TrustRegion::Penalty;
+  s.rho0 = t.number("rho0", s.rho0);
+  s.rho1 = t.number("rho1", s.rho1);
+  s.rho2 = t.number("rho2", s.rho2);
+  s.tr_shrink = t.number("tr_shrink", s.tr_shrink, Check::Positive);
+  s.tr_grow = t.number("tr_grow", s.tr_grow, Check::Positive);
+  s.tr_radius0 = t.number("tr_radius0", s.tr_radius0, Check::Positive);
+  s.tr_radius_min = t.number("tr_radius_min", s.tr_radius_min, Check::Positive);
+  s.tr_radius_max = t.number("tr_radius_max", s.tr_radius_max, Check::Positive);
+  s.cost_tol = t.number("cost_tol", s.cost_tol, Check::Positive);
   s.max_iterations = static_cast<int>(t.integer("max_iterations", s.max_iterations, 1));
   s.rk4_substeps = static_cast<int>(t.integer("rk4_substeps", s.rk4_substeps, 1));
   s.sigma_min = t.number("sigma_min", s.sigma_min, Check::Positive);
@@ -185,13 +199,27 @@ int run_scvx(const ScvxOptions& o) {
   scvx::Solver solver;
   solver.setup(run.problem, run.settings);
   if (!o.quiet) {
-    std::printf("%4s %12s %10s %10s %10s %10s %8s %9s %9s\n", "iter", "cost", "|nu|_1", "sum_eta",
-                "sigma", "defect", "ipm_it", "socp_ms", "disc_ms");
-    solver.set_progress_callback([](const scvx::IterationInfo& i) {
-      std::printf("%4d %12.6f %10.3e %10.3e %10.5f %10.3e %8d %9.2f %9.2f  %s\n", i.iteration,
-                  i.cost, i.nu_norm1, i.trust_sum, i.sigma, i.defect, i.socp_iterations,
-                  1e3 * i.socp_time_s, 1e3 * i.discretisation_time_s,
-                  std::string(conic::to_string(i.socp_status)).c_str());
+    // Adaptive trust region: the radius r of the SOCP, ρ, and whether the step was taken.
+    const bool adaptive = run.settings.trust_region != scvx::TrustRegion::Penalty;
+    if (adaptive)
+      std::printf("%4s %12s %10s %10s %10s %10s %9s %9s %4s %8s %9s %9s\n", "iter", "cost",
+                  "|nu|_1", "sum_eta", "sigma", "defect", "radius", "rho", "step", "ipm_it",
+                  "socp_ms", "disc_ms");
+    else
+      std::printf("%4s %12s %10s %10s %10s %10s %8s %9s %9s\n", "iter", "cost", "|nu|_1", "sum_eta",
+                  "sigma", "defect", "ipm_it", "socp_ms", "disc_ms");
+    solver.set_progress_callback([adaptive](const scvx::IterationInfo& i) {
+      if (adaptive)
+        std::printf("%4d %12.6f %10.3e %10.3e %10.5f %10.3e %9.3e %9.3f %4s %8d %9.2f %9.2f  %s\n",
+                    i.iteration, i.cost, i.nu_norm1, i.trust_sum, i.sigma, i.defect, i.trust_radius,
+                    i.rho, i.accepted ? "acc" : "rej", i.socp_iterations, 1e3 * i.socp_time_s,
+                    1e3 * i.discretisation_time_s,
+                    std::string(conic::to_string(i.socp_status)).c_str());
+      else
+        std::printf("%4d %12.6f %10.3e %10.3e %10.5f %10.3e %8d %9.2f %9.2f  %s\n", i.iteration,
+                    i.cost, i.nu_norm1, i.trust_sum, i.sigma, i.defect, i.socp_iterations,
+                    1e3 * i.socp_time_s, 1e3 * i.discretisation_time_s,
+                    std::string(conic::to_string(i.socp_status)).c_str());
       std::fflush(stdout);
     });
   }
@@ -205,9 +233,10 @@ int run_scvx(const ScvxOptions& o) {
     io::write_conic_problem(o.dump_socp, solver.socp(), run.settings.socp,
                             run.problem.name + "_iteration_" + std::to_string(r.iterations));
   if (!o.quiet) {
-    std::printf("status %s after %d iterations: t_f %.6f, final mass %.6f, defect %.3e\n",
-                std::string(scvx::to_string(r.status)).c_str(), r.iterations, r.sigma,
-                r.final_mass(), r.defect);
+    std::printf(
+        "status %s after %d iterations (%d rejected): t_f %.6f, final mass %.6f, defect %.3e\n",
+        std::string(scvx::to_string(r.status)).c_str(), r.iterations, r.rejected_steps, r.sigma,
+        r.final_mass(), r.defect);
     std::printf("time: total %.1f ms (discretisation %.1f ms, SOCP %.1f ms), setup %.1f ms\n",
                 1e3 * r.total_time_s, 1e3 * r.discretisation_time_s, 1e3 * r.socp_time_s,
                 1e3 * r.setup_time_s);

@@ -37,8 +37,10 @@ void BM_RocketStep(benchmark::State& state, const char* file) {
       rocket_test::simulate_landing(ctrl, sc.x0, sim_settings(sc, true));
   std::vector<Eigen::VectorXd> xs;
   for (const auto& x : run.states) xs.emplace_back(x);
-  std::vector<double> us;
+  std::vector<double> us, solver_us, iters;
   us.reserve(1 << 20);
+  solver_us.reserve(1 << 20);
+  iters.reserve(1 << 20);
   std::size_t k = 0;
   for (auto _ : state) {
     if (k == xs.size()) {
@@ -46,10 +48,14 @@ void BM_RocketStep(benchmark::State& state, const char* file) {
       ctrl.reset(sc.x0);
     }
     const auto t0 = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(ctrl.step(run.time[k], xs[k]).u.data());
+    const control::StepResult& r = ctrl.step(run.time[k], xs[k]);
+    benchmark::DoNotOptimize(r.u.data());
     const auto t1 = std::chrono::steady_clock::now();
-    if (us.size() < us.capacity())
+    if (us.size() < us.capacity()) {
       us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+      solver_us.push_back(r.solve_time_s * 1e6);
+      iters.push_back(r.iterations);
+    }
     ++k;
   }
   std::sort(us.begin(), us.end());
@@ -57,6 +63,13 @@ void BM_RocketStep(benchmark::State& state, const char* file) {
     state.counters["median_us"] = us[us.size() / 2];
     state.counters["p99_us"] = us[std::min(us.size() - 1, us.size() * 99 / 100)];
     state.counters["max_us"] = us.back();
+    // The split shows how much of a step is the conic solve (issue 2's target) and how much
+    // guidance, derivatives and the program update.
+    std::sort(solver_us.begin(), solver_us.end());
+    state.counters["solve_median_us"] = solver_us[solver_us.size() / 2];
+    double iter_sum = 0.0;
+    for (double i : iters) iter_sum += i;
+    state.counters["iter_mean"] = iter_sum / static_cast<double>(iters.size());
   }
   state.counters["steps_per_landing"] = static_cast<double>(xs.size());
 }

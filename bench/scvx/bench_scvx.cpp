@@ -5,6 +5,8 @@
 //   build-h8/bench/scvx/bench_scvx --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
+#include <string>
+
 #include "hoclbf/scvx/scvx.hpp"
 
 namespace {
@@ -37,6 +39,26 @@ void BM_ScvxSolve(benchmark::State& state) {
   state.counters["setup_ms"] = 1e3 * solver.result().setup_time_s;
 }
 BENCHMARK(BM_ScvxSolve)->Arg(50)->Arg(15)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+// The ratio-test trust regions (docs/scvx.md §3.1) with the settings of
+// scenarios/scvx_szmuk_adaptive{,_radius}.toml.
+void BM_ScvxSolveAdaptive(benchmark::State& state) {
+  Settings s;
+  s.K = 50;
+  s.trust_region = state.range(0) == 0 ? TrustRegion::Adaptive : TrustRegion::AdaptiveRadius;
+  s.max_iterations = 40;
+  s.delta_tol = 1e-4;
+  Solver solver;
+  solver.setup(szmuk_case(), s);
+  for (auto _ : state) {
+    const Result& r = solver.solve();
+    benchmark::DoNotOptimize(r.sigma);
+  }
+  report(state, solver.result());
+  state.counters["rejected"] = solver.result().rejected_steps;
+  state.SetLabel(std::string(to_string(s.trust_region)));
+}
+BENCHMARK(BM_ScvxSolveAdaptive)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 // The same with the SOCPs solved to 1e-6 instead of the solver's 1e-8 default.
 void BM_ScvxSolveLooseSocp(benchmark::State& state) {

@@ -126,6 +126,41 @@ void validate(const Settings& s) {
     fail("Settings.max_iterations", std::to_string(s.max_iterations), "must be >= 1");
   if (s.rk4_substeps < 1)
     fail("Settings.rk4_substeps", std::to_string(s.rk4_substeps), "must be >= 1");
+  // The adaptive trust-region parameters are checked whichever mode is selected, so a
+  // scenario file that switches modes never meets a latent bad value.
+  const auto finite = [](const char* field, double v) {
+    if (!std::isfinite(v)) fail(std::string("Settings.") + field, num(v), "must be finite");
+  };
+  finite("rho0", s.rho0);
+  if (!(s.rho1 > s.rho0 && std::isfinite(s.rho1)))
+    fail("Settings.rho1", num(s.rho1), "must be finite and > rho0 = " + num(s.rho0));
+  if (!(s.rho2 > s.rho1 && std::isfinite(s.rho2)))
+    fail("Settings.rho2", num(s.rho2), "must be finite and > rho1 = " + num(s.rho1));
+  if (!(s.tr_shrink > 1.0 && std::isfinite(s.tr_shrink)))
+    fail("Settings.tr_shrink", num(s.tr_shrink), "must be > 1");
+  if (!(s.tr_grow >= 1.0 && std::isfinite(s.tr_grow)))
+    fail("Settings.tr_grow", num(s.tr_grow), "must be >= 1");
+  positive("tr_radius_min", s.tr_radius_min);
+  if (!(s.tr_radius_max >= s.tr_radius_min && std::isfinite(s.tr_radius_max)))
+    fail("Settings.tr_radius_max", num(s.tr_radius_max),
+         "must be finite and >= tr_radius_min = " + num(s.tr_radius_min));
+  if (!(s.tr_radius0 >= s.tr_radius_min && s.tr_radius0 <= s.tr_radius_max))
+    fail("Settings.tr_radius0", num(s.tr_radius0),
+         "must lie in [tr_radius_min, tr_radius_max] = [" + num(s.tr_radius_min) + ", " +
+             num(s.tr_radius_max) + "]");
+  positive("cost_tol", s.cost_tol);
+}
+
+std::string_view to_string(TrustRegion trust_region) {
+  switch (trust_region) {
+    case TrustRegion::Penalty:
+      return "penalty";
+    case TrustRegion::Adaptive:
+      return "adaptive";
+    case TrustRegion::AdaptiveRadius:
+      return "adaptive_radius";
+  }
+  return "penalty";
 }
 
 std::string_view to_string(Status status) {
@@ -168,6 +203,13 @@ struct Solver::Impl {
   std::vector<int> pos_A, pos_Bm, pos_Bp, pos_S;  // per interval, column-major blocks
   std::vector<int> pos_tmin;                      // per node, 3 entries
   int row_dyn = 0;                                // first dynamics row (b = z_k)
+  // Adaptive trust region: the two σ rows and the first row of the per-node SOC(18)s; the
+  // radius enters b only, so the pattern never changes.
+  bool adaptive = false;  // ρ test on (Adaptive, AdaptiveRadius)
+  bool hard = false;      // radius as cones (AdaptiveRadius), else as the penalty weight
+  std::vector<double> P_values;
+  int row_tr_sigma = -1, row_tr = -1;
+  double radius = 0.0, sigma_scale = 1.0;
   std::vector<double> A_values, b_values, q_values;
   Eigen::VectorXd q_base;  // the constant part of q
   StateVector x0_f, xf_f;  // boundary values in the convexification coordinates
@@ -182,6 +224,10 @@ struct Solver::Impl {
 
   void build();
   void write_iteration_data();
+  void write_trust_region();
+  double objective(const Eigen::MatrixXd& X, double sigma) const;
+  double nonlinear_penalty(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U, double sigma,
+                           double& defect_inf) noexcept;
   void extract(const Eigen::VectorXd& z, double& nu1, double& trust, double& sigma_new);
   const Result& run(const Eigen::MatrixXd& X0, const Eigen::MatrixXd& U0, double sigma0) noexcept;
 };
@@ -268,6 +314,18 @@ void Solver::Impl::build() {
   b.push_back(-settings.sigma_min);
   add(row++, isigma(), 1.0);  // σ ≤ σ_max
   b.push_back(settings.sigma_max);
+  adaptive = settings.trust_region != TrustRegion::Penalty;
+  hard = settings.trust_region == TrustRegion::AdaptiveRadius;
+  radius = adaptive ? settings.tr_radius0 : 1.0;
+  if (hard) {
+    // |σ − σ̄| ≤ r·σ_s: σ ≤ σ̄ + r σ_s and −σ ≤ r σ_s − σ̄ (b written per iteration).
+    sigma_scale = problem.t_f_guess;
+    row_tr_sigma = row;
+    add(row++, isigma(), 1.0);
+    b.push_back(0.0);
+    add(row++, isigma(), -1.0);
+    b.push_back(0.0);
+  }
   for (int k = 0; k + 1 < K; ++k)
     for (int i = 0; i < kNx; ++i) {
       add(row++, inup(k) + i, -1.0);
@@ -338,6 +396,20 @@ void Solver::Impl::build() {
       cones.push_back({conic::ConeType::SecondOrder, 3});
     }
   }
+  if (hard) {
+    // Per-node trust region ‖S⁻¹[x_k − x̄_k; u_k − ū_k]‖₂ ≤ r as SOC(18):
+    // s = (r, S⁻¹x̄_k − S⁻¹x_k, S⁻¹ū_k − S⁻¹u_k), i.e. A = +S⁻¹ on (x_k, u_k).
+    row_tr = row;
+    for (int k = 0; k < K; ++k) {
+      b.push_back(0.0);
+      for (int i = 0; i < kNx + kNu; ++i) {
+        add(row + 1 + i, ix(k) + i, inv_scale(i));
+        b.push_back(0.0);
+      }
+      row += 1 + kNx + kNu;
+      cones.push_back({conic::ConeType::SecondOrder, 1 + kNx + kNu});
+    }
+  }
   m = row;
 
   // A, and the map triplet index → CSC position (a twin matrix carries the indices).
@@ -368,15 +440,18 @@ void Solver::Impl::build() {
   socp.b = Eigen::Map<const Eigen::VectorXd>(b.data(), static_cast<Eigen::Index>(b.size()));
   socp.cones = cones;
 
-  // P: diagonal, constant.
+  // P: diagonal, constant; the penalised trust region only (the adaptive one is a cone).
   std::vector<Triplet> ptrip;
-  for (int k = 0; k < K; ++k)
-    for (int i = 0; i < kNx + kNu; ++i)
-      ptrip.emplace_back(ix(k) + i, ix(k) + i, 2.0 * settings.w_trust * inv_scale2(i));
-  ptrip.emplace_back(isigma(), isigma(), 2.0 * settings.w_trust_sigma);
+  if (!hard) {
+    for (int k = 0; k < K; ++k)
+      for (int i = 0; i < kNx + kNu; ++i)
+        ptrip.emplace_back(ix(k) + i, ix(k) + i, 2.0 * settings.w_trust / radius * inv_scale2(i));
+    ptrip.emplace_back(isigma(), isigma(), 2.0 * settings.w_trust_sigma / radius);
+  }
   socp.P.resize(n, n);
   socp.P.setFromTriplets(ptrip.begin(), ptrip.end());
   socp.P.makeCompressed();
+  P_values.assign(socp.P.valuePtr(), socp.P.valuePtr() + socp.P.nonZeros());
 
   q_base = Eigen::VectorXd::Zero(n);
   if (settings.objective == Objective::MinimumTime)
@@ -433,17 +508,62 @@ void Solver::Impl::write_iteration_data() {
     for (int j = 0; j < kNu; ++j)
       A_values[static_cast<std::size_t>(pos_tmin[static_cast<std::size_t>(3 * k + j)])] = -u_hat(j);
   }
-  // Trust region about the reference: w‖z − z̄‖² = w zᵀz − 2w z̄ᵀz + const.
+}
+
+void Solver::Impl::write_trust_region() {
   for (int i = 0; i < n; ++i) q_values[static_cast<std::size_t>(i)] = q_base(i);
-  for (int k = 0; k < K; ++k) {
-    for (int i = 0; i < kNx; ++i)
-      q_values[static_cast<std::size_t>(ix(k) + i)] +=
-          -2.0 * settings.w_trust * inv_scale2(i) * X_ref(i, k);
-    for (int i = 0; i < kNu; ++i)
-      q_values[static_cast<std::size_t>(iu(k) + i)] +=
-          -2.0 * settings.w_trust * inv_scale2(kNx + i) * U_ref(i, k);
+  if (!hard) {
+    // Penalised trust region about the reference, w‖z − z̄‖² = w zᵀz − 2w z̄ᵀz + const, with
+    // w = w_trust/r (Adaptive: a step ∝ r; Penalty: r = 1 throughout).
+    const double w = settings.w_trust / radius, ws = settings.w_trust_sigma / radius;
+    for (int k = 0; k < K; ++k) {
+      for (int i = 0; i < kNx; ++i)
+        q_values[static_cast<std::size_t>(ix(k) + i)] += -2.0 * w * inv_scale2(i) * X_ref(i, k);
+      for (int i = 0; i < kNu; ++i)
+        q_values[static_cast<std::size_t>(iu(k) + i)] +=
+            -2.0 * w * inv_scale2(kNx + i) * U_ref(i, k);
+    }
+    q_values[static_cast<std::size_t>(isigma())] += -2.0 * ws * sigma_ref;
+    // P is diagonal over (x_k, u_k)_k then σ: CSC value order = variable order.
+    for (int k = 0; k < K; ++k)
+      for (int i = 0; i < kNx + kNu; ++i)
+        P_values[static_cast<std::size_t>(17 * k + i)] = 2.0 * w * inv_scale2(i);
+    P_values[static_cast<std::size_t>(17 * K)] = 2.0 * ws;
+    return;
   }
-  q_values[static_cast<std::size_t>(isigma())] += -2.0 * settings.w_trust_sigma * sigma_ref;
+  const double rs = radius * sigma_scale;
+  b_values[static_cast<std::size_t>(row_tr_sigma)] = sigma_ref + rs;
+  b_values[static_cast<std::size_t>(row_tr_sigma + 1)] = rs - sigma_ref;
+  for (int k = 0; k < K; ++k) {
+    auto at = static_cast<std::size_t>(row_tr + k * (1 + kNx + kNu));
+    b_values[at++] = radius;
+    for (int i = 0; i < kNx; ++i) b_values[at++] = inv_scale(i) * X_ref(i, k);
+    for (int i = 0; i < kNu; ++i) b_values[at++] = inv_scale(kNx + i) * U_ref(i, k);
+  }
+}
+
+// The original objective of the SOCP without penalties (docs/scvx.md §3).
+double Solver::Impl::objective(const Eigen::MatrixXd& X, double sigma) const {
+  return settings.objective == Objective::MinimumTime
+             ? settings.w_time * sigma
+             : -settings.w_fuel * X(models::Rocket6DoF::kMass, K - 1);
+}
+
+// Σ_k ‖S⁻¹(x_{k+1} − F(x_k, u_k, u_{k+1}, σ))‖₁: the nonlinear counterpart of the scaled
+// ‖ν‖₁ (Mao, Szmuk & Açıkmeşe 2016: the virtual control is the linearised defect). The other
+// constraints need no penalty: the convex ones hold exactly, and ûᵀT ≥ T_min implies
+// ‖T‖ ≥ T_min. +∞ on a non-finite value. Allocation-free.
+double Solver::Impl::nonlinear_penalty(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U,
+                                       double sigma, double& defect_inf) noexcept {
+  double sum = 0.0;
+  defect_inf = 0.0;
+  for (int k = 0; k + 1 < K; ++k) {
+    const StateVector d = X.col(k + 1) - disc->propagate(X.col(k), U.col(k), U.col(k + 1), sigma);
+    sum += d.cwiseAbs().dot(inv_scale.head<kNx>());
+    defect_inf = std::max(defect_inf, d.lpNorm<Eigen::Infinity>());
+  }
+  if (!std::isfinite(sum)) defect_inf = sum = std::numeric_limits<double>::infinity();
+  return sum;
 }
 
 void Solver::Impl::extract(const Eigen::VectorXd& z, double& nu1, double& trust,
@@ -469,11 +589,14 @@ const Result& Solver::Impl::run(const Eigen::MatrixXd& X0, const Eigen::MatrixXd
                                 double sigma0) noexcept {
   Result& r = result;
   const auto t_start = Clock::now();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   r.status = Status::Unsolved;
   r.iterations = 0;
+  r.rejected_steps = 0;
   r.history.clear();
   r.discretisation_time_s = 0.0;
   r.socp_time_s = 0.0;
+  r.nu_norm1 = r.trust_sum = r.defect = nan;  // no iterate yet
   r.last_socp_status = conic::Status::Unsolved;
   if (X0.rows() != kNx || X0.cols() != K || U0.rows() != kNu || U0.cols() != K || !X0.allFinite() ||
       !U0.allFinite() || !(sigma0 > 0.0)) {
@@ -484,19 +607,48 @@ const Result& Solver::Impl::run(const Eigen::MatrixXd& X0, const Eigen::MatrixXd
   if (&X0 != &X_ref) X_ref = X0;
   if (&U0 != &U_ref) U_ref = U0;
   sigma_ref = sigma0;
+  radius = settings.tr_radius0;
+  const double m0 = problem.x_initial(models::Rocket6DoF::kMass);
+  const auto physical_cost = [&](const Eigen::MatrixXd& X, double sigma) {
+    return settings.objective == Objective::MinimumTime ? sigma : m0 - X(0, K - 1);
+  };
+  // The reference's discretisation stays valid after a rejected step (Adaptive): the same
+  // reference is re-solved with a smaller radius, without integrating it again.
+  bool discretised = false;
+  double J_ref = 0.0;  // penalised nonlinear cost of the reference (Adaptive)
+  // The ρ rule starts once an iterate is dynamically feasible (‖ν‖₁ < nu_tol): before, the
+  // merit is dominated by w_virtual × the defect of the straight-line guess and the rule
+  // shrinks the region until progress stalls (docs/scvx.md §3.1), so those steps are all
+  // taken with the initial radius, as Penalty does.
+  bool rho_rule = false;
   for (int it = 1; it <= settings.max_iterations; ++it) {
     IterationInfo info;
     info.iteration = it;
     auto t0 = Clock::now();
-    const double ref_defect = disc->compute(X_ref, U_ref, sigma_ref);
+    if (!discretised) {
+      const double ref_defect = disc->compute(X_ref, U_ref, sigma_ref);
+      if (!std::isfinite(ref_defect)) {
+        info.discretisation_time_s = seconds_since(t0);
+        r.discretisation_time_s += info.discretisation_time_s;
+        r.status = Status::DiscretisationFailed;
+        break;
+      }
+      write_iteration_data();
+      socp_solver.update_A(A_values);
+      if (adaptive) {
+        // J(x̄) from the propagation compute() has just done (same RK4 grid as propagate).
+        double pen = 0.0;
+        for (int k = 0; k + 1 < K; ++k)
+          pen += (X_ref.col(k + 1) - disc->propagated(k)).cwiseAbs().dot(inv_scale.head<kNx>());
+        J_ref = objective(X_ref, sigma_ref) + settings.w_virtual * pen;
+      }
+      discretised = adaptive;  // Penalty: every iteration moves the reference
+    }
+    write_trust_region();
+    if (adaptive) info.trust_radius = radius;
+    if (adaptive && !hard) socp_solver.update_P(P_values);
     info.discretisation_time_s = seconds_since(t0);
     r.discretisation_time_s += info.discretisation_time_s;
-    if (!std::isfinite(ref_defect)) {
-      r.status = Status::DiscretisationFailed;
-      break;
-    }
-    write_iteration_data();
-    socp_solver.update_A(A_values);
     socp_solver.update_b(b_values);
     socp_solver.update_q(q_values);
     t0 = Clock::now();
@@ -509,9 +661,9 @@ const Result& Solver::Impl::run(const Eigen::MatrixXd& X0, const Eigen::MatrixXd
     r.iterations = it;
     if (!conic::is_solved(sr.status)) {
       // No new iterate: its numbers are undefined (null in JSON); the previous one is kept.
-      const double nan = std::numeric_limits<double>::quiet_NaN();
       info.cost = info.socp_objective = info.nu_norm1 = info.trust_sum = nan;
       info.sigma = info.delta_sigma = info.defect = nan;
+      info.accepted = false;
       r.status = Status::SocpFailed;
       r.history.push_back(info);
       if (callback) callback(info);
@@ -524,22 +676,65 @@ const Result& Solver::Impl::run(const Eigen::MatrixXd& X0, const Eigen::MatrixXd
     info.sigma = sigma_new;
     info.delta_sigma = sigma_new - sigma_ref;
     info.socp_objective = sr.objective;
-    X_ref.swap(X_new);
-    U_ref.swap(U_new);
-    sigma_ref = sigma_new;
+    info.cost = physical_cost(X_new, sigma_new);
     t0 = Clock::now();
-    info.defect = disc->defect(X_ref, U_ref, sigma_ref);
+    bool converged = false;
+    if (!adaptive) {
+      X_ref.swap(X_new);
+      U_ref.swap(U_new);
+      sigma_ref = sigma_new;
+      info.defect = disc->defect(X_ref, U_ref, sigma_ref);
+      converged = nu1 < settings.nu_tol && trust < settings.delta_tol;
+    } else {
+      // SCvx trust-region update (docs/scvx.md §3.1): ρ = ΔJ/ΔL with ΔL = J(x̄) − L(x) the
+      // decrease the convex model predicts and ΔJ = J(x̄) − J(x) the one the nonlinear
+      // dynamics deliver.
+      double defect_inf = 0.0;
+      const double pen = nonlinear_penalty(X_new, U_new, sigma_new, defect_inf);
+      const double phi = objective(X_new, sigma_new);
+      const double dL = J_ref - (phi + settings.w_virtual * nu1);
+      const double dJ = J_ref - (phi + settings.w_virtual * pen);
+      info.defect = defect_inf;
+      info.predicted_decrease = dL;
+      info.actual_decrease = dJ;
+      // ΔL ≤ 0: the model sees no descent (only possible at a stationary reference or from
+      // round-off); the step is not trusted.
+      const double rho = dL > 0.0 ? dJ / dL : -std::numeric_limits<double>::infinity();
+      info.rho = rho;
+      // Stop on a small predicted decrease (SCpp's change_threshold) or a small step (the
+      // Penalty criterion; SCPToolbox's ε_abs) — the first alone waits for w_virtual × the
+      // remaining defect to fall below cost_tol.
+      converged = rho_rule && nu1 < settings.nu_tol && std::isfinite(pen) &&
+                  (dL < settings.cost_tol || trust < settings.delta_tol);
+      info.accepted = !rho_rule || converged || (std::isfinite(dJ) && rho >= settings.rho0);
+      if (!rho_rule) {
+        rho_rule = nu1 < settings.nu_tol;
+      } else if (!converged) {
+        if (!info.accepted || rho < settings.rho1)
+          radius = std::max(settings.tr_radius_min, radius / settings.tr_shrink);
+        else if (rho >= settings.rho2)
+          radius = std::min(settings.tr_radius_max, radius * settings.tr_grow);
+      }
+      if (info.accepted) {
+        X_ref.swap(X_new);
+        U_ref.swap(U_new);
+        sigma_ref = sigma_new;
+        discretised = false;
+      } else {
+        ++r.rejected_steps;
+      }
+    }
     const double t_def = seconds_since(t0);
     info.discretisation_time_s += t_def;
     r.discretisation_time_s += t_def;
-    const double m0 = problem.x_initial(models::Rocket6DoF::kMass);
-    info.cost = settings.objective == Objective::MinimumTime ? sigma_ref : m0 - X_ref(0, K - 1);
-    r.nu_norm1 = nu1;
-    r.trust_sum = trust;
-    r.defect = info.defect;
+    if (info.accepted) {
+      r.nu_norm1 = nu1;
+      r.trust_sum = trust;
+      r.defect = info.defect;
+    }
     r.history.push_back(info);
     if (callback) callback(info);
-    if (nu1 < settings.nu_tol && trust < settings.delta_tol) {
+    if (converged) {
       r.status = Status::Converged;
       break;
     }
@@ -588,11 +783,15 @@ void Solver::setup(const LandingProblem& problem, const Settings& settings) {
   d.U_ref = U0;
   d.sigma_ref = sigma0;
   if (std::isfinite(d.disc->compute(X0, U0, sigma0))) d.write_iteration_data();
+  d.write_trust_region();
   d.socp.A =
       Eigen::Map<const conic::SparseMatrix>(d.m, d.n, d.socp.A.nonZeros(), d.socp.A.outerIndexPtr(),
                                             d.socp.A.innerIndexPtr(), d.A_values.data());
   d.socp.b = Eigen::Map<const Eigen::VectorXd>(d.b_values.data(), d.m);
   d.socp.q = Eigen::Map<const Eigen::VectorXd>(d.q_values.data(), d.n);
+  d.socp.P =
+      Eigen::Map<const conic::SparseMatrix>(d.n, d.n, d.socp.P.nonZeros(), d.socp.P.outerIndexPtr(),
+                                            d.socp.P.innerIndexPtr(), d.P_values.data());
   d.socp_solver.setup(d.socp, settings.socp);
   d.result = Result{};
   d.result.history.reserve(static_cast<std::size_t>(settings.max_iterations));

@@ -317,6 +317,7 @@ std::string summary_json(const LandingProblem& p, const Settings& s, const Resul
   number("nu_norm1", r.nu_norm1);
   number("trust_region_sum", r.trust_sum);
   number("defect", r.defect);
+  number("rejected_steps", r.rejected_steps);
   text("last_socp_status", conic::to_string(r.last_socp_status));
   if (dense.t.size() > 0) {
     const TerminalError te = terminal_error(p, dense);
@@ -367,6 +368,12 @@ std::string summary_json(const LandingProblem& p, const Settings& s, const Resul
     f("socp_iterations", h.socp_iterations);
     f("socp_time_s", h.socp_time_s);
     f("discretisation_time_s", h.discretisation_time_s);
+    f("trust_radius", h.trust_radius);
+    f("rho", h.rho);
+    f("predicted_decrease", h.predicted_decrease);
+    f("actual_decrease", h.actual_decrease);
+    o += "\"accepted\": ";
+    o += h.accepted ? "true, " : "false, ";
     o += "\"socp_status\": ";
     append_json_string(o, conic::to_string(h.socp_status));
     o += i + 1 < r.history.size() ? "},\n" : "}\n";
@@ -382,6 +389,16 @@ std::string summary_json(const LandingProblem& p, const Settings& s, const Resul
   number("w_trust_sigma", s.w_trust_sigma, false, 4);
   number("nu_tol", s.nu_tol, false, 4);
   number("delta_tol", s.delta_tol, false, 4);
+  text("trust_region", to_string(s.trust_region), false, 4);
+  number("rho0", s.rho0, false, 4);
+  number("rho1", s.rho1, false, 4);
+  number("rho2", s.rho2, false, 4);
+  number("tr_shrink", s.tr_shrink, false, 4);
+  number("tr_grow", s.tr_grow, false, 4);
+  number("tr_radius0", s.tr_radius0, false, 4);
+  number("tr_radius_min", s.tr_radius_min, false, 4);
+  number("tr_radius_max", s.tr_radius_max, false, 4);
+  number("cost_tol", s.cost_tol, false, 4);
   number("max_iterations", s.max_iterations, false, 4);
   number("rk4_substeps", s.rk4_substeps, false, 4);
   number("t_f_guess", p.t_f_guess, true, 4);

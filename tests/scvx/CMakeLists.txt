@@ -6,3 +6,12 @@ hoclbf_add_test(scvx_failure_test SOURCES failure_test.cpp DEPENDS hoclbf::scvx)
 find_package(nlohmann_json 3 REQUIRED)
 hoclbf_add_test(scvx_output_test SOURCES output_test.cpp
   DEPENDS hoclbf::scvx nlohmann_json::nlohmann_json)
+# The hoclbf executable on a small scenario file and on bad copies of it (needs the CLI).
+if(TARGET hoclbf_cli)
+  hoclbf_add_test(scvx_cli_test SOURCES cli_test.cpp
+    DEPENDS hoclbf::scvx nlohmann_json::nlohmann_json)
+  target_compile_definitions(scvx_cli_test PRIVATE
+    HOCLBF_CLI="$<TARGET_FILE:hoclbf_cli>"
+    HOCLBF_SCVX_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  add_dependencies(scvx_cli_test hoclbf_cli)
+endif()

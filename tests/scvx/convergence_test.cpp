@@ -49,6 +49,12 @@ const Solved& solved(const std::string& name) {
   s.problem = name == "paper60" ? paper60_case() : szmuk_case();
   if (name == "szmuk_fuel") s.settings.objective = Objective::MinimumFuel;
   if (name == "szmuk_body") s.settings.velocity_frame = VelocityFrame::Body;
+  if (name == "szmuk_adaptive" || name == "szmuk_adaptive_radius") {
+    s.settings.trust_region =
+        name == "szmuk_adaptive" ? TrustRegion::Adaptive : TrustRegion::AdaptiveRadius;
+    s.settings.max_iterations = 40;  // as scenarios/scvx_szmuk_adaptive*.toml
+    s.settings.delta_tol = 1e-4;
+  }
   Solver solver;
   solver.setup(s.problem, s.settings);
   solver.set_progress_callback(print_progress);
@@ -143,6 +149,86 @@ TEST(ScvxConvergence, BodyVelocityCoordinatesConvergeToAConsistentTrajectory) {
   const Solved& s = solved("szmuk_body");
   expect_converged(s);
   expect_reaches_target(s);
+}
+
+// The adaptive trust regions (docs/scvx.md §3.1): converged by their own criterion (an
+// accepted, dynamically feasible step predicting less than cost_tol or moving less than
+// delta_tol), dynamically consistent, and not worse in t_f than the fixed penalty.
+void expect_adaptive_converged(const Solved& s) {
+  EXPECT_EQ(s.result.status, Status::Converged) << to_string(s.result.status);
+  EXPECT_LT(s.result.nu_norm1, s.settings.nu_tol);
+  ASSERT_FALSE(s.result.history.empty());
+  const IterationInfo& last = s.result.history.back();
+  EXPECT_TRUE(last.accepted);
+  EXPECT_TRUE(last.predicted_decrease < s.settings.cost_tol ||
+              last.trust_sum < s.settings.delta_tol)
+      << last.predicted_decrease << " " << last.trust_sum;
+}
+
+TEST(ScvxConvergence, AdaptiveTrustRegionConvergesOnSzmuk) {
+  expect_adaptive_converged(solved("szmuk_adaptive"));
+}
+
+TEST(ScvxConvergence, AdaptiveTrustRegionIsDynamicallyConsistent) {
+  const Solved& s = solved("szmuk_adaptive");
+  EXPECT_LT(s.result.defect, 1e-4);
+  expect_reaches_target(s);
+  expect_constraints_hold(s.problem, reintegrate(s.problem, s.result, 10));
+}
+
+TEST(ScvxConvergence, AdaptiveTrustRegionIsNotWorseThanThePenalty) {
+  EXPECT_LE(solved("szmuk_adaptive").result.sigma, solved("szmuk").result.sigma + 1e-6);
+}
+
+TEST(ScvxConvergence, AdaptiveRadiusConvergesOnSzmuk) {
+  expect_adaptive_converged(solved("szmuk_adaptive_radius"));
+}
+
+TEST(ScvxConvergence, AdaptiveRadiusIsDynamicallyConsistent) {
+  const Solved& s = solved("szmuk_adaptive_radius");
+  EXPECT_LT(s.result.defect, 1e-4);
+  expect_reaches_target(s);
+}
+
+TEST(ScvxConvergence, AdaptiveRadiusConstraintsHoldAtTheNodes) {
+  // Only at the nodes: this shorter solution rides ‖ω‖ = ω_max and overshoots it between
+  // nodes by ≈ 2.9e-3 rad/UT on the dense trajectory (docs/scvx.md §4), which the
+  // node-only constraint of the SOCP does not see.
+  const Solved& s = solved("szmuk_adaptive_radius");
+  expect_constraints_hold(s.problem, node_trajectory(s.result));
+}
+
+TEST(ScvxConvergence, AdaptiveRadiusIsNotWorseThanThePenalty) {
+  EXPECT_LE(solved("szmuk_adaptive_radius").result.sigma, solved("szmuk").result.sigma + 1e-6);
+}
+
+TEST(ScvxConvergence, AdaptiveRuleRejectsStepsThatIncreaseThePenalisedCost) {
+  // Every rejected step had ρ < rho0 (= 0: the nonlinear penalised cost went up), every
+  // accepted one after the rule started had ρ ≥ rho0.
+  const Solved& s = solved("szmuk_adaptive");
+  int rejected = 0;
+  for (const IterationInfo& h : s.result.history) {
+    if (!h.accepted) {
+      ++rejected;
+      EXPECT_LT(h.rho, s.settings.rho0) << "iteration " << h.iteration;
+      EXPECT_LT(h.actual_decrease, 0.0) << "iteration " << h.iteration;
+    }
+  }
+  EXPECT_EQ(rejected, s.result.rejected_steps);
+}
+
+TEST(ScvxConvergence, AdaptiveIterationsAllocateNothing) {
+  for (const TrustRegion mode : {TrustRegion::Adaptive, TrustRegion::AdaptiveRadius}) {
+    Solver solver;
+    Settings settings;
+    settings.trust_region = mode;
+    settings.max_iterations = 12;
+    solver.setup(szmuk_case(), settings);
+    solver.solve();
+    hoclbf::testing::AllocationCounter counter;
+    solver.solve();
+    EXPECT_EQ(counter.count(), 0u) << to_string(mode);
+  }
 }
 
 TEST(ScvxConvergence, IterationsAllocateNothing) {

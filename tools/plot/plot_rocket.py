@@ -3,8 +3,9 @@
 
 RESULTS_DIR holds one folder per run (run.csv + summary.json, named after the scenario) and
 optionally feasibility_map.csv. Writes into RESULTS_DIR/figures (or --out):
-  fig3_position.png      r_x, r_y, r_z vs t, HOCLBF vs base at 60 deg (red x: base infeasible)
-  fig4_trajectories.png  3-D trajectories of both with the 60 deg glide-slope cone
+  fig3_position.png      r_x, r_y, r_z vs t, HOCLBF vs base at 60 deg (red x: base infeasible),
+                         with the SCvx optimised trajectory of the same start as reference
+  fig4_trajectories.png  3-D trajectories of all three with the 60 deg glide-slope cone
   fig5_glide_slopes.png  the 90/75/60/45 deg runs in the (lateral distance, altitude) plane,
                          safe cone z >= rho cot(gamma) shaded
   run_<scenario>.png     per run: |T| and gimbal angle with limits, mass, tilt, |omega|,
@@ -12,7 +13,13 @@ optionally feasibility_map.csv. Writes into RESULTS_DIR/figures (or --out):
   feasibility_map.png    the sweep: per fixed (p1~, p2~) feasible throughout? landed?
 Missing inputs skip their figure (with a note on stderr).
 
-Usage: /usr/bin/python3 tools/plot/plot_rocket.py RESULTS_DIR [--out FIGDIR]
+The SCvx reference is the dense re-integration `trajectory.csv` (+ `summary.json`) that
+`hoclbf scvx scenarios/scvx_paper60.toml --out RESULTS_DIR/scvx_paper60` writes (docs/scvx.md
+§5; scripts/run.sh does exactly that). It is drawn only when it exists, converged and starts
+where the 60 deg HOCLBF run starts; otherwise Figs 3-4 are drawn without it and a note on
+stderr says why.
+
+Usage: /usr/bin/python3 tools/plot/plot_rocket.py RESULTS_DIR [--out FIGDIR] [--scvx SCVX_DIR]
 """
 import argparse
 import csv
@@ -83,6 +90,61 @@ class Run:
         return f"{'HOCLBF' if self.mode == 'hoclbf' else 'base CLF-CBF'} ({self.summary['outcome']})"
 
 
+class ScvxReference:
+    """The SCvx dense trajectory (docs/scvx.md §5: t, x.m, x.r_x, x.r_y, x.r_z, ...)."""
+
+    LABEL = "SCvx (optimised)"
+    # Thick, solid and grey: a smooth curve behind the two closed-loop runs, unlike either.
+    STYLE = dict(color="0.2", lw=2.6, ls="-", alpha=0.45)
+
+    def __init__(self, folder):
+        self.folder = folder
+        with open(os.path.join(folder, "summary.json")) as f:
+            self.summary = json.load(f)
+        with open(os.path.join(folder, "trajectory.csv"), newline="") as f:
+            reader = csv.reader(f)
+            header = next(reader)
+            rows = np.array([[float(c) for c in r] for r in reader])
+        col = {name: rows[:, j] for j, name in enumerate(header)}
+        self.t = col["t"]
+        self.r = np.vstack([col["x.r_x"], col["x.r_y"], col["x.r_z"]])
+        self.v = np.vstack([col["x.v_x"], col["x.v_y"], col["x.v_z"]])
+
+    def label(self):
+        s = self.summary
+        return f"{self.LABEL}, $t_f$ = {s['t_f']:.2f}, fuel {s['fuel']:.3f}"
+
+
+def load_scvx(folder, runs):
+    """The SCvx reference of the 60 deg start, or None (with the reason on stderr)."""
+    traj = os.path.join(folder, "trajectory.csv")
+    if not (os.path.isfile(traj) and os.path.isfile(os.path.join(folder, "summary.json"))):
+        note(f"{traj} missing: Figs 3-4 without the SCvx reference "
+             f"(run hoclbf scvx scenarios/scvx_paper60.toml --out {folder})")
+        return None
+    try:
+        ref = ScvxReference(folder)
+    except (OSError, ValueError, KeyError, StopIteration, json.JSONDecodeError) as e:
+        note(f"{folder}: unreadable SCvx output ({e!r}): Figs 3-4 without the SCvx reference")
+        return None
+    status = ref.summary.get("status")
+    if status != "converged":
+        note(f"{folder}: SCvx status {status!r}, not converged: Figs 3-4 without the reference")
+        return None
+    # A reference from another start would be no reference at all.
+    for name in (HOCLBF_60, BASE_60):
+        if name in runs:
+            r = runs[name]
+            r0 = np.array([r.col(f"x.r.{k}")[0] for k in "xyz"])
+            v0 = np.array([r.col(f"x.v.{k}")[0] for k in "xyz"])
+            if not (np.allclose(r0, ref.r[:, 0], atol=1e-9) and
+                    np.allclose(v0, ref.v[:, 0], atol=1e-9)):
+                note(f"{folder}: SCvx starts at r {ref.r[:, 0]}, v {ref.v[:, 0]}, {name} at "
+                     f"r {r0}, v {v0}: Figs 3-4 without the SCvx reference")
+                return None
+    return ref
+
+
 def load_runs(results):
     runs = {}
     for entry in sorted(os.listdir(results)):
@@ -99,10 +161,14 @@ def with_final(run, values, final):
     return np.concatenate([values, [final]])
 
 
-def fig3(runs, out):
+def fig3(runs, out, scvx=None):
     if HOCLBF_60 not in runs or BASE_60 not in runs:
         return note(f"fig3 needs {HOCLBF_60} and {BASE_60}")
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    if scvx is not None:
+        for k, ax in enumerate(axes):
+            ax.plot(scvx.t, scvx.r[k], label=scvx.label() if k == 0 else None, zorder=1,
+                    **ScvxReference.STYLE)
     for name, style in ((HOCLBF_60, "-"), (BASE_60, "--")):
         r = runs[name]
         t = with_final(r, r.csv.t, r.summary["final_time"])
@@ -120,7 +186,8 @@ def fig3(runs, out):
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("t")
     nb = len(runs[BASE_60].infeasible())
-    fig.suptitle(f"Fig 3: position, HOCLBF vs base at 60° (base infeasible steps: {nb})")
+    ref = ", SCvx reference" if scvx is not None else ""
+    fig.suptitle(f"Fig 3: position, HOCLBF vs base at 60°{ref} (base infeasible steps: {nb})")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "fig3_position.png"), dpi=120)
     plt.close(fig)
@@ -137,13 +204,17 @@ def cone_surface(ax, gamma_deg, z_top):
                     linewidth=0)
 
 
-def fig4(runs, out):
+def fig4(runs, out, scvx=None):
     names = [n for n in (HOCLBF_60, BASE_60) if n in runs]
     if not names:
         return note(f"fig4 needs {HOCLBF_60} or {BASE_60}")
     fig = plt.figure(figsize=(8, 7))
     ax = fig.add_subplot(projection="3d")
     z_top = 0.0
+    if scvx is not None:
+        ax.plot(scvx.r[0], scvx.r[1], scvx.r[2], label=scvx.label(), zorder=1,
+                **ScvxReference.STYLE)
+        z_top = float(np.nanmax(scvx.r[2]))
     for name, style in zip(names, ("-", "--")):
         r = runs[name]
         p = r.position()
@@ -319,14 +390,17 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("results", help="folder of hoclbf compare/sweep outputs")
     ap.add_argument("--out", help="figure folder (default RESULTS/figures)")
+    ap.add_argument("--scvx", help="hoclbf scvx output of the 60 deg start, the reference "
+                    "curve of Figs 3-4 (default RESULTS/scvx_paper60)")
     args = ap.parse_args()
     out = args.out or os.path.join(args.results, "figures")
     os.makedirs(out, exist_ok=True)
     runs = load_runs(args.results)
     if not runs:
         note(f"no run folders (run.csv + summary.json) under {args.results}")
-    fig3(runs, out)
-    fig4(runs, out)
+    scvx = load_scvx(args.scvx or os.path.join(args.results, "scvx_paper60"), runs)
+    fig3(runs, out, scvx)
+    fig4(runs, out, scvx)
     fig5(runs, out)
     for r in runs.values():
         run_panels(r, out)

@@ -68,6 +68,22 @@ enum class Objective {
   MinimumFuel,  ///< −w_fuel m(t_f): maximum final mass (Szmuk & Açıkmeşe 2018)
 };
 
+/// How the step of each SOCP is kept where the linearisation holds (docs/scvx.md §3).
+enum class TrustRegion {
+  /// w_trust Σ_k ‖S⁻¹[Δx_k; Δu_k]‖² + w_trust_sigma (Δσ)² in the cost, every step taken
+  /// (SCpp's free-final-time "SC" algorithm; the reference-values.md anchor).
+  Penalty,
+  /// The same penalty with weights w_trust/r, w_trust_sigma/r and r adapted by the ratio ρ
+  /// of actual to predicted decrease of the penalised nonlinear cost; steps with ρ < rho0
+  /// are rejected (the SCvx update rule of Mao, Szmuk & Açıkmeşe 2016 and SCpp's
+  /// SCvxAlgorithm, applied to the penalty form). The rule starts at the first iterate with
+  /// ‖ν‖₁ < nu_tol; every step before it is taken with r = tr_radius0.
+  Adaptive,
+  /// The same ρ rule on a hard radius: ‖S⁻¹[Δx_k; Δu_k]‖₂ ≤ r per node (SOC) and
+  /// |Δσ| ≤ r·t_f,guess, no quadratic penalty (the textbook SCvx subproblem).
+  AdaptiveRadius,
+};
+
 /// Plain values; defaults are the SCpp anchor of reference-values.md (K = 50).
 struct Settings {
   int K = 50;  ///< nodes
@@ -78,7 +94,21 @@ struct Settings {
   double w_trust = 50.0;       ///< weight of Σ_k η_k, η_k = ‖[Δx_k; Δu_k]‖²
   double w_trust_sigma = 1.0;  ///< weight of (σ − σ̄)²
   double nu_tol = 1e-5;        ///< converged when ‖ν‖₁ < nu_tol …
-  double delta_tol = 1e-3;     ///< … and Σ η < delta_tol
+  double delta_tol = 1e-3;     ///< … and Σ η < delta_tol (Penalty)
+  TrustRegion trust_region = TrustRegion::Penalty;
+  // Adaptive trust region (docs/scvx.md §3.1); defaults are SCpp's SCvx.info values.
+  double rho0 = 0.0;            ///< ρ < rho0: reject the step, shrink
+  double rho1 = 0.25;           ///< rho0 ≤ ρ < rho1: accept, shrink
+  double rho2 = 0.9;            ///< rho1 ≤ ρ < rho2: accept, keep; ρ ≥ rho2: accept, grow
+  double tr_shrink = 2.0;       ///< r ← r / tr_shrink (SCpp's alpha)
+  double tr_grow = 3.2;         ///< r ← r · tr_grow (SCpp's beta)
+  double tr_radius0 = 1.0;      ///< initial radius r (scaled units, see scale_trust_region)
+  double tr_radius_min = 1e-6;  ///< r is kept in [tr_radius_min, tr_radius_max]
+  double tr_radius_max = 10.0;
+  /// Converged (Adaptive*) when an accepted step has ‖ν‖₁ < nu_tol and either predicted a
+  /// decrease of the penalised cost below cost_tol (SCpp's change_threshold) or Σ η <
+  /// delta_tol.
+  double cost_tol = 1e-3;
   int max_iterations = 15;
   double sigma_min = 0.01;  ///< bounds on the final time σ
   double sigma_max = 100.0;
@@ -103,13 +133,15 @@ void validate(const Settings& settings);
 
 enum class Status {
   Unsolved,
-  Converged,             ///< ‖ν‖₁ < nu_tol and Σ η < delta_tol
+  Converged,  ///< ‖ν‖₁ < nu_tol and Σ η < delta_tol (Penalty) or, Adaptive*, also ΔL < cost_tol
   MaxIterations,         ///< iteration limit reached first (last iterate returned)
   SocpFailed,            ///< an SOCP ended without a solution (see Result::last_socp_status)
   DiscretisationFailed,  ///< non-finite values while integrating the reference
 };
 /// "converged", "max_iterations", "socp_failed", "discretisation_failed", "unsolved".
 std::string_view to_string(Status status);
+/// "penalty", "adaptive", "adaptive_radius".
+std::string_view to_string(TrustRegion trust_region);
 
 /// One line of the progress table.
 struct IterationInfo {
@@ -125,6 +157,14 @@ struct IterationInfo {
   double discretisation_time_s = 0.0;
   int socp_iterations = 0;
   conic::Status socp_status = conic::Status::Unsolved;
+  // Adaptive trust region (NaN / true with TrustRegion::Penalty):
+  double trust_radius = std::numeric_limits<double>::quiet_NaN();  ///< r of this SOCP
+  double rho = std::numeric_limits<double>::quiet_NaN();           ///< actual / predicted decrease
+  double predicted_decrease = std::numeric_limits<double>::quiet_NaN();  ///< J(x̄) − L(x)
+  double actual_decrease = std::numeric_limits<double>::quiet_NaN();     ///< J(x̄) − J(x)
+  /// False: the step was rejected (ρ < rho0); the numbers above describe the candidate and
+  /// the reference stays.
+  bool accepted = true;
 };
 
 struct Result {
@@ -136,7 +176,8 @@ struct Result {
   double sigma = 0.0;  ///< final time t_f
   double nu_norm1 = 0.0;
   double trust_sum = 0.0;
-  double defect = 0.0;  ///< nonlinear nodal defect of the returned iterate
+  double defect = 0.0;     ///< nonlinear nodal defect of the returned iterate
+  int rejected_steps = 0;  ///< SOCPs whose step was rejected (Adaptive)
   conic::Status last_socp_status = conic::Status::Unsolved;
   std::vector<IterationInfo> history;
   double setup_time_s = 0.0;  ///< Solver::setup (pattern, symbolic factorisation)
