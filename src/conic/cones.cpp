@@ -56,6 +56,7 @@ void ConeWork::resize(const ConeLayout& layout) {
   eta_inv.assign(layout.num_soc, 1.0);
   eta2.assign(layout.num_soc, 1.0);
   soc_w.assign(layout.soc_w_size, 0.0);
+  soc_inv_1pw0.assign(layout.num_soc, 0.5);
   soc_H.assign(layout.soc_dense_size, 0.0);
   lambda.assign(layout.m, 0.0);
   tmp.assign(layout.m, 0.0);
@@ -77,6 +78,7 @@ void ConeWork::set_identity(const ConeLayout& layout) noexcept {
   for (int k = 0; k < layout.num_soc; ++k) {
     const int d = layout.soc_dim[k];
     eta[k] = eta2[k] = eta_inv[k] = 1.0;
+    soc_inv_1pw0[k] = 0.5;
     double* w = soc_w.data() + layout.soc_w_offset[k];
     double* H = soc_H.data() + layout.soc_dense_offset[k];
     for (int i = 0; i < d; ++i) w[i] = i == 0 ? 1.0 : 0.0;
@@ -131,6 +133,7 @@ bool update_scaling(const ConeLayout& L, const double* s, const double* z, ConeW
         double n1 = 0.0;
         for (int i = 1; i < d; ++i) n1 += wb[i] * wb[i];
         wb[0] = std::sqrt(1.0 + n1);
+        w.soc_inv_1pw0[k] = 1.0 / (1.0 + wb[0]);
         const double eta = std::sqrt(std::sqrt(sres / zres));
         w.eta[k] = eta;
         w.eta_inv[k] = 1.0 / eta;
@@ -164,7 +167,8 @@ void mul_W(const ConeLayout& L, const ConeWork& w, const double* v, double* out)
         for (int i = off; i < off + d; ++i) out[i] = w.w_nonneg[i] * v[i];
         break;
       case ConeType::SecondOrder: {
-        soc_mul_W(w.soc_w.data() + L.soc_w_offset[k], w.eta[k], d, v + off, out + off);
+        soc_mul_W(w.soc_w.data() + L.soc_w_offset[k], w.eta[k], w.soc_inv_1pw0[k], d, v + off,
+                  out + off);
         ++k;
         break;
       }
@@ -184,7 +188,8 @@ void mul_Winv(const ConeLayout& L, const ConeWork& w, const double* v, double* o
         for (int i = off; i < off + d; ++i) out[i] = v[i] * w.winv_nonneg[i];
         break;
       case ConeType::SecondOrder: {
-        soc_mul_Winv(w.soc_w.data() + L.soc_w_offset[k], w.eta_inv[k], d, v + off, out + off);
+        soc_mul_Winv(w.soc_w.data() + L.soc_w_offset[k], w.eta_inv[k], w.soc_inv_1pw0[k], d,
+                     v + off, out + off);
         ++k;
         break;
       }
@@ -205,7 +210,7 @@ double quad_H(const ConeLayout& L, const ConeWork& w, const double* v) noexcept 
       const double* vb = v + off;
       double w1v = 0.0;
       for (int i = 1; i < d; ++i) w1v += wb[i] * vb[i];
-      const double coef = vb[0] + w1v / (1.0 + wb[0]);
+      const double coef = vb[0] + w1v * w.soc_inv_1pw0[k];
       double acc2 = (wb[0] * vb[0] + w1v) * (wb[0] * vb[0] + w1v);
       for (int i = 1; i < d; ++i) acc2 += (vb[i] + coef * wb[i]) * (vb[i] + coef * wb[i]);
       acc += w.eta2[k] * acc2;
@@ -225,8 +230,8 @@ void add_H(const ConeLayout& L, const ConeWork& w, const double* v, double* out)
       // H v = W (W v).
       const double* wb = w.soc_w.data() + L.soc_w_offset[k];
       double* t = w.tmp.data() + off;
-      soc_mul_W(wb, w.eta[k], d, v + off, t);
-      soc_mul_W(wb, w.eta[k], d, t, t);
+      soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], d, v + off, t);
+      soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], d, t, t);
       for (int i = 0; i < d; ++i) out[off + i] += t[i];
       ++k;
     }
@@ -303,16 +308,17 @@ double step_length_cone(const ConeLayout& L, const double* v, const double* dv,
   for (std::size_t c = 0; c < L.cones.size(); ++c) {
     const int off = L.offsets[c], d = L.cones[c].dim;
     if (L.cones[c].type == ConeType::Nonnegative) {
-      // min over dv_i < 0 of v_i / (−dv_i), compared by cross-multiplication (denominators
-      // positive) so that the block costs one division instead of one per row.
-      double best_num = alpha, best_den = 1.0;
-      for (int i = off; i < off + d; ++i) {
-        if (dv[i] < 0.0 && v[i] * best_den < best_num * -dv[i]) {
-          best_num = v[i];
-          best_den = -dv[i];
-        }
+      // min over dv_i < 0 of v_i / (−dv_i), branch-free: rows with dv_i ≥ 0 divide the
+      // (strictly positive) v_i by 0 and give +∞. A data-dependent branch here mispredicted on
+      // about half of the rows.
+      double a = alpha;
+      const double* __restrict vb = v + off;
+      const double* __restrict db = dv + off;
+      for (int i = 0; i < d; ++i) {
+        const double r = vb[i] / std::max(0.0, -db[i]);  // +0.0 for dv_i = ±0
+        a = r < a ? r : a;
       }
-      if (best_den != 1.0 || best_num != alpha) alpha = best_num / best_den;
+      alpha = a;
     } else if (L.cones[c].type == ConeType::SecondOrder) {
       alpha = std::min(alpha, soc_step(v + off, dv + off, d));
     }

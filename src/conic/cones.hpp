@@ -13,43 +13,52 @@
 
 namespace hoclbf::conic::detail {
 
-/// out = W v for one SOC block: W = η [w̄₀ w̄₁ᵀ; w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]. Products with H = W²
+/// out = W v for one SOC block: W = η [w̄₀ w̄₁ᵀ; w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)], with the block's
+/// constant inv_1pw0 = 1/(1 + w̄₀) hoisted out (ConeWork::soc_inv_1pw0). Products with H = W²
 /// must go through W twice: the dense η²(2w̄w̄ᵀ − J) loses the small eigenvalue to cancellation
-/// when w̄₀ is large (iterates near the cone boundary).
-inline void soc_mul_W(const double* w, double eta, int d, const double* v, double* out) noexcept {
+/// when w̄₀ is large (iterates near the cone boundary). out may equal v.
+inline void soc_mul_W(const double* w, double eta, double inv_1pw0, int d, const double* v,
+                      double* out) noexcept {
   double w1v = 0.0;
   for (int i = 1; i < d; ++i) w1v += w[i] * v[i];
-  const double coef = v[0] + w1v / (1.0 + w[0]);
+  const double coef = v[0] + w1v * inv_1pw0;
   const double o0 = eta * (w[0] * v[0] + w1v);
   for (int i = 1; i < d; ++i) out[i] = eta * (v[i] + coef * w[i]);
   out[0] = o0;
 }
+inline void soc_mul_W(const double* w, double eta, int d, const double* v, double* out) noexcept {
+  soc_mul_W(w, eta, 1.0 / (1.0 + w[0]), d, v, out);
+}
 
 /// out = W⁻¹ v for one SOC block: W⁻¹ = η⁻¹ [w̄₀ −w̄₁ᵀ; −w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]. out may equal v.
-inline void soc_mul_Winv(const double* w, double inv_eta, int d, const double* v,
+inline void soc_mul_Winv(const double* w, double inv_eta, double inv_1pw0, int d, const double* v,
                          double* out) noexcept {
   double w1v = 0.0;
   for (int i = 1; i < d; ++i) w1v += w[i] * v[i];
-  const double coef = -v[0] + w1v / (1.0 + w[0]);
-  const double ie = inv_eta;
-  const double o0 = ie * (w[0] * v[0] - w1v);
-  for (int i = 1; i < d; ++i) out[i] = ie * (v[i] + coef * w[i]);
+  const double coef = -v[0] + w1v * inv_1pw0;
+  const double o0 = inv_eta * (w[0] * v[0] - w1v);
+  for (int i = 1; i < d; ++i) out[i] = inv_eta * (v[i] + coef * w[i]);
   out[0] = o0;
+}
+inline void soc_mul_Winv(const double* w, double inv_eta, int d, const double* v,
+                         double* out) noexcept {
+  soc_mul_Winv(w, inv_eta, 1.0 / (1.0 + w[0]), d, v, out);
 }
 
 /// Scaling state for the current iterate.
 struct ConeWork {
-  std::vector<double> w_nonneg;     ///< length m: W_ii = √(s_i / z_i) on Nonnegative rows
-  std::vector<double> h_nonneg;     ///< length m: H_ii = s_i / z_i
-  std::vector<double> winv_nonneg;  ///< length m: 1 / W_ii
-  std::vector<double> lambda_inv;   ///< length m: 1 / λ_i on Nonnegative rows
-  std::vector<double> eta;          ///< per SOC: η
-  std::vector<double> eta_inv;      ///< per SOC: 1/η
-  std::vector<double> eta2;         ///< per SOC: η²
-  std::vector<double> soc_w;        ///< per SOC block: w̄ (w̄ᵀJw̄ = 1)
-  std::vector<double> soc_H;        ///< per SOC block: dense H = η²(2w̄w̄ᵀ − J)
-  std::vector<double> lambda;       ///< length m: λ = W z = W⁻ᵀ s (0 on zero rows)
-  mutable std::vector<double> tmp;  ///< length m workspace for H products
+  std::vector<double> w_nonneg;      ///< length m: W_ii = √(s_i / z_i) on Nonnegative rows
+  std::vector<double> h_nonneg;      ///< length m: H_ii = s_i / z_i
+  std::vector<double> winv_nonneg;   ///< length m: 1 / W_ii
+  std::vector<double> lambda_inv;    ///< length m: 1 / λ_i on Nonnegative rows
+  std::vector<double> eta;           ///< per SOC: η
+  std::vector<double> eta_inv;       ///< per SOC: 1/η
+  std::vector<double> eta2;          ///< per SOC: η²
+  std::vector<double> soc_w;         ///< per SOC block: w̄ (w̄ᵀJw̄ = 1)
+  std::vector<double> soc_inv_1pw0;  ///< per SOC: 1/(1 + w̄₀), the one division of W and W⁻¹
+  std::vector<double> soc_H;         ///< per SOC block: dense H = η²(2w̄w̄ᵀ − J)
+  std::vector<double> lambda;        ///< length m: λ = W z = W⁻ᵀ s (0 on zero rows)
+  mutable std::vector<double> tmp;   ///< length m workspace for H products
   void resize(const ConeLayout& layout);
   ConeScaling view() const noexcept;
   /// W = I (H = I) on every Nonnegative/SOC block: the initial-point system of Clarabel.

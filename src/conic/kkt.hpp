@@ -40,10 +40,14 @@
 //            [ A       −(H + εI)   ]          + static_regularization_proportional · max|diag K₀|
 // (at least −ε on the zero-cone rows, where H = 0), with dynamic regularisation: a pivot whose
 // sign disagrees with the quasi-definite sign pattern (+ on x, − on z) or whose magnitude is
-// ≤ dynamic_regularization_eps is replaced by ±dynamic_regularization_delta. solve() then runs
-// iterative refinement against K₀ (not K̃): r = rhs − K₀·sol, sol += K̃⁻¹ r, stopping when
-// ‖r‖∞ ≤ abstol + reltol·‖rhs‖∞, after max_iter steps, or when ‖r‖ fails to shrink by
-// stop_ratio.
+// ≤ dynamic_regularization_eps is replaced by a pivot of the expected sign — the dense backend
+// uses ±dynamic_regularization_delta, the sparse one ±max(δ, relative δ · the magnitude of the
+// terms that cancelled in that pivot). The dense backend regularises only the zero-cone rows
+// statically (its reduced x block is positive semidefinite by construction; kkt_dense.cpp).
+// solve() then runs iterative refinement against K₀ (not K̃): r = rhs − K₀·sol,
+// sol += K̃⁻¹ r, stopping when ‖r‖∞ ≤ abstol + reltol·‖rhs‖∞, after max_iter steps, or when
+// ‖r‖ fails to shrink by stop_ratio. A backend may skip the check when an a-priori bound shows
+// the solve already meets the tolerance (dense: kSkipRefine).
 //
 // Signs and spans. rhs_x, dx have length n; rhs_z, dz have length m. rhs and outputs never
 // alias. All spans are owned by the caller.

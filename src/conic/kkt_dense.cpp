@@ -12,14 +12,22 @@ namespace hoclbf::conic::detail {
 
 namespace {
 // NaN-propagating: std::max(r, NaN) would return r and let a NaN residual pass as converged.
-double inf_norm(const double* v, int len) noexcept {
-  double r = 0.0;
+// The max is branch-free; the sum of |v_i| is NaN exactly when some v_i is.
+double inf_norm(const double* __restrict v, int len) noexcept {
+  double r = 0.0, sum = 0.0;
   for (int i = 0; i < len; ++i) {
     const double a = std::abs(v[i]);
-    if (!(a <= r)) r = a;
-    if (std::isnan(a)) return a;
+    r = a > r ? a : r;
+    sum += a;
   }
-  return r;
+  return std::isnan(sum) ? sum : r;
+}
+
+// Σ 0·v_i is 0 when every v_i is finite and NaN otherwise (0·±∞ = NaN).
+bool all_finite(const double* __restrict v, int len) noexcept {
+  double acc = 0.0;
+  for (int i = 0; i < len; ++i) acc += 0.0 * v[i];
+  return acc == 0.0;
 }
 
 // Unpivoted right-looking LDLᵀ of the lower triangle of M (column-major N×N) in place, with
@@ -66,8 +74,8 @@ bool ldl_factor(int n_rt, double* M, double* D, double* Dinv, double* Lt, double
 
 // v ← L⁻ᵀ D⁻¹ L⁻¹ v (L unit lower in M's strict lower triangle, Lt its rows).
 template <int FixedN>
-void ldl_solve(int n_rt, const double* M, const double* Lt, const double* Dinv,
-               double* v) noexcept {
+void ldl_solve(int n_rt, const double* __restrict M, const double* __restrict Lt,
+               const double* __restrict Dinv, double* __restrict v) noexcept {
   const int N = FixedN > 0 ? FixedN : n_rt;
 #pragma GCC unroll 16
   for (int j = 0; j < N; ++j) {
@@ -103,9 +111,15 @@ constexpr auto kSolveTable = solve_table(std::make_integer_sequence<int, kFixedM
 // A reduced answer whose K₀ residual is below this (relative to 1 + ‖rhs‖∞) is kept even when
 // refinement stopped short of its tolerance: the IPM absorbs such errors, and switching factors
 // for some solves of an iteration but not others perturbs the path. Measured on the 10,000
-// control-step instances and the CVXOPT dense suite: any switch point in [1e-8, 1e-4] solves
-// all of them; 1e-9 and tighter stall 1–2 control steps, never switching stalls 3 LPs.
-constexpr double kFullFallbackResidual = 1e-6;
+// control-step instances and the CVXOPT dense suite, with ε on the x block: any switch point in
+// [1e-8, 1e-4] solved all of them, 1e-9 and tighter stalled 1–2 control steps, never switching
+// stalled 3 LPs. Without ε on the x block (factor()), 1e-6 left 2 of the 10,000 almost_solved
+// (the constant solve [−q; b] of the last iterations refines only to ~1e-7); 1e-8 solves all.
+constexpr double kFullFallbackResidual = 1e-8;
+
+// See DenseKkt::factor: a reduced solve whose a-priori relative error is below this skips the
+// K₀ residual check (the check costs as much as the solve itself).
+constexpr double kSkipRefine = 1e-12;
 
 }  // namespace
 
@@ -179,6 +193,7 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
   eta2_.assign(layout.num_soc, 1.0);
   eta_.assign(layout.num_soc, 1.0);
   inv_eta_.assign(layout.num_soc, 1.0);
+  inv_1pw0_.assign(layout.num_soc, 0.5);
   w_.assign(layout.soc_w_size, 0.0);
   soc_H_.assign(layout.soc_dense_size, 0.0);
 
@@ -232,6 +247,8 @@ KktStatus DenseKkt::update_scaling(const ConeScaling& scaling) noexcept {
     inv_eta_[k] = 1.0 / eta_[k];
   }
   std::copy(scaling.soc_w.begin(), scaling.soc_w.end(), w_.begin());
+  for (int k = 0; k < layout_->num_soc; ++k)
+    inv_1pw0_[k] = 1.0 / (1.0 + w_[layout_->soc_w_offset[k]]);
   std::copy(scaling.soc_H.begin(), scaling.soc_H.end(), soc_H_.begin());
   factored_ = false;
   return KktStatus::Ok;
@@ -242,8 +259,8 @@ void DenseKkt::soc_hinv(int k, const double* v, double* out) const noexcept {
   // cancels catastrophically near the cone boundary.
   const int d = layout_->soc_dim[k];
   const double* w = w_.data() + layout_->soc_w_offset[k];
-  soc_mul_Winv(w, inv_eta_[k], d, v, out);
-  soc_mul_Winv(w, inv_eta_[k], d, out, out);
+  soc_mul_Winv(w, inv_eta_[k], inv_1pw0_[k], d, v, out);
+  soc_mul_Winv(w, inv_eta_[k], inv_1pw0_[k], d, out, out);
 }
 
 KktStatus DenseKkt::factor() noexcept {
@@ -307,7 +324,7 @@ KktStatus DenseKkt::factor() noexcept {
       double w1a = 0.0;  // ŵ₁ᵀ a₁ = −w̄₁ᵀ a₁
       for (int i = 1; i < d; ++i) w1a -= w[i] * a[i];
       const double a0 = a[0];
-      const double coef = a0 + w1a / (1.0 + w0);
+      const double coef = a0 + w1a * inv_1pw0_[k];
       a[0] = inv_eta * (w0 * a0 + w1a);
       for (int i = 1; i < d; ++i) a[i] = inv_eta * (a[i] - w[i] * coef);
     }
@@ -330,8 +347,11 @@ KktStatus DenseKkt::factor() noexcept {
     for (int p = row_ptr_[r]; p < row_ptr_[r + 1]; ++p) M[col_idx_[p] * N + n_ + e] = row_val_[p];
   }
 
-  // Static regularisation: +ε on the x block, −ε on the equality block.
-  for (int j = 0; j < n_; ++j) M[j * N + j] += eps;
+  // Static regularisation −ε on the equality block only: the x block P + Σ A_kᵀH_k⁻¹A_k is
+  // positive semidefinite by construction, and a (near-)singular pivot there is replaced by
+  // dynamic regularisation. Without ε on the x block the factor is usually of M₀ itself and a
+  // solve needs no perturbation-removal step (10,000 control steps: same iterations, all
+  // solved, given refinement that continues while it halves the residual).
   for (int e = 0; e < neq_; ++e) M[(n_ + e) * N + n_ + e] = -eps;
 
   LdlParams lp{n_, settings_.dynamic_regularization, settings_.dynamic_regularization_eps,
@@ -345,9 +365,23 @@ KktStatus DenseKkt::factor() noexcept {
     factored_ = true;
     return KktStatus::Ok;
   }
-  // The factor is exactly that of M₀ + diag(pert): static ±ε plus the pivot replacements.
-  for (int j = 0; j < n_; ++j) pert_[j] += eps;
+  // The factor is exactly that of M₀ + diag(pert): static −ε plus the pivot replacements.
   for (int e = 0; e < neq_; ++e) pert_[n_ + e] -= eps;
+  // A-priori accuracy of a reduced solve (perturbation removed): rounding ≈ u·κ, κ ≥ max|D|/min|D|,
+  // plus the second-order error of removing the perturbation, (‖pert‖/min|D|)². Below
+  // kSkipRefinement the K₀ residual check cannot find anything to correct, and is skipped.
+  double dmax = 0.0, dmin = std::numeric_limits<double>::infinity(), pmax = 0.0;
+  for (int j = 0; j < N; ++j) {
+    const double a = std::abs(D_[j]);
+    dmax = std::max(dmax, a);
+    dmin = std::min(dmin, a);
+    pmax = std::max(pmax, std::abs(pert_[j]));
+  }
+  const double rel = pmax / dmin;
+  // The perturbation-removal solve changes the answer by about rel (relative): skip it when that
+  // is below the refinement tolerance.
+  has_pert_ = rel > settings_.iterative_refinement_reltol;
+  skip_refine_ = std::numeric_limits<double>::epsilon() * (dmax / dmin) + rel * rel < kSkipRefine;
   factored_ = true;
   return KktStatus::Ok;
 }
@@ -356,19 +390,21 @@ void DenseKkt::reduce_rhs(const double* rx, const double* rz, double* y) noexcep
   const ConeLayout& L = *layout_;
   // t = H⁻¹ r_z on the eliminated rows (t_eq_ stays 0 on equality rows since setup);
   // y_x = r_x + Aᵀ t column by column.
-  double* t = t_eq_.data();
+  double* __restrict t = t_eq_.data();
+  const double* __restrict hinv = hinv_.data();
   for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
-    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) t[i] = hinv_[i] * rz[i];
+    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) t[i] = hinv[i] * rz[i];
   for (int k = 0; k < L.num_soc; ++k) soc_hinv(k, rz + L.soc_row[k], t + L.soc_row[k]);
-  const int* Ap = A_->outerIndexPtr();
-  const int* Ai = A_->innerIndexPtr();
-  const double* Av = A_->valuePtr();
-  for (int j = 0; j < n_; ++j) {
+  const int* __restrict Ap = A_->outerIndexPtr();
+  const int* __restrict Ai = A_->innerIndexPtr();
+  const double* __restrict Av = A_->valuePtr();
+  double* __restrict yy = y;
+  for (int j = 0, k = 0; j < n_; ++j) {
     double acc = rx[j];
-    for (int k = Ap[j]; k < Ap[j + 1]; ++k) acc += Av[k] * t[Ai[k]];
-    y[j] = acc;
+    for (const int e = Ap[j + 1]; k < e; ++k) acc += Av[k] * t[Ai[k]];
+    yy[j] = acc;
   }
-  for (int e = 0; e < neq_; ++e) y[n_ + e] = rz[eq_rows_[e]];
+  for (int e = 0; e < neq_; ++e) yy[n_ + e] = rz[eq_rows_[e]];
 }
 
 void DenseKkt::factor_solve(double* v) const noexcept {
@@ -377,21 +413,25 @@ void DenseKkt::factor_solve(double* v) const noexcept {
 
 void DenseKkt::recover(const double* v, const double* rz, double* dx, double* dz) noexcept {
   const ConeLayout& L = *layout_;
-  double* t = tmp_m_.data();
-  for (int j = 0; j < n_; ++j) dx[j] = v[j];
-  for (int e = 0; e < neq_; ++e) dz[eq_rows_[e]] = v[n_ + e];
-  // dz = H⁻¹ (A dx − r_z) on the eliminated rows.
-  for (int i = 0; i < m_; ++i) t[i] = -rz[i];
-  const int* Ap = A_->outerIndexPtr();
-  const int* Ai = A_->innerIndexPtr();
-  const double* Av = A_->valuePtr();
-  for (int j = 0; j < n_; ++j) {
-    const double xj = dx[j];
-    for (int k = Ap[j]; k < Ap[j + 1]; ++k) t[Ai[k]] += Av[k] * xj;
+  double* __restrict t = tmp_m_.data();
+  double* __restrict ox = dx;
+  double* __restrict oz = dz;
+  for (int j = 0; j < n_; ++j) ox[j] = v[j];
+  for (int e = 0; e < neq_; ++e) oz[eq_rows_[e]] = v[n_ + e];
+  // t = A dx − r_z row by row (CSR gather: the sum stays in a register), then
+  // dz = H⁻¹ t on the eliminated rows. residual() reuses t for the z rows.
+  const int* __restrict rp = row_ptr_.data();
+  const int* __restrict ci = col_idx_.data();
+  const double* __restrict rv = row_val_.data();
+  for (int i = 0, p = 0; i < m_; ++i) {
+    double acc = -rz[i];
+    for (const int e = rp[i + 1]; p < e; ++p) acc += rv[p] * ox[ci[p]];
+    t[i] = acc;
   }
+  const double* __restrict hinv = hinv_.data();
   for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
-    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) dz[i] = hinv_[i] * t[i];
-  for (int k = 0; k < L.num_soc; ++k) soc_hinv(k, t + L.soc_row[k], dz + L.soc_row[k]);
+    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) oz[i] = hinv[i] * t[i];
+  for (int k = 0; k < L.num_soc; ++k) soc_hinv(k, t + L.soc_row[k], oz + L.soc_row[k]);
 }
 
 void DenseKkt::reduced_solve(const double* rx, const double* rz, double* dx, double* dz,
@@ -399,7 +439,7 @@ void DenseKkt::reduced_solve(const double* rx, const double* rz, double* dx, dou
   double* y = y_.data();
   reduce_rhs(rx, rz, y);
   factor_solve(y);
-  if (remove_perturbation) {
+  if (remove_perturbation && has_pert_) {
     // One refinement step of the reduced system against M₀: its residual at y is exactly
     // diag(pert)·y (the factor is of M₀ + diag(pert)), so it costs one triangular solve pair.
     double* c = red_cor_.data();
@@ -414,64 +454,65 @@ double DenseKkt::residual(const double* rhs_x, const double* rhs_z, const double
                           const double* sz, double* res_x, double* res_z,
                           const double* ax_minus_rhs) const noexcept {
   const ConeLayout& L = *layout_;
-  // res_x = rhs_x − P sx (symmetric from the upper triangle) − Aᵀ sz; res_z = rhs_z − A sx.
-  const int* Pp = P_->outerIndexPtr();
-  const int* Pi = P_->innerIndexPtr();
-  const double* Pv = P_->valuePtr();
-  // With ax_minus_rhs = A sx − rhs_z from recover() (same operations in the same order), the
-  // z rows need no second pass over A: res_z starts as its exact negation.
-  if (ax_minus_rhs) {
-    for (int i = 0; i < m_; ++i) res_z[i] = -ax_minus_rhs[i];
-  } else {
-    for (int i = 0; i < m_; ++i) res_z[i] = rhs_z[i];
+  // res_x = rhs_x − P sx (symmetric from the upper triangle) − Aᵀ sz; res_z = rhs_z − A sx + H sz.
+  double* __restrict rx = res_x;
+  double* __restrict rz = res_z;
+  const double* __restrict x = sx;
+  const double* __restrict z = sz;
+  const int* __restrict Pp = P_->outerIndexPtr();
+  const int* __restrict Pi = P_->innerIndexPtr();
+  const double* __restrict Pv = P_->valuePtr();
+  const int* __restrict Ap = A_->outerIndexPtr();
+  const int* __restrict Ai = A_->innerIndexPtr();
+  const double* __restrict Av = A_->valuePtr();
+  // Aᵀ sz by columns (gather), with the diagonal of P in the same pass.
+  for (int j = 0, k = 0; j < n_; ++j) {
+    double acc = rhs_x[j];
+    for (const int e = Ap[j + 1]; k < e; ++k) acc -= Av[k] * z[Ai[k]];
+    rx[j] = acc;
   }
-  for (int j = 0; j < n_; ++j) res_x[j] = rhs_x[j];
-  for (int j = 0; j < n_; ++j) {
+  for (int j = 0, k = 0; j < n_; ++j) {
     double acc = 0.0;
-    const double xj = sx[j];
-    for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+    const double xj = x[j];
+    for (const int e = Pp[j + 1]; k < e; ++k) {
       const int i = Pi[k];
       if (i != j) {
-        res_x[i] -= Pv[k] * xj;
-        acc += Pv[k] * sx[i];
+        rx[i] -= Pv[k] * xj;
+        acc += Pv[k] * x[i];
       } else {
         acc += Pv[k] * xj;
       }
     }
-    res_x[j] -= acc;
+    rx[j] -= acc;
   }
-  const int* Ap = A_->outerIndexPtr();
-  const int* Ai = A_->innerIndexPtr();
-  const double* Av = A_->valuePtr();
   if (ax_minus_rhs) {
-    for (int j = 0; j < n_; ++j) {
-      double acc = 0.0;
-      for (int k = Ap[j]; k < Ap[j + 1]; ++k) acc += Av[k] * sz[Ai[k]];
-      res_x[j] -= acc;
-    }
+    // ax_minus_rhs = A sx − rhs_z from recover(): the z rows need no pass over A.
+    for (int i = 0; i < m_; ++i) rz[i] = -ax_minus_rhs[i];
   } else {
-    for (int j = 0; j < n_; ++j) {
-      double acc = 0.0;
-      const double xj = sx[j];
-      for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
-        acc += Av[k] * sz[Ai[k]];
-        res_z[Ai[k]] -= Av[k] * xj;
-      }
-      res_x[j] -= acc;
+    const int* __restrict rp = row_ptr_.data();
+    const int* __restrict ci = col_idx_.data();
+    const double* __restrict rv = row_val_.data();
+    for (int i = 0, p = 0; i < m_; ++i) {
+      double acc = rhs_z[i];
+      for (const int e = rp[i + 1]; p < e; ++p) acc -= rv[p] * x[ci[p]];
+      rz[i] = acc;
     }
   }
   // res_z += H sz (K₀'s (2,2) block is −H), blockwise over contiguous nonnegative ranges.
+  const double* __restrict h = h_.data();
   for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
-    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) res_z[i] += h_[i] * sz[i];
+    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) rz[i] += h[i] * z[i];
   for (int k = 0; k < L.num_soc; ++k) {
     const int d = L.soc_dim[k], r0 = L.soc_row[k];
     const double* w = w_.data() + L.soc_w_offset[k];
     double* t = tmp_m_.data() + r0;
-    soc_mul_W(w, eta_[k], d, sz + r0, t);
-    soc_mul_W(w, eta_[k], d, t, t);
-    for (int r = 0; r < d; ++r) res_z[r0 + r] += t[r];
+    soc_mul_W(w, eta_[k], inv_1pw0_[k], d, z + r0, t);
+    soc_mul_W(w, eta_[k], inv_1pw0_[k], d, t, t);
+    for (int r = 0; r < d; ++r) rz[r0 + r] += t[r];
   }
-  return std::max(inf_norm(res_x, n_), inf_norm(res_z, m_));
+  const double nx = inf_norm(rx, n_), nz = inf_norm(rz, m_);
+  return std::isnan(nx) || std::isnan(nz) ? std::numeric_limits<double>::quiet_NaN()
+                                          : std::max(nx, nz);
 }
 
 // K̃ = [P + εI, Aᵀ; A, −(H + εI)] in full, LU-factored in place with partial (row) pivoting.
@@ -586,6 +627,8 @@ KktStatus DenseKkt::solve(std::span<const double> rhs_x, std::span<const double>
     } else {
       reduced_solve(rhs_x.data(), rhs_z.data(), sx, sz, false);
     }
+  } else if (skip_refine_ && reduced_ok_) {
+    reduced_solve(rhs_x.data(), rhs_z.data(), sx, sz, true);
   } else {
     const double rhs_norm = std::max(inf_norm(rhs_x.data(), n_), inf_norm(rhs_z.data(), m_));
     const double tol =
@@ -620,11 +663,7 @@ KktStatus DenseKkt::solve(std::span<const double> rhs_x, std::span<const double>
 }
 
 KktStatus DenseKkt::finite_or_error(const double* sx, const double* sz) const noexcept {
-  for (int j = 0; j < n_; ++j)
-    if (!std::isfinite(sx[j])) return KktStatus::SolveError;
-  for (int i = 0; i < m_; ++i)
-    if (!std::isfinite(sz[i])) return KktStatus::SolveError;
-  return KktStatus::Ok;
+  return all_finite(sx, n_) && all_finite(sz, m_) ? KktStatus::Ok : KktStatus::SolveError;
 }
 
 }  // namespace hoclbf::conic::detail

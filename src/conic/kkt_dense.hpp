@@ -103,7 +103,7 @@ class DenseKkt final : public KktSolver {
 
   // Current scaling: H on nonnegative rows and its inverse; SOC η², w̄, dense H.
   std::vector<double> h_, hinv_;
-  std::vector<double> eta2_, eta_, inv_eta_, w_, soc_H_;
+  std::vector<double> eta2_, eta_, inv_eta_, inv_1pw0_, w_, soc_H_;
 
   Eigen::MatrixXd M_;   // lower triangle: K̃ reduced, then L (unit diagonal implied)
   Eigen::MatrixXd Lt_;  // Lᵀ column-major (= L row by row), for an axpy back substitution
@@ -123,6 +123,8 @@ class DenseKkt final : public KktSolver {
   double eps_ = 0.0;
   bool full_ready_ = false;
   bool reduced_ok_ = true;
+  bool skip_refine_ = false;      // see factor(): the a-priori error estimate is below tolerance
+  bool has_pert_ = true;          // the factor is of M₀ + diag(pert) with pert ≠ 0
   FactorFn factor_fn_ = nullptr;  // LDLᵀ kernel for N_ (unrolled when N_ ≤ kFixedMax)
   SolveFn solve_fn_ = nullptr;
   bool factored_ = false;
