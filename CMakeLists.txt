@@ -35,6 +35,9 @@ function(hoclbf_add_layer name)
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(hoclbf_${name} PUBLIC Eigen3::Eigen ${L_DEPENDS} PRIVATE hoclbf_warnings)
+  # The library never reads errno: without this, every std::sqrt carries a call path for
+  # negative arguments and no loop containing one is vectorised (conic solver, docs/conic.md).
+  target_compile_options(hoclbf_${name} PRIVATE -fno-math-errno)
   set_target_properties(hoclbf_${name} PROPERTIES EXPORT_NAME ${name})
   install(TARGETS hoclbf_${name} EXPORT hoclbfTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -326,7 +326,13 @@ double step_length_cone(const ConeLayout& L, const double* v, const double* dv,
   return std::max(alpha, 0.0);
 }
 
+// Clarabel's _shift_to_cone_interior (docs/conic.md §Initial point): one common shift of every
+// block by a multiple of e, large enough that the worst block gets margin
+// target = max(1, 0.1·Σ positive margins / ν); a vector already inside with that margin is left
+// alone. Shifting every block by +1 regardless (the earlier per-block rule) moved well-placed
+// blocks off the least-squares point and cost 0.5 iterations on average on the control step.
 void shift_to_cone(const ConeLayout& L, double* v, bool zero_rows_to_zero) noexcept {
+  double min_margin = kInf, pos_margin = 0.0;
   for (std::size_t c = 0; c < L.cones.size(); ++c) {
     const int off = L.offsets[c], d = L.cones[c].dim;
     switch (L.cones[c].type) {
@@ -334,21 +340,32 @@ void shift_to_cone(const ConeLayout& L, double* v, bool zero_rows_to_zero) noexc
         if (zero_rows_to_zero)
           for (int i = off; i < off + d; ++i) v[i] = 0.0;
         break;
-      case ConeType::Nonnegative: {
-        double margin = kInf;
-        for (int i = off; i < off + d; ++i) margin = std::min(margin, v[i]);
-        const double shift = 1.0 + std::max(0.0, -margin);
-        for (int i = off; i < off + d; ++i) v[i] += shift;
+      case ConeType::Nonnegative:
+        for (int i = off; i < off + d; ++i) {
+          min_margin = std::min(min_margin, v[i]);
+          pos_margin += std::max(0.0, v[i]);
+        }
         break;
-      }
       case ConeType::SecondOrder: {
         double nu = 0.0;
         for (int i = off + 1; i < off + d; ++i) nu += v[i] * v[i];
         const double margin = v[off] - std::sqrt(nu);
-        v[off] += 1.0 + std::max(0.0, -margin);
+        min_margin = std::min(min_margin, margin);
+        pos_margin += std::max(0.0, margin);
         break;
       }
     }
+  }
+  const int degree = cone_degree(L);
+  if (degree == 0) return;  // zero cones only: nothing to shift
+  const double target = std::max(1.0, 0.1 * pos_margin / degree);
+  if (min_margin <= 0.0) {
+    // Two separate shifts: adding −min_margin + target at once can round a large outside
+    // component to exactly 0 (or −0).
+    add_identity(L, -min_margin, v);
+    add_identity(L, target, v);
+  } else if (min_margin < target) {
+    add_identity(L, target - min_margin, v);
   }
 }
 

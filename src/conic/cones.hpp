@@ -90,8 +90,10 @@ void add_identity(const ConeLayout& layout, double a, double* out) noexcept;
 double step_length_cone(const ConeLayout& layout, const double* v, const double* dv,
                         double alpha_max) noexcept;
 
-/// Shift v into the interior of each cone block: v += (1 + max(0, −margin)) e, where margin is
-/// min_i v_i (orthant) or t − ‖u‖ (SOC). Zero rows set to 0 when zero_rows_to_zero.
+/// Shift v into the interior (Clarabel's rule, docs/conic.md §Initial point): one common shift
+/// v += a·e so that the worst block margin (min_i v_i on an orthant, t − ‖u‖ on an SOC) becomes
+/// max(1, 0.1·Σ positive margins / ν); a v already inside with that margin is left alone.
+/// Zero rows set to 0 when zero_rows_to_zero.
 void shift_to_cone(const ConeLayout& layout, double* v, bool zero_rows_to_zero) noexcept;
 
 }  // namespace hoclbf::conic::detail

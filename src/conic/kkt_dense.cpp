@@ -55,6 +55,7 @@ bool ldl_factor(int n_rt, double* M, double* D, double* Dinv, double* Lt, double
     for (int i = j + 1; i < N; ++i) {
       tmp[i] = cj[i];
       cj[i] *= inv;
+      Lt[i * N + j] = cj[i];
     }
 #pragma GCC unroll 16
     for (int k = j + 1; k < N; ++k) {
@@ -67,12 +68,12 @@ bool ldl_factor(int n_rt, double* M, double* D, double* Dinv, double* Lt, double
       for (int i = k; i < N; ++i) ck[i] -= cj[i] * f;
     }
   }
-  for (int j = 0; j < N; ++j)
-    for (int i = 0; i < j; ++i) Lt[j * N + i] = M[i * N + j];
   return true;
 }
 
-// v ← L⁻ᵀ D⁻¹ L⁻¹ v (L unit lower in M's strict lower triangle, Lt its rows).
+// v ← L⁻ᵀ D⁻¹ L⁻¹ v (L unit lower in M's strict lower triangle, Lt its rows). Both sweeps are
+// axpys on contiguous memory (a dot-product back substitution on M's columns measured slower:
+// one serial dependency chain).
 template <int FixedN>
 void ldl_solve(int n_rt, const double* __restrict M, const double* __restrict Lt,
                const double* __restrict Dinv, double* __restrict v) noexcept {
@@ -120,6 +121,13 @@ constexpr double kFullFallbackResidual = 1e-8;
 // See DenseKkt::factor: a reduced solve whose a-priori relative error is below this skips the
 // K₀ residual check (the check costs as much as the solve itself).
 constexpr double kSkipRefine = 1e-12;
+
+// The dense backend keeps refining while a step at least halves the K₀ residual, even when
+// Settings asks to stop earlier (default 5): without ε on the reduced x block, the constant
+// solve [−q; b] of the last iterations converges slowly, and stopping at 5 left 1 of 10,000
+// control steps almost_solved. (The sparse backend keeps the setting: at 2 one CVXOPT sparse
+// SOCP ended almost_solved.)
+constexpr double kDenseStopRatio = 2.0;
 
 }  // namespace
 
@@ -169,6 +177,39 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
       col_idx_[pos] = j;
       csc_to_csr_[k] = pos;
     }
+  }
+
+  // Nonnegative rows' contributions Σ h_i⁻¹ a_i a_iᵀ to the lower triangle of M, grouped by
+  // target entry so that factor() accumulates each entry in a register and stores it once
+  // (scattering row by row stalled on store-to-load forwarding: consecutive rows hit the same
+  // entries).
+  {
+    struct Pair {
+      int target, row, p, q;
+    };
+    std::vector<Pair> pairs;
+    for (int i : nn_rows_)
+      for (int p = row_ptr_[i]; p < row_ptr_[i + 1]; ++p)
+        for (int q = p; q < row_ptr_[i + 1]; ++q)
+          pairs.push_back({col_idx_[p] * N_ + col_idx_[q], i, p, q});
+    std::stable_sort(pairs.begin(), pairs.end(),
+                     [](const Pair& a, const Pair& b) { return a.target < b.target; });
+    pair_row_.clear();
+    pair_p_.clear();
+    pair_q_.clear();
+    pair_group_ptr_.assign(1, 0);
+    pair_target_.clear();
+    for (std::size_t e = 0; e < pairs.size(); ++e) {
+      if (e > 0 && pairs[e].target != pairs[e - 1].target)
+        pair_group_ptr_.push_back(static_cast<int>(e));
+      if (e == 0 || pairs[e].target != pairs[e - 1].target) pair_target_.push_back(pairs[e].target);
+      pair_row_.push_back(pairs[e].row);
+      pair_p_.push_back(pairs[e].p);
+      pair_q_.push_back(pairs[e].q);
+    }
+    pair_group_ptr_.push_back(static_cast<int>(pairs.size()));
+    if (pairs.empty()) pair_group_ptr_.assign(1, 0);
+    pair_prod_.assign(pairs.size(), 0.0);
   }
 
   // Column support of each SOC block (sorted union of its rows' columns).
@@ -229,6 +270,8 @@ KktStatus DenseKkt::update_values() noexcept {
   const double* v = A_->valuePtr();
   const int nnz = static_cast<int>(A_->nonZeros());
   for (int k = 0; k < nnz; ++k) row_val_[csc_to_csr_[k]] = v[k];
+  for (std::size_t e = 0; e < pair_prod_.size(); ++e)
+    pair_prod_[e] = row_val_[pair_p_[e]] * row_val_[pair_q_[e]];
   factored_ = false;
   return KktStatus::Ok;
 }
@@ -256,11 +299,23 @@ KktStatus DenseKkt::update_scaling(const ConeScaling& scaling) noexcept {
 
 void DenseKkt::soc_hinv(int k, const double* v, double* out) const noexcept {
   // H⁻¹ v = W⁻¹(W⁻¹ v): two well-conditioned products instead of η⁻²(2ŵŵᵀ − J) v, which
-  // cancels catastrophically near the cone boundary.
+  // cancels catastrophically near the cone boundary. Both products in one pass; the
+  // intermediate u = η W⁻¹ v is never stored.
   const int d = layout_->soc_dim[k];
-  const double* w = w_.data() + layout_->soc_w_offset[k];
-  soc_mul_Winv(w, inv_eta_[k], inv_1pw0_[k], d, v, out);
-  soc_mul_Winv(w, inv_eta_[k], inv_1pw0_[k], d, out, out);
+  const double* __restrict w = w_.data() + layout_->soc_w_offset[k];
+  const double* __restrict x = v;
+  double* __restrict o = out;
+  const double c = inv_1pw0_[k], ie2 = inv_eta_[k] * inv_eta_[k];
+  // u = η W⁻¹ v: u₀ = w₀v₀ − w₁ᵀv₁, u₁ = v₁ + (w₁ᵀv₁ c − v₀) w₁.
+  double w1v = 0.0;
+  for (int i = 1; i < d; ++i) w1v += w[i] * x[i];
+  const double coef_v = w1v * c - x[0];
+  const double u0 = w[0] * x[0] - w1v;
+  // w₁ᵀu₁ = w₁ᵀv₁ + coef_v ‖w₁‖², ‖w₁‖² = w₀² − 1.
+  const double w1u = w1v + coef_v * (w[0] * w[0] - 1.0);
+  const double coef_u = w1u * c - u0;
+  o[0] = ie2 * (w[0] * u0 - w1u);
+  for (int i = 1; i < d; ++i) o[i] = ie2 * (x[i] + (coef_v + coef_u) * w[i]);
 }
 
 KktStatus DenseKkt::factor() noexcept {
@@ -293,15 +348,18 @@ KktStatus DenseKkt::factor() noexcept {
                          : 0.0;
   eps_ = eps;
 
-  // Nonnegative rows: Σ h⁻¹ a aᵀ over each row's pattern (lower triangle: row ≥ col).
-  for (int i : nn_rows_) {
-    const double w = hinv_[i];
-    const int b = row_ptr_[i], e = row_ptr_[i + 1];
-    for (int p = b; p < e; ++p) {
-      const int c = col_idx_[p];
-      const double wa = w * row_val_[p];
-      double* col = M + c * N;
-      for (int q = p; q < e; ++q) col[col_idx_[q]] += wa * row_val_[q];
+  // Nonnegative rows: Σ h⁻¹ a aᵀ, one register sum per lower-triangle entry (setup()).
+  {
+    const int* __restrict gp = pair_group_ptr_.data();
+    const int* __restrict tg = pair_target_.data();
+    const int* __restrict pr = pair_row_.data();
+    const double* __restrict pv = pair_prod_.data();
+    const double* __restrict hinv = hinv_.data();
+    const int groups = static_cast<int>(pair_target_.size());
+    for (int g = 0, e = 0; g < groups; ++g) {
+      double acc = 0.0;
+      for (const int end = gp[g + 1]; e < end; ++e) acc += hinv[pr[e]] * pv[e];
+      M[tg[g]] += acc;
     }
   }
 
@@ -611,7 +669,7 @@ double DenseKkt::refine(const double* rhs_x, const double* rhs_z, double* sx, do
     res_z_.swap(try_rz_);
     const double ratio = norm / new_norm;
     norm = new_norm;
-    if (ratio < settings_.iterative_refinement_stop_ratio) break;
+    if (ratio < std::min(settings_.iterative_refinement_stop_ratio, kDenseStopRatio)) break;
   }
   return norm;
 }

@@ -96,6 +96,10 @@ class DenseKkt final : public KktSolver {
   // CSR copy of A (rows sorted by column) for row-wise outer products.
   std::vector<int> row_ptr_, col_idx_, csc_to_csr_;
   std::vector<double> row_val_;
+  // Nonnegative-row outer products grouped by target entry of M (see setup()): per product
+  // e its row, CSR positions p ≤ q and a_p·a_q; per group its target index in M.
+  std::vector<int> pair_row_, pair_p_, pair_q_, pair_group_ptr_, pair_target_;
+  std::vector<double> pair_prod_;
   // Column support (sorted) of each SOC block, and the dense B = W⁻¹A_k workspace.
   std::vector<int> soc_supp_ptr_, soc_supp_;
   std::vector<int> col_slot_;  // column → slot within the current support, workspace

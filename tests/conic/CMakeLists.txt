@@ -11,3 +11,7 @@ target_include_directories(test_conic_control_step PRIVATE ${HOCLBF_GEN_DIR})
 # The dense KKT backend through the internal seam (src/conic/kkt.hpp), against LU of K₀.
 hoclbf_add_test(test_conic_dense_kkt SOURCES test_conic_dense_kkt.cpp DEPENDS hoclbf::conic)
 target_include_directories(test_conic_dense_kkt PRIVATE ${PROJECT_SOURCE_DIR}/src/conic)
+
+# Cone operations (src/conic/cones.cpp) against hand-computed cases.
+hoclbf_add_test(test_conic_cones SOURCES test_conic_cones.cpp DEPENDS hoclbf::conic)
+target_include_directories(test_conic_cones PRIVATE ${PROJECT_SOURCE_DIR}/src/conic)
