@@ -248,10 +248,6 @@ struct Solver::Impl {
   VectorXd dx, dz, ds, dx_a, dz_a, ds_a;
   VectorXd rhs_x, rhs_z, d_s, t1, t2, t3;
   double rtau = 0.0, xPx = 0.0;
-  // Step-length safeguard coefficients (soc_central_prepare): Σ s∘z along the step, and per SOC
-  // block 11 coefficients.
-  double central_sz[3] = {0.0, 0.0, 0.0};
-  VectorXd central_soc;
 
   // Termination metrics (unscaled).
   struct Metrics {
@@ -272,8 +268,6 @@ struct Solver::Impl {
   bool initial_point() noexcept;
   bool direction(double eta_res, double d_kappa, double den, double& dtau, double& dkappa) noexcept;
   double step_length(double dtau, double dkappa) const noexcept;
-  void soc_central_prepare() noexcept;
-  bool soc_central(double a, double dtau, double dkappa) const noexcept;
   void write_result(Status status) noexcept;
   void print_header() const;
   void print_iteration(int iter, double mu, double step) const;
@@ -307,7 +301,6 @@ void Solver::Impl::allocate() {
   t1.setZero(m);
   t2.setZero(m);
   t3.setZero(m);
-  central_soc.setZero(11 * layout.num_soc);
   result.x.setZero(n);
   result.s.setZero(m);
   result.z.setZero(m);
@@ -443,64 +436,6 @@ double Solver::Impl::step_length(double dtau, double dkappa) const noexcept {
   a = detail::step_length_cone(layout, s.data(), ds.data(), a);
   a = detail::step_length_cone(layout, z.data(), dz.data(), a);
   return a;
-}
-
-// SOC centrality safeguard (docs/conic.md §Step length): true when at (s, z, τ, κ) + a·Δ every
-// SOC block keeps λ_min² ≥ β μ(a), λ_min the small eigenvalue of its NT-scaled point λ. It
-// follows from the block's sᵀz = λᵀλ = λ₀² + ‖λ₁‖² and √(det s · det z) = det λ = λ₀² − ‖λ₁‖²,
-// so no scaling is formed: λ_min = det λ / (λ₀ + ‖λ₁‖). Every quantity is a polynomial of
-// degree ≤ 2 in a: soc_central_prepare() computes the coefficients in one pass over the rows,
-// so each trial step costs O(number of SOC blocks).
-void Solver::Impl::soc_central_prepare() noexcept {
-  double c0 = 0.0, c1 = 0.0, c2 = 0.0;
-  for (int i = 0; i < m; ++i) {
-    c0 += s[i] * z[i];
-    c1 += s[i] * dz[i] + ds[i] * z[i];
-    c2 += ds[i] * dz[i];
-  }
-  central_sz[0] = c0;
-  central_sz[1] = c1;
-  central_sz[2] = c2;
-  for (int k = 0; k < layout.num_soc; ++k) {
-    const int off = layout.soc_row[k], d = layout.soc_dim[k];
-    double* c = central_soc.data() + 11 * k;
-    for (int t = 0; t < 11; ++t) c[t] = 0.0;
-    for (int i = off; i < off + d; ++i) {
-      c[0] += s[i] * z[i];
-      c[1] += s[i] * dz[i] + ds[i] * z[i];
-      c[2] += ds[i] * dz[i];
-    }
-    for (int i = off + 1; i < off + d; ++i) {
-      c[3] += s[i] * s[i];
-      c[4] += 2.0 * s[i] * ds[i];
-      c[5] += ds[i] * ds[i];
-      c[6] += z[i] * z[i];
-      c[7] += 2.0 * z[i] * dz[i];
-      c[8] += dz[i] * dz[i];
-    }
-    c[9] = s[off];
-    c[10] = z[off];
-  }
-}
-
-bool Solver::Impl::soc_central(double a, double dtau, double dkappa) const noexcept {
-  constexpr double kBeta = 0.05;
-  const double sz = central_sz[0] + a * (central_sz[1] + a * central_sz[2]);
-  const double mu_a = (sz + (tau + a * dtau) * (kappa + a * dkappa)) / (degree + 1);
-  for (int k = 0; k < layout.num_soc; ++k) {
-    const int off = layout.soc_row[k];
-    const double* c = central_soc.data() + 11 * k;
-    const double p = c[0] + a * (c[1] + a * c[2]);
-    const double ns = std::sqrt(std::max(0.0, c[3] + a * (c[4] + a * c[5])));
-    const double nz = std::sqrt(std::max(0.0, c[6] + a * (c[7] + a * c[8])));
-    const double s0 = c[9] + a * ds[off], z0 = c[10] + a * dz[off];
-    const double det_s = (s0 - ns) * (s0 + ns), det_z = (z0 - nz) * (z0 + nz);
-    if (!(det_s > 0.0 && det_z > 0.0)) return false;
-    const double q = std::sqrt(det_s * det_z);
-    const double lmin = q / (std::sqrt(0.5 * (p + q)) + std::sqrt(std::max(0.0, 0.5 * (p - q))));
-    if (!(lmin * lmin >= kBeta * mu_a)) return false;
-  }
-  return true;
 }
 
 void Solver::Impl::write_result(Status status) noexcept {
@@ -669,18 +604,6 @@ const Result& Solver::Impl::run() noexcept {
       break;
     }
     step = st.max_step_fraction * std::min(1.0, step_length(dtau, dkappa));
-    // Backtrack (×0.95, down to 0.3 of the step) while an SOC block would leave the central
-    // neighbourhood: the ray can pass the SOC boundary tangentially, so a long step puts s or z
-    // at a margin ≪ μ and the next iterations zig-zag at α ≈ 0.8 (docs/conic.md §Step length).
-    // No α in the range passes: keep the full step (the safeguard only ever shortens it).
-    if (layout.num_soc > 0) {
-      soc_central_prepare();
-      for (double a = step; a >= 0.3 * step; a *= 0.95)
-        if (soc_central(a, dtau, dkappa)) {
-          step = a;
-          break;
-        }
-    }
     if (step < st.min_terminate_step_length) {
       stop = Stop::Progress;
       break;
