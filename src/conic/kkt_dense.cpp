@@ -1,6 +1,7 @@
 #include "kkt_dense.hpp"
 
 #include "cones.hpp"
+#include "multiversion.hpp"
 
 #include <algorithm>
 #include <array>
@@ -36,8 +37,8 @@ bool all_finite(const double* __restrict v, int len) noexcept {
 // kFixedMax (fully unrolled, the control-step size) and for a run-time N (FixedN = 0); both
 // perform the same operations in the same order.
 template <int FixedN>
-bool ldl_factor(int n_rt, double* M, double* D, double* Dinv, double* Lt, double* tmp, double* pert,
-                const LdlParams& p) noexcept {
+HOCLBF_CONIC_MULTIVERSION bool ldl_factor(int n_rt, double* M, double* D, double* Dinv, double* Lt,
+                                          double* tmp, double* pert, const LdlParams& p) noexcept {
   const int N = FixedN > 0 ? FixedN : n_rt;
 #pragma GCC unroll 16
   for (int j = 0; j < N; ++j) {
@@ -75,8 +76,9 @@ bool ldl_factor(int n_rt, double* M, double* D, double* Dinv, double* Lt, double
 // axpys on contiguous memory (a dot-product back substitution on M's columns measured slower:
 // one serial dependency chain).
 template <int FixedN>
-void ldl_solve(int n_rt, const double* __restrict M, const double* __restrict Lt,
-               const double* __restrict Dinv, double* __restrict v) noexcept {
+HOCLBF_CONIC_MULTIVERSION void ldl_solve(int n_rt, const double* __restrict M,
+                                         const double* __restrict Lt, const double* __restrict Dinv,
+                                         double* __restrict v) noexcept {
   const int N = FixedN > 0 ? FixedN : n_rt;
 #pragma GCC unroll 16
   for (int j = 0; j < N; ++j) {
