@@ -99,20 +99,29 @@ bool update_scaling(const ConeLayout& L, const double* s, const double* z, ConeW
       case ConeType::Zero:
         for (int i = off; i < off + d; ++i) w.lambda[i] = 0.0;
         break;
-      case ConeType::Nonnegative:
+      case ConeType::Nonnegative: {
+        // Interiority first, as one branch-free reduction, so that the scaling loop below has no
+        // exit and vectorises.
+        bool interior = true;
+        for (int i = off; i < off + d; ++i) interior &= (s[i] > 0.0) & (z[i] > 0.0);
+        if (!interior) return false;
+        double* __restrict hh = w.h_nonneg.data();
+        double* __restrict ww = w.w_nonneg.data();
+        double* __restrict li_inv = w.lambda_inv.data();
+        double* __restrict wi_inv = w.winv_nonneg.data();
         for (int i = off; i < off + d; ++i) {
-          if (!(s[i] > 0.0) || !(z[i] > 0.0)) return false;
           // W = √(s/z), λ = W z = √(sz); divisions kept to two per row.
           const double h = s[i] * (1.0 / z[i]);
           const double wi = std::sqrt(h);
           const double li = wi * z[i];
           const double linv = 1.0 / li;
-          w.h_nonneg[i] = h;
-          w.w_nonneg[i] = wi;
-          w.lambda_inv[i] = linv;
-          w.winv_nonneg[i] = z[i] * linv;
+          hh[i] = h;
+          ww[i] = wi;
+          li_inv[i] = linv;
+          wi_inv[i] = z[i] * linv;
         }
         break;
+      }
       case ConeType::SecondOrder: {
         // Nesterov–Todd point (docs/conic.md §Scaling): s̄ = s/√(sᵀJs), z̄ = z/√(zᵀJz),
         // γ = √((1 + s̄ᵀz̄)/2), w̄ = (s̄ + Jz̄)/(2γ), η = (sᵀJs / zᵀJz)^¼.

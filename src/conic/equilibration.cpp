@@ -54,20 +54,26 @@ void Equilibration::compute(const Problem& problem, const ConeLayout& layout,
   const double lo = st.equilibrate_min_scaling, hi = st.equilibrate_max_scaling;
 
   for (int it = 0; it < st.equilibrate_max_iter; ++it) {
-    // ∞-norms of the columns of the symmetric KKT matrix [P Aᵀ; A 0].
-    dwork_.setZero();
-    ework_.setZero();
-    for (int j = 0; j < n; ++j) {
-      for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
-        const double a = std::abs(Pv[k]);
-        dwork_[j] = std::max(dwork_[j], a);
-        dwork_[Pi[k]] = std::max(dwork_[Pi[k]], a);
+    // ∞-norms of the columns of the symmetric KKT matrix [P Aᵀ; A 0]; a column's own maximum is
+    // kept in a register, the symmetric / row maxima are scattered.
+    double* __restrict dmax = dwork_.data();
+    double* __restrict emax = ework_.data();
+    for (int j = 0; j < n; ++j) dmax[j] = 0.0;
+    for (int i = 0; i < m; ++i) emax[i] = 0.0;
+    for (int j = 0, kp = 0, ka = 0; j < n; ++j) {
+      double col = dmax[j];
+      for (const int e = Pp[j + 1]; kp < e; ++kp) {
+        const double a = std::abs(Pv[kp]);
+        col = std::max(col, a);
+        const int i = Pi[kp];
+        if (i != j) dmax[i] = std::max(dmax[i], a);
       }
-      for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
-        const double a = std::abs(Av[k]);
-        dwork_[j] = std::max(dwork_[j], a);
-        ework_[Ai[k]] = std::max(ework_[Ai[k]], a);
+      for (const int e = Ap[j + 1]; ka < e; ++ka) {
+        const double a = std::abs(Av[ka]);
+        col = std::max(col, a);
+        emax[Ai[ka]] = std::max(emax[Ai[ka]], a);
       }
+      dmax[j] = col;
     }
     for (int j = 0; j < n; ++j) {
       const double target = std::clamp(D[j] / std::sqrt(limit(dwork_[j], lo, hi)), lo, hi);
