@@ -120,8 +120,9 @@ constexpr auto kSolveTable = solve_table(std::make_integer_sequence<int, kFixedM
 // (the constant solve [−q; b] of the last iterations refines only to ~1e-7); 1e-8 solves all.
 constexpr double kFullFallbackResidual = 1e-8;
 
-// See DenseKkt::factor: a reduced solve whose a-priori relative error is below this skips the
-// K₀ residual check (the check costs as much as the solve itself).
+// See DenseKkt::factor: a reduced solve whose estimated relative error is below this skips the
+// K₀ residual check (the check costs as much as the solve itself). Measured with 1e-10 instead:
+// one of the 10,000 control steps ended almost_solved.
 constexpr double kSkipRefine = 1e-12;
 
 // The dense backend keeps refining while a step at least halves the K₀ residual, even when
@@ -427,9 +428,11 @@ KktStatus DenseKkt::factor() noexcept {
   }
   // The factor is exactly that of M₀ + diag(pert): static −ε plus the pivot replacements.
   for (int e = 0; e < neq_; ++e) pert_[n_ + e] -= eps;
-  // A-priori accuracy of a reduced solve (perturbation removed): rounding ≈ u·κ, κ ≥ max|D|/min|D|,
-  // plus the second-order error of removing the perturbation, (‖pert‖/min|D|)². Below
-  // kSkipRefinement the K₀ residual check cannot find anything to correct, and is skipped.
+  // Estimated relative error of a reduced solve (perturbation removed): rounding ≈ u·κ with the
+  // pivot spread max|D|/min|D| standing in for κ (a lower bound of it, so this is a heuristic,
+  // not a guarantee), plus the second-order error of removing the perturbation,
+  // (‖pert‖/min|D|)². Below kSkipRefine the K₀ residual check is skipped: such factors occur in
+  // the early, well-conditioned iterations, where the IPM does not need 1e-13 directions.
   double dmax = 0.0, dmin = std::numeric_limits<double>::infinity(), pmax = 0.0;
   for (int j = 0; j < N; ++j) {
     const double a = std::abs(D_[j]);

@@ -5,16 +5,19 @@
 //
 // The inequality rows (Nonnegative, SecondOrder) are eliminated, the zero-cone rows kept:
 //
-//   [ P + εI + Σ A_kᵀ H_k⁻¹ A_k    A_eqᵀ ] [dx  ]   [ r_x + Σ A_kᵀ H_k⁻¹ r_z,k ]
-//   [ A_eq                         −εI   ] [dz_eq] = [ r_z,eq                   ]
+//   [ P + Σ A_kᵀ H_k⁻¹ A_k    A_eqᵀ ] [dx  ]   [ r_x + Σ A_kᵀ H_k⁻¹ r_z,k ]
+//   [ A_eq                    −εI   ] [dz_eq] = [ r_z,eq                   ]
 //
 // then dz_k = H_k⁻¹ (A_k dx − r_z,k). The (n + m_eq) quasi-definite matrix is factored by an
 // unpivoted dense LDLᵀ with dynamic regularisation of wrong-signed/tiny pivots. The SOC term is
 // formed as BᵀB, B = W_k⁻¹ A_k, so it is positive semidefinite by construction.
 //
-// Each solve first takes one exact refinement step of the reduced system (the factor is that of
-// M₀ + diag(pert), pert = ±ε plus replaced pivots, so the reduced residual is diag(pert)·y),
-// then is refined against the full unregularised K₀ (contract in kkt.hpp). Refining
+// The x block gets no static ε (it is positive semidefinite by construction; a (near-)singular
+// pivot is replaced by dynamic regularisation). When the factor is of M₀ + diag(pert) with
+// pert ≠ 0 (the −ε of the equality rows, replaced pivots), each solve first takes one exact
+// refinement step of the reduced system (its residual is diag(pert)·y). It is then refined
+// against the full unregularised K₀ (contract in kkt.hpp), unless the a-priori error estimate
+// u·max|D|/min|D| + (‖pert‖/min|D|)² is below kSkipRefine. Refining
 // only the reduced system (against its own unregularised matrix) is not enough: forming
 // P + Σ A_kᵀH_k⁻¹A_k in floating point loses the small eigen-directions when H⁻¹ is large
 // near the end of a solve (tried: 4.7 % of control-step instances then stall short of 1e-8).
@@ -24,8 +27,8 @@
 // P + Σ AᵀH⁻¹A carries a relative error of order u·κ ≈ 1). When a solve ends above the
 // refinement tolerance, the backend factors the full (n + m) K̃ once for the current scaling by
 // LU with partial pivoting (backward stable on the augmented system, whatever the spread of H)
-// and answers this and the remaining solves of the iteration with it. At control-step sizes the
-// reduced path converges and the fallback never runs.
+// and answers this and the remaining solves of the iteration with it. At control-step sizes it
+// runs in a few of the last iterations of some instances (the constant solve [−q; b]).
 #pragma once
 
 #include <Eigen/Core>
