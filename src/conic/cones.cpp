@@ -87,6 +87,29 @@ void ConeWork::set_identity(const ConeLayout& layout) noexcept {
   }
 }
 
+ConeLayout make_cone_layout(const std::vector<Cone>& cones) {
+  ConeLayout L;
+  L.cones = cones;
+  int off = 0;
+  for (const Cone& c : cones) {
+    L.offsets.push_back(off);
+    if (c.type == ConeType::Zero) L.num_zero_rows += c.dim;
+    if (c.type == ConeType::Nonnegative) L.num_nonneg_rows += c.dim;
+    if (c.type == ConeType::SecondOrder) {
+      L.soc_row.push_back(off);
+      L.soc_dim.push_back(c.dim);
+      L.soc_w_offset.push_back(L.soc_w_size);
+      L.soc_dense_offset.push_back(L.soc_dense_size);
+      L.soc_w_size += c.dim;
+      L.soc_dense_size += c.dim * c.dim;
+      ++L.num_soc;
+    }
+    off += c.dim;
+  }
+  L.m = off;
+  return L;
+}
+
 int cone_degree(const ConeLayout& layout) noexcept {
   return layout.num_nonneg_rows + layout.num_soc;
 }

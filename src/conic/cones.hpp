@@ -26,9 +26,6 @@ inline void soc_mul_W(const double* w, double eta, double inv_1pw0, int d, const
   for (int i = 1; i < d; ++i) out[i] = eta * (v[i] + coef * w[i]);
   out[0] = o0;
 }
-inline void soc_mul_W(const double* w, double eta, int d, const double* v, double* out) noexcept {
-  soc_mul_W(w, eta, 1.0 / (1.0 + w[0]), d, v, out);
-}
 
 /// out = W⁻¹ v for one SOC block: W⁻¹ = η⁻¹ [w̄₀ −w̄₁ᵀ; −w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]. out may equal v.
 inline void soc_mul_Winv(const double* w, double inv_eta, double inv_1pw0, int d, const double* v,
@@ -39,10 +36,6 @@ inline void soc_mul_Winv(const double* w, double inv_eta, double inv_1pw0, int d
   const double o0 = inv_eta * (w[0] * v[0] - w1v);
   for (int i = 1; i < d; ++i) out[i] = inv_eta * (v[i] + coef * w[i]);
   out[0] = o0;
-}
-inline void soc_mul_Winv(const double* w, double inv_eta, int d, const double* v,
-                         double* out) noexcept {
-  soc_mul_Winv(w, inv_eta, 1.0 / (1.0 + w[0]), d, v, out);
 }
 
 /// Scaling state for the current iterate.
@@ -64,6 +57,9 @@ struct ConeWork {
   /// W = I (H = I) on every Nonnegative/SOC block: the initial-point system of Clarabel.
   void set_identity(const ConeLayout& layout) noexcept;
 };
+
+/// The row layout of a product of cones (offsets, SOC blocks and their workspace offsets).
+ConeLayout make_cone_layout(const std::vector<Cone>& cones);
 
 /// Degree ν of K (zero cone excluded): #Nonnegative rows + #SOC blocks.
 int cone_degree(const ConeLayout& layout) noexcept;

@@ -46,8 +46,8 @@
 // statically (its reduced x block is positive semidefinite by construction; kkt_dense.cpp).
 // solve() then runs iterative refinement against K₀ (not K̃): r = rhs − K₀·sol,
 // sol += K̃⁻¹ r, stopping when ‖r‖∞ ≤ abstol + reltol·‖rhs‖∞, after max_iter steps, or when
-// ‖r‖ fails to shrink by stop_ratio. A backend may skip the check when an a-priori bound shows
-// the solve already meets the tolerance (dense: kSkipRefine).
+// ‖r‖ fails to shrink by stop_ratio. A backend may skip the check when its own error estimate
+// says the solve already meets the tolerance (dense: kSkipRefine, a heuristic).
 //
 // Signs and spans. rhs_x, dx have length n; rhs_z, dz have length m. rhs and outputs never
 // alias. All spans are owned by the caller.

@@ -200,18 +200,19 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
     pair_row_.clear();
     pair_p_.clear();
     pair_q_.clear();
-    pair_group_ptr_.assign(1, 0);
+    // Group g spans [pair_group_ptr_[g], pair_group_ptr_[g + 1]) and adds into M[pair_target_[g]].
+    pair_group_ptr_.clear();
     pair_target_.clear();
     for (std::size_t e = 0; e < pairs.size(); ++e) {
-      if (e > 0 && pairs[e].target != pairs[e - 1].target)
+      if (e == 0 || pairs[e].target != pairs[e - 1].target) {
         pair_group_ptr_.push_back(static_cast<int>(e));
-      if (e == 0 || pairs[e].target != pairs[e - 1].target) pair_target_.push_back(pairs[e].target);
+        pair_target_.push_back(pairs[e].target);
+      }
       pair_row_.push_back(pairs[e].row);
       pair_p_.push_back(pairs[e].p);
       pair_q_.push_back(pairs[e].q);
     }
     pair_group_ptr_.push_back(static_cast<int>(pairs.size()));
-    if (pairs.empty()) pair_group_ptr_.assign(1, 0);
     pair_prod_.assign(pairs.size(), 0.0);
   }
 

@@ -658,25 +658,8 @@ void Solver::setup(const Problem& problem, const Settings& settings) {
   d.n = static_cast<int>(problem.q.size());
   d.m = static_cast<int>(problem.b.size());
 
-  ConeLayout& L = d.layout;
-  L.cones = problem.cones;
-  L.m = d.m;
-  int off = 0;
-  for (const Cone& c : problem.cones) {
-    L.offsets.push_back(off);
-    if (c.type == ConeType::Zero) L.num_zero_rows += c.dim;
-    if (c.type == ConeType::Nonnegative) L.num_nonneg_rows += c.dim;
-    if (c.type == ConeType::SecondOrder) {
-      L.soc_row.push_back(off);
-      L.soc_dim.push_back(c.dim);
-      L.soc_w_offset.push_back(L.soc_w_size);
-      L.soc_dense_offset.push_back(L.soc_dense_size);
-      L.soc_w_size += c.dim;
-      L.soc_dense_size += c.dim * c.dim;
-      ++L.num_soc;
-    }
-    off += c.dim;
-  }
+  d.layout = detail::make_cone_layout(problem.cones);
+  const ConeLayout& L = d.layout;
   d.degree = detail::cone_degree(L);
   d.eq.setup(d.prob, L);
   d.allocate();

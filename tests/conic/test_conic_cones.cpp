@@ -10,34 +10,11 @@
 namespace hoclbf::conic::detail {
 namespace {
 
-ConeLayout make_layout(const std::vector<Cone>& cones) {
-  ConeLayout L;
-  L.cones = cones;
-  int off = 0;
-  for (const Cone& c : cones) {
-    L.offsets.push_back(off);
-    if (c.type == ConeType::Zero) L.num_zero_rows += c.dim;
-    if (c.type == ConeType::Nonnegative) L.num_nonneg_rows += c.dim;
-    if (c.type == ConeType::SecondOrder) {
-      L.soc_row.push_back(off);
-      L.soc_dim.push_back(c.dim);
-      L.soc_w_offset.push_back(L.soc_w_size);
-      L.soc_dense_offset.push_back(L.soc_dense_size);
-      L.soc_w_size += c.dim;
-      L.soc_dense_size += c.dim * c.dim;
-      ++L.num_soc;
-    }
-    off += c.dim;
-  }
-  L.m = off;
-  return L;
-}
-
 const std::vector<Cone> kOrthant2Soc3 = {{ConeType::Nonnegative, 2}, {ConeType::SecondOrder, 3}};
 
 TEST(ConicCones, ShiftLeavesVectorWithTargetMarginUnchanged) {
   // Margins 3, 4 (orthant) and 5 − 1 = 4 (SOC); target = max(1, 0.1·11/3) = 1 ≤ 3.
-  const ConeLayout L = make_layout(kOrthant2Soc3);
+  const ConeLayout L = make_cone_layout(kOrthant2Soc3);
   std::vector<double> v = {3.0, 4.0, 5.0, 1.0, 0.0};
   const std::vector<double> before = v;
   shift_to_cone(L, v.data(), true);
@@ -47,7 +24,7 @@ TEST(ConicCones, ShiftLeavesVectorWithTargetMarginUnchanged) {
 TEST(ConicCones, ShiftMovesEveryBlockByTheSameAmountUntilTheWorstHasMarginOne) {
   // Margins −2 (orthant) and 0 − ‖(3, 4)‖ = −5 (SOC); positive margins sum 5, target = 1:
   // every block moves by 5 + 1 = 6 along e (orthant rows and the SOC's t).
-  const ConeLayout L = make_layout(kOrthant2Soc3);
+  const ConeLayout L = make_cone_layout(kOrthant2Soc3);
   std::vector<double> v = {-2.0, 5.0, 0.0, 3.0, 4.0};
   shift_to_cone(L, v.data(), true);
   const std::vector<double> expected = {4.0, 11.0, 6.0, 3.0, 4.0};
@@ -57,7 +34,7 @@ TEST(ConicCones, ShiftMovesEveryBlockByTheSameAmountUntilTheWorstHasMarginOne) {
 TEST(ConicCones, ShiftRaisesSmallPositiveMarginToScaledTarget) {
   // Margins 100, 200, 0.5 (one orthant block of 3 rows, ν = 3): target = 0.1·300.5/3, the
   // smallest entry is lifted exactly to it.
-  const ConeLayout L = make_layout({{ConeType::Nonnegative, 3}});
+  const ConeLayout L = make_cone_layout({{ConeType::Nonnegative, 3}});
   std::vector<double> v = {100.0, 200.0, 0.5};
   shift_to_cone(L, v.data(), false);
   const double target = 0.1 * 300.5 / 3.0;
@@ -67,7 +44,7 @@ TEST(ConicCones, ShiftRaisesSmallPositiveMarginToScaledTarget) {
 }
 
 TEST(ConicCones, ShiftZeroesZeroConeRowsOnlyForThePrimalSlack) {
-  const ConeLayout L = make_layout({{ConeType::Zero, 2}, {ConeType::Nonnegative, 1}});
+  const ConeLayout L = make_cone_layout({{ConeType::Zero, 2}, {ConeType::Nonnegative, 1}});
   std::vector<double> s = {0.7, -0.3, 2.0};
   std::vector<double> z = s;
   shift_to_cone(L, s.data(), true);

@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "cones.hpp"
 #include "kkt_dense.hpp"
 
 namespace hoclbf::conic::detail {
@@ -27,28 +28,13 @@ Case make_case(int n, int n_zero, int n_nonneg, const std::vector<int>& soc, uns
   std::mt19937 gen(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0), pos(0.1, 10.0);
   Case c;
-  ConeLayout& L = c.layout;
-  if (n_zero) L.cones.push_back({ConeType::Zero, n_zero});
-  if (n_nonneg) L.cones.push_back({ConeType::Nonnegative, n_nonneg});
-  for (int d : soc) L.cones.push_back({ConeType::SecondOrder, d});
-  int off = 0;
-  for (const Cone& k : L.cones) {
-    L.offsets.push_back(off);
-    if (k.type == ConeType::Zero) L.num_zero_rows += k.dim;
-    if (k.type == ConeType::Nonnegative) L.num_nonneg_rows += k.dim;
-    if (k.type == ConeType::SecondOrder) {
-      L.soc_row.push_back(off);
-      L.soc_dim.push_back(k.dim);
-      L.soc_w_offset.push_back(L.soc_w_size);
-      L.soc_dense_offset.push_back(L.soc_dense_size);
-      L.soc_w_size += k.dim;
-      L.soc_dense_size += k.dim * k.dim;
-      ++L.num_soc;
-    }
-    off += k.dim;
-  }
-  L.m = off;
-  const int m = off;
+  std::vector<Cone> cones;
+  if (n_zero) cones.push_back({ConeType::Zero, n_zero});
+  if (n_nonneg) cones.push_back({ConeType::Nonnegative, n_nonneg});
+  for (int d : soc) cones.push_back({ConeType::SecondOrder, d});
+  c.layout = make_cone_layout(cones);
+  const ConeLayout& L = c.layout;
+  const int m = L.m;
   // P = BᵀB with some zero columns (singular P); A sparse with one guaranteed entry per row and
   // distinct pivot columns on the equality rows (full row rank, K₀ nonsingular).
   Eigen::MatrixXd B = Eigen::MatrixXd::Zero(n / 2 + 1, n);
