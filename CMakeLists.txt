@@ -13,6 +13,20 @@ option(HOCLBF_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HOCLBF_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(HOCLBF_BUILD_APPS "Build the hoclbf command-line program" ON)
 
+# AVX2 for the conic solver's translation units (no FMA: the arithmetic, and so every iterate,
+# stays the same as the baseline build's; only the vector width changes). Default: on when the
+# configuring machine's CPU has AVX2, so the library is built for the machine it runs on; turn
+# it off to build a library for an older x86-64. docs/conic.md §Measured figures has the gain.
+include(CheckCXXSourceRuns)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }"
+    HOCLBF_HOST_HAS_AVX2)
+endif()
+if(NOT HOCLBF_HOST_HAS_AVX2)
+  set(HOCLBF_HOST_HAS_AVX2 OFF)
+endif()
+option(HOCLBF_AVX2 "Compile the conic solver for AVX2 (x86-64)" ${HOCLBF_HOST_HAS_AVX2})
+
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
@@ -38,6 +52,18 @@ function(hoclbf_add_layer name)
   # The library never reads errno: without this, every std::sqrt carries a call path for
   # negative arguments and no loop containing one is vectorised (conic solver, docs/conic.md).
   target_compile_options(hoclbf_${name} PRIVATE -fno-math-errno)
+  if(HOCLBF_AVX2)
+    # Eigen objects cross between AVX2 and baseline translation units (Problem, Result, the KKT
+    # workspaces), so all units must agree on their alignment: at most 16 bytes everywhere
+    # (AVX2 code then uses unaligned loads), and heap blocks from plain malloc in the AVX2 units
+    # too — by default Eigen over-aligns them to 32 there with a header that a baseline unit's
+    # free() does not know (a double free in the first test run).
+    target_compile_definitions(hoclbf_${name} PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
+    if(name STREQUAL "conic")
+      target_compile_options(hoclbf_${name} PRIVATE -mavx2)
+      target_compile_definitions(hoclbf_${name} PRIVATE EIGEN_MALLOC_ALREADY_ALIGNED=1)
+    endif()
+  endif()
   set_target_properties(hoclbf_${name} PROPERTIES EXPORT_NAME ${name})
   install(TARGETS hoclbf_${name} EXPORT hoclbfTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -1,5 +1,7 @@
 #include "equilibration.hpp"
 
+#include "multiversion.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -11,6 +13,47 @@ namespace {
 double limit(double v, double lo, double hi) noexcept {
   if (v < lo) return 1.0;
   return std::min(v, hi);
+}
+
+// The square roots and divisions of a pass (three per row or column, ten passes per data
+// change) were most of the equilibration's time as scalar code with a branch per element. These
+// loops are selects and arithmetic only, so they vectorise; per element the operations are
+// those of limit() and std::clamp.
+double clamp_to(double v, double lo, double hi) noexcept {
+  const double t = v < lo ? lo : v;
+  return hi < t ? hi : t;
+}
+double limit_select(double v, double lo, double hi) noexcept {
+  const double c = hi < v ? hi : v;
+  return v < lo ? 1.0 : c;
+}
+
+// D ← clamp(D/√limit(norm)), dwork ← D_new/D_old (dwork holds the column norms on entry).
+HOCLBF_CONIC_MULTIVERSION void column_step(int n, double* __restrict D, double* __restrict dwork,
+                                           double lo, double hi) noexcept {
+  for (int j = 0; j < n; ++j) dwork[j] = limit_select(dwork[j], lo, hi);
+  for (int j = 0; j < n; ++j) {
+    const double target = clamp_to(D[j] / std::sqrt(dwork[j]), lo, hi);
+    dwork[j] = target / D[j];
+    D[j] = target;
+  }
+}
+
+// ework ← 1/√limit(norm) (ework holds the row norms on entry).
+HOCLBF_CONIC_MULTIVERSION void row_inv_sqrt(int m, double* __restrict ework, double lo,
+                                            double hi) noexcept {
+  for (int i = 0; i < m; ++i) ework[i] = limit_select(ework[i], lo, hi);
+  for (int i = 0; i < m; ++i) ework[i] = 1.0 / std::sqrt(ework[i]);
+}
+
+// E ← clamp(E·ework), ework ← E_new/E_old.
+HOCLBF_CONIC_MULTIVERSION void row_step(int m, double* __restrict E, double* __restrict ework,
+                                        double lo, double hi) noexcept {
+  for (int i = 0; i < m; ++i) {
+    const double target = clamp_to(E[i] * ework[i], lo, hi);
+    ework[i] = target / E[i];
+    E[i] = target;
+  }
 }
 }  // namespace
 
@@ -27,6 +70,13 @@ void Equilibration::setup(const Problem& problem, const ConeLayout& layout) {
   Einv.setOnes(layout.m);
   dwork_.setZero(problem.q.size());
   ework_.setZero(layout.m);
+  const int m = layout.m, nnz = static_cast<int>(As.nonZeros());
+  row_ptr_.assign(m + 1, 0);
+  for (int k = 0; k < nnz; ++k) ++row_ptr_[As.innerIndexPtr()[k] + 1];
+  for (int i = 0; i < m; ++i) row_ptr_[i + 1] += row_ptr_[i];
+  row_src_.assign(nnz, 0);
+  std::vector<int> fill(row_ptr_.begin(), row_ptr_.end() - 1);
+  for (int k = 0; k < nnz; ++k) row_src_[fill[As.innerIndexPtr()[k]]++] = k;
 }
 
 void Equilibration::compute(const Problem& problem, const ConeLayout& layout,
@@ -51,15 +101,17 @@ void Equilibration::compute(const Problem& problem, const ConeLayout& layout,
   const int* Ap = As.outerIndexPtr();
   const int* Ai = As.innerIndexPtr();
   double* Av = As.valuePtr();
+  const int* __restrict rp = row_ptr_.data();
+  const int* __restrict rs = row_src_.data();
   const double lo = st.equilibrate_min_scaling, hi = st.equilibrate_max_scaling;
 
   for (int it = 0; it < st.equilibrate_max_iter; ++it) {
-    // ∞-norms of the columns of the symmetric KKT matrix [P Aᵀ; A 0]; a column's own maximum is
-    // kept in a register, the symmetric / row maxima are scattered.
+    // ∞-norms of the columns of the symmetric KKT matrix [P Aᵀ; A 0]: a column's own maximum is
+    // kept in a register, P's symmetric maxima are scattered (P is small), A's row maxima are
+    // gathered row by row (scattering them stalled on store-to-load forwarding).
     double* __restrict dmax = dwork_.data();
     double* __restrict emax = ework_.data();
     for (int j = 0; j < n; ++j) dmax[j] = 0.0;
-    for (int i = 0; i < m; ++i) emax[i] = 0.0;
     for (int j = 0, kp = 0, ka = 0; j < n; ++j) {
       double col = dmax[j];
       for (const int e = Pp[j + 1]; kp < e; ++kp) {
@@ -68,19 +120,16 @@ void Equilibration::compute(const Problem& problem, const ConeLayout& layout,
         const int i = Pi[kp];
         if (i != j) dmax[i] = std::max(dmax[i], a);
       }
-      for (const int e = Ap[j + 1]; ka < e; ++ka) {
-        const double a = std::abs(Av[ka]);
-        col = std::max(col, a);
-        emax[Ai[ka]] = std::max(emax[Ai[ka]], a);
-      }
+      for (const int e = Ap[j + 1]; ka < e; ++ka) col = std::max(col, std::abs(Av[ka]));
       dmax[j] = col;
     }
-    for (int j = 0; j < n; ++j) {
-      const double target = std::clamp(D[j] / std::sqrt(limit(dwork_[j], lo, hi)), lo, hi);
-      dwork_[j] = target / D[j];
-      D[j] = target;
+    for (int i = 0, p = 0; i < m; ++i) {
+      double row = 0.0;
+      for (const int e = rp[i + 1]; p < e; ++p) row = std::max(row, std::abs(Av[rs[p]]));
+      emax[i] = row;
     }
-    for (int i = 0; i < m; ++i) ework_[i] = 1.0 / std::sqrt(limit(ework_[i], lo, hi));
+    column_step(n, D.data(), dmax, lo, hi);
+    row_inv_sqrt(m, emax, lo, hi);
     // A second-order cone only survives a scaling that is a multiple of the identity on its
     // block: use the block mean.
     for (int k = 0; k < layout.num_soc; ++k) {
@@ -90,11 +139,7 @@ void Equilibration::compute(const Problem& problem, const ConeLayout& layout,
       mean /= d;
       for (int i = r0; i < r0 + d; ++i) ework_[i] = mean;
     }
-    for (int i = 0; i < m; ++i) {
-      const double target = std::clamp(E[i] * ework_[i], lo, hi);
-      ework_[i] = target / E[i];
-      E[i] = target;
-    }
+    row_step(m, E.data(), emax, lo, hi);
     for (int j = 0; j < n; ++j) {
       for (int k = Pp[j]; k < Pp[j + 1]; ++k) Pv[k] *= dwork_[Pi[k]] * dwork_[j];
       for (int k = Ap[j]; k < Ap[j + 1]; ++k) Av[k] *= ework_[Ai[k]] * dwork_[j];

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "kkt.hpp"
 
@@ -25,6 +26,9 @@ struct Equilibration {
 
  private:
   Eigen::VectorXd dwork_, ework_;
+  // A's entries row by row: row_ptr_ (m + 1) and, per CSR position, its index in As's values,
+  // so that the row maxima are register maxima instead of scattered ones.
+  std::vector<int> row_ptr_, row_src_;
 };
 
 }  // namespace hoclbf::conic::detail

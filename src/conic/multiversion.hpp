@@ -5,7 +5,9 @@
 // kernels get 4-wide vectors where the CPU has them (docs/conic.md §Measured figures).
 #pragma once
 
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+// With HOCLBF_AVX2 (CMakeLists.txt) the whole layer is compiled for AVX2 and needs no clones.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && \
+    !defined(__AVX2__)
 #define HOCLBF_CONIC_MULTIVERSION __attribute__((target_clones("avx2", "default")))
 #else
 #define HOCLBF_CONIC_MULTIVERSION
