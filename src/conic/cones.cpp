@@ -45,6 +45,23 @@ double soc_step(const double* v, const double* dv, int d) noexcept {
   if (r2 > 0.0) alpha = std::min(alpha, r2);
   return alpha;
 }
+
+// min(alpha, min over dv_i < 0 of v_i / (−dv_i)) on an orthant block, v strictly positive.
+// Branch-free: rows with dv_i ≥ 0 divide the (strictly positive) v_i by +0 and give +∞ (a
+// data-dependent branch mispredicted on about half of the rows). The divisions, the loop's cost,
+// run as their own loop so that it vectorises; the minimum is then taken in the same order as a
+// single loop would.
+double orthant_step(const double* __restrict v, const double* __restrict dv, int len,
+                    double alpha) noexcept {
+  constexpr int kChunk = 64;
+  double ratio[kChunk];
+  for (int b = 0; b < len; b += kChunk) {
+    const int c = std::min(kChunk, len - b);
+    for (int i = 0; i < c; ++i) ratio[i] = v[b + i] / std::max(0.0, -dv[b + i]);
+    for (int i = 0; i < c; ++i) alpha = ratio[i] < alpha ? ratio[i] : alpha;
+  }
+  return alpha;
+}
 }  // namespace
 
 void ConeWork::resize(const ConeLayout& layout) {
@@ -340,17 +357,7 @@ double step_length_cone(const ConeLayout& L, const double* v, const double* dv,
   for (std::size_t c = 0; c < L.cones.size(); ++c) {
     const int off = L.offsets[c], d = L.cones[c].dim;
     if (L.cones[c].type == ConeType::Nonnegative) {
-      // min over dv_i < 0 of v_i / (−dv_i), branch-free: rows with dv_i ≥ 0 divide the
-      // (strictly positive) v_i by 0 and give +∞. A data-dependent branch here mispredicted on
-      // about half of the rows.
-      double a = alpha;
-      const double* __restrict vb = v + off;
-      const double* __restrict db = dv + off;
-      for (int i = 0; i < d; ++i) {
-        const double r = vb[i] / std::max(0.0, -db[i]);  // +0.0 for dv_i = ±0
-        a = r < a ? r : a;
-      }
-      alpha = a;
+      alpha = orthant_step(v + off, dv + off, d, alpha);
     } else if (L.cones[c].type == ConeType::SecondOrder) {
       alpha = std::min(alpha, soc_step(v + off, dv + off, d));
     }

@@ -75,8 +75,14 @@ void Equilibration::setup(const Problem& problem, const ConeLayout& layout) {
   for (int k = 0; k < nnz; ++k) ++row_ptr_[As.innerIndexPtr()[k] + 1];
   for (int i = 0; i < m; ++i) row_ptr_[i + 1] += row_ptr_[i];
   row_src_.assign(nnz, 0);
+  row_col_.assign(nnz, 0);
   std::vector<int> fill(row_ptr_.begin(), row_ptr_.end() - 1);
-  for (int k = 0; k < nnz; ++k) row_src_[fill[As.innerIndexPtr()[k]]++] = k;
+  for (int j = 0; j < As.outerSize(); ++j)
+    for (int k = As.outerIndexPtr()[j]; k < As.outerIndexPtr()[j + 1]; ++k) {
+      const int pos = fill[As.innerIndexPtr()[k]]++;
+      row_src_[pos] = k;
+      row_col_[pos] = j;
+    }
 }
 
 void Equilibration::compute(const Problem& problem, const ConeLayout& layout,

@@ -22,13 +22,18 @@ struct Equilibration {
   double q_norm = 0.0, b_norm = 0.0;  ///< ‖q‖∞, ‖b‖∞ of the unscaled data
 
   void setup(const Problem& problem, const ConeLayout& layout);
+  /// As row by row: row i spans [row_ptr[i], row_ptr[i + 1]); per position its column and its
+  /// index in As's values (columns ascending within a row).
+  const std::vector<int>& row_ptr() const noexcept { return row_ptr_; }
+  const std::vector<int>& row_col() const noexcept { return row_col_; }
+  const std::vector<int>& row_src() const noexcept { return row_src_; }
   void compute(const Problem& problem, const ConeLayout& layout, const Settings& s) noexcept;
 
  private:
   Eigen::VectorXd dwork_, ework_;
   // A's entries row by row: row_ptr_ (m + 1) and, per CSR position, its index in As's values,
   // so that the row maxima are register maxima instead of scattered ones.
-  std::vector<int> row_ptr_, row_src_;
+  std::vector<int> row_ptr_, row_col_, row_src_;
 };
 
 }  // namespace hoclbf::conic::detail

@@ -188,21 +188,26 @@ void sym_mul(const SparseMatrix& P, const double* x, double* y) noexcept {
   }
 }
 
-// y = A x and w = Aᵀ z in one sweep over the columns of A.
-void a_mul_both(const SparseMatrix& A, const double* x, const double* z, double* y,
-                double* w) noexcept {
+// y = A x row by row (a register sum per row; scattering over the columns stalled on
+// store-to-load forwarding, since consecutive columns hit the same rows) and w = Aᵀ z column by
+// column. The additions per entry are in the same order as a column sweep's.
+void a_mul_both(const SparseMatrix& A, const detail::Equilibration& eq, const double* x,
+                const double* z, double* y, double* w) noexcept {
   const int n = static_cast<int>(A.cols()), m = static_cast<int>(A.rows());
-  for (int i = 0; i < m; ++i) y[i] = 0.0;
-  const int* Ap = A.outerIndexPtr();
-  const int* Ai = A.innerIndexPtr();
-  const double* Av = A.valuePtr();
-  for (int j = 0; j < n; ++j) {
+  const int* __restrict Ap = A.outerIndexPtr();
+  const int* __restrict Ai = A.innerIndexPtr();
+  const double* __restrict Av = A.valuePtr();
+  const int* __restrict rp = eq.row_ptr().data();
+  const int* __restrict rc = eq.row_col().data();
+  const int* __restrict rs = eq.row_src().data();
+  for (int i = 0, p = 0; i < m; ++i) {
     double acc = 0.0;
-    const double xj = x[j];
-    for (int k = Ap[j]; k < Ap[j + 1]; ++k) {
-      y[Ai[k]] += Av[k] * xj;
-      acc += Av[k] * z[Ai[k]];
-    }
+    for (const int e = rp[i + 1]; p < e; ++p) acc += Av[rs[p]] * x[rc[p]];
+    y[i] = acc;
+  }
+  for (int j = 0, k = 0; j < n; ++j) {
+    double acc = 0.0;
+    for (const int e = Ap[j + 1]; k < e; ++k) acc += Av[k] * z[Ai[k]];
     w[j] = acc;
   }
 }
@@ -311,7 +316,7 @@ void Solver::Impl::allocate() {
 //   r_x = P x + Aᵀz + q τ,  r_z = A x + s − b τ,  r_τ = qᵀx + bᵀz + κ + xᵀPx/τ.
 void Solver::Impl::compute_residuals() noexcept {
   sym_mul(eq.Ps, x.data(), Px.data());
-  a_mul_both(eq.As, x.data(), z.data(), Ax.data(), Atz.data());
+  a_mul_both(eq.As, eq, x.data(), z.data(), Ax.data(), Atz.data());
   for (int j = 0; j < n; ++j) rx[j] = Px[j] + Atz[j] + eq.qs[j] * tau;
   for (int i = 0; i < m; ++i) rz[i] = Ax[i] + s[i] - eq.bs[i] * tau;
   xPx = dot(x.data(), Px.data(), n);
