@@ -109,11 +109,14 @@ void read_scvx(TableReader t, scvx::Settings& s, scvx::LandingProblem& p, int& s
   s.w_trust_sigma = t.number("w_trust_sigma", s.w_trust_sigma, Check::Positive);
   s.nu_tol = t.number("nu_tol", s.nu_tol, Check::Positive);
   s.delta_tol = t.number("delta_tol", s.delta_tol, Check::Positive);
-  const std::string tr = t.choice("trust_region", {"penalty", "adaptive", "adaptive_radius"},
-                                  std::string(scvx::to_string(s.trust_region)));
-  s.trust_region = tr == "adaptive"          ? scvx::TrustRegion::Adaptive
-                   : tr == "adaptive_radius" ? scvx::TrustRegion::AdaptiveRadius
-                                             : scvx::TrustRegion::Penalty;
+  constexpr scvx::TrustRegion kRules[] = {scvx::TrustRegion::Penalty, scvx::TrustRegion::Adaptive,
+                                          scvx::TrustRegion::AdaptiveRadius};
+  const std::string tr =
+      t.choice("trust_region",
+               {scvx::to_string(kRules[0]), scvx::to_string(kRules[1]), scvx::to_string(kRules[2])},
+               std::string(scvx::to_string(s.trust_region)));
+  for (const scvx::TrustRegion rule : kRules)
+    if (tr == scvx::to_string(rule)) s.trust_region = rule;
   s.rho0 = t.number("rho0", s.rho0);
   s.rho1 = t.number("rho1", s.rho1);
   s.rho2 = t.number("rho2", s.rho2);

@@ -26,17 +26,22 @@ void report(benchmark::State& state, const Result& r) {
   state.counters["ipm_it_per_socp"] = ipm / it;
 }
 
-void BM_ScvxSolve(benchmark::State& state) {
-  Settings s;
-  s.K = static_cast<int>(state.range(0));
-  Solver solver;
+// Solves the Szmuk case with settings s once per benchmark iteration and reports the last result.
+const Result& solve_szmuk(benchmark::State& state, const Settings& s, Solver& solver) {
   solver.setup(szmuk_case(), s);
   for (auto _ : state) {
     const Result& r = solver.solve();
     benchmark::DoNotOptimize(r.sigma);
   }
   report(state, solver.result());
-  state.counters["setup_ms"] = 1e3 * solver.result().setup_time_s;
+  return solver.result();
+}
+
+void BM_ScvxSolve(benchmark::State& state) {
+  Settings s;
+  s.K = static_cast<int>(state.range(0));
+  Solver solver;
+  state.counters["setup_ms"] = 1e3 * solve_szmuk(state, s, solver).setup_time_s;
 }
 BENCHMARK(BM_ScvxSolve)->Arg(50)->Arg(15)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
@@ -49,13 +54,7 @@ void BM_ScvxSolveAdaptive(benchmark::State& state) {
   s.max_iterations = 40;
   s.delta_tol = 1e-4;
   Solver solver;
-  solver.setup(szmuk_case(), s);
-  for (auto _ : state) {
-    const Result& r = solver.solve();
-    benchmark::DoNotOptimize(r.sigma);
-  }
-  report(state, solver.result());
-  state.counters["rejected"] = solver.result().rejected_steps;
+  state.counters["rejected"] = solve_szmuk(state, s, solver).rejected_steps;
   state.SetLabel(std::string(to_string(s.trust_region)));
 }
 BENCHMARK(BM_ScvxSolveAdaptive)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
@@ -66,12 +65,7 @@ void BM_ScvxSolveLooseSocp(benchmark::State& state) {
   s.K = static_cast<int>(state.range(0));
   s.socp.tol_gap_abs = s.socp.tol_gap_rel = s.socp.tol_feas = 1e-6;
   Solver solver;
-  solver.setup(szmuk_case(), s);
-  for (auto _ : state) {
-    const Result& r = solver.solve();
-    benchmark::DoNotOptimize(r.sigma);
-  }
-  report(state, solver.result());
+  solve_szmuk(state, s, solver);
 }
 BENCHMARK(BM_ScvxSolveLooseSocp)->Arg(50)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 

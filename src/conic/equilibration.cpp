@@ -9,29 +9,24 @@ namespace hoclbf::conic::detail {
 
 namespace {
 // A norm below min_scaling means an (almost) empty row/column: leave it unscaled rather than
-// blow it up; above max_scaling clip.
+// blow it up; above max_scaling clip. Written as selects, like clamp_to, so that the Ruiz loops
+// below have no branch per element and vectorise (their square roots and divisions were most of
+// the equilibration's time as scalar code).
 double limit(double v, double lo, double hi) noexcept {
-  if (v < lo) return 1.0;
-  return std::min(v, hi);
+  const double c = hi < v ? hi : v;
+  return v < lo ? 1.0 : c;
 }
 
-// The square roots and divisions of a pass (three per row or column, ten passes per data
-// change) were most of the equilibration's time as scalar code with a branch per element. These
-// loops are selects and arithmetic only, so they vectorise; per element the operations are
-// those of limit() and std::clamp.
+// std::clamp for lo ≤ hi, as selects.
 double clamp_to(double v, double lo, double hi) noexcept {
   const double t = v < lo ? lo : v;
   return hi < t ? hi : t;
-}
-double limit_select(double v, double lo, double hi) noexcept {
-  const double c = hi < v ? hi : v;
-  return v < lo ? 1.0 : c;
 }
 
 // D ← clamp(D/√limit(norm)), dwork ← D_new/D_old (dwork holds the column norms on entry).
 HOCLBF_CONIC_MULTIVERSION void column_step(int n, double* __restrict D, double* __restrict dwork,
                                            double lo, double hi) noexcept {
-  for (int j = 0; j < n; ++j) dwork[j] = limit_select(dwork[j], lo, hi);
+  for (int j = 0; j < n; ++j) dwork[j] = limit(dwork[j], lo, hi);
   for (int j = 0; j < n; ++j) {
     const double target = clamp_to(D[j] / std::sqrt(dwork[j]), lo, hi);
     dwork[j] = target / D[j];
@@ -42,7 +37,7 @@ HOCLBF_CONIC_MULTIVERSION void column_step(int n, double* __restrict D, double* 
 // ework ← 1/√limit(norm) (ework holds the row norms on entry).
 HOCLBF_CONIC_MULTIVERSION void row_inv_sqrt(int m, double* __restrict ework, double lo,
                                             double hi) noexcept {
-  for (int i = 0; i < m; ++i) ework[i] = limit_select(ework[i], lo, hi);
+  for (int i = 0; i < m; ++i) ework[i] = limit(ework[i], lo, hi);
   for (int i = 0; i < m; ++i) ework[i] = 1.0 / std::sqrt(ework[i]);
 }
 

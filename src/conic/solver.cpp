@@ -191,8 +191,9 @@ void sym_mul(const SparseMatrix& P, const double* x, double* y) noexcept {
 // y = A x row by row (a register sum per row; scattering over the columns stalled on
 // store-to-load forwarding, since consecutive columns hit the same rows) and w = Aᵀ z column by
 // column. The additions per entry are in the same order as a column sweep's.
-void a_mul_both(const SparseMatrix& A, const detail::Equilibration& eq, const double* x,
-                const double* z, double* y, double* w) noexcept {
+void a_mul_both(const detail::Equilibration& eq, const double* x, const double* z, double* y,
+                double* w) noexcept {
+  const SparseMatrix& A = eq.As;
   const int n = static_cast<int>(A.cols()), m = static_cast<int>(A.rows());
   const int* __restrict Ap = A.outerIndexPtr();
   const int* __restrict Ai = A.innerIndexPtr();
@@ -316,7 +317,7 @@ void Solver::Impl::allocate() {
 //   r_x = P x + Aᵀz + q τ,  r_z = A x + s − b τ,  r_τ = qᵀx + bᵀz + κ + xᵀPx/τ.
 void Solver::Impl::compute_residuals() noexcept {
   sym_mul(eq.Ps, x.data(), Px.data());
-  a_mul_both(eq.As, eq, x.data(), z.data(), Ax.data(), Atz.data());
+  a_mul_both(eq, x.data(), z.data(), Ax.data(), Atz.data());
   for (int j = 0; j < n; ++j) rx[j] = Px[j] + Atz[j] + eq.qs[j] * tau;
   for (int i = 0; i < m; ++i) rz[i] = Ax[i] + s[i] - eq.bs[i] * tau;
   xPx = dot(x.data(), Px.data(), n);
