@@ -197,6 +197,26 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
           pairs.push_back({col_idx_[p] * N_ + col_idx_[q], i, p, q});
     std::stable_sort(pairs.begin(), pairs.end(),
                      [](const Pair& a, const Pair& b) { return a.target < b.target; });
+    // Groups of one product, then of two, then the rest (each group keeps its products in row
+    // order, so every entry of M receives the same additions in the same order).
+    {
+      std::vector<std::vector<Pair>> groups;
+      for (std::size_t e = 0; e < pairs.size(); ++e) {
+        if (e == 0 || pairs[e].target != pairs[e - 1].target) groups.emplace_back();
+        groups.back().push_back(pairs[e]);
+      }
+      auto bucket = [](const std::vector<Pair>& g) { return g.size() <= 2 ? g.size() : 3; };
+      std::stable_sort(groups.begin(), groups.end(),
+                       [&](const auto& a, const auto& b) { return bucket(a) < bucket(b); });
+      pair_singles_ = 0;
+      pair_doubles_ = 0;
+      pairs.clear();
+      for (const auto& g : groups) {
+        pair_singles_ += g.size() == 1;
+        pair_doubles_ += g.size() == 2;
+        pairs.insert(pairs.end(), g.begin(), g.end());
+      }
+    }
     pair_row_.clear();
     pair_p_.clear();
     pair_q_.clear();
@@ -243,6 +263,7 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
   soc_H_.assign(layout.soc_dense_size, 0.0);
 
   M_.setZero(N_, N_);
+  P_image_.setZero(N_, N_);
   Lt_.setZero(N_, N_);
   D_.setZero(N_);
   Dinv_.setZero(N_);
@@ -276,6 +297,16 @@ KktStatus DenseKkt::update_values() noexcept {
   for (int k = 0; k < nnz; ++k) row_val_[csc_to_csr_[k]] = v[k];
   for (std::size_t e = 0; e < pair_prod_.size(); ++e)
     pair_prod_[e] = row_val_[pair_p_[e]] * row_val_[pair_q_[e]];
+  // P (upper CSC) into the lower triangle: M's starting value in every factor().
+  P_image_.setZero();
+  p_max_diag_ = 0.0;
+  for (int j = 0; j < n_; ++j) {
+    for (int k = P_->outerIndexPtr()[j]; k < P_->outerIndexPtr()[j + 1]; ++k) {
+      const int i = P_->innerIndexPtr()[k];
+      P_image_(j, i) += P_->valuePtr()[k];  // (row j, col i), j ≥ i
+      if (i == j) p_max_diag_ = std::max(p_max_diag_, std::abs(P_->valuePtr()[k]));
+    }
+  }
   factored_ = false;
   return KktStatus::Ok;
 }
@@ -329,17 +360,10 @@ KktStatus DenseKkt::factor() noexcept {
   const ConeLayout& L = *layout_;
   double* M = M_.data();
   const int N = N_;
-  M_.setZero();
+  // M starts as P's lower triangle (update_values()).
+  std::copy(P_image_.data(), P_image_.data() + N * N, M);
 
-  // P (upper CSC) into the lower triangle.
-  double max_diag = 0.0;
-  for (int j = 0; j < n_; ++j) {
-    for (int k = P_->outerIndexPtr()[j]; k < P_->outerIndexPtr()[j + 1]; ++k) {
-      const int i = P_->innerIndexPtr()[k];
-      M[i * N + j] += P_->valuePtr()[k];  // (row j, col i), j ≥ i
-      if (i == j) max_diag = std::max(max_diag, std::abs(P_->valuePtr()[k]));
-    }
-  }
+  double max_diag = p_max_diag_;
   for (int i : nn_rows_) max_diag = std::max(max_diag, h_[i]);
   for (int k = 0; k < L.num_soc; ++k) {
     const int d = L.soc_dim[k];
@@ -360,7 +384,12 @@ KktStatus DenseKkt::factor() noexcept {
     const double* __restrict pv = pair_prod_.data();
     const double* __restrict hinv = hinv_.data();
     const int groups = static_cast<int>(pair_target_.size());
-    for (int g = 0, e = 0; g < groups; ++g) {
+    const int singles = pair_singles_, doubles_end = pair_singles_ + pair_doubles_;
+    // The sums 0 + a and (0 + a) + b of the general loop are a and a + b exactly.
+    for (int g = 0; g < singles; ++g) M[tg[g]] += hinv[pr[g]] * pv[g];
+    for (int g = singles, e = singles; g < doubles_end; ++g, e += 2)
+      M[tg[g]] += hinv[pr[e]] * pv[e] + hinv[pr[e + 1]] * pv[e + 1];
+    for (int g = doubles_end, e = gp[doubles_end]; g < groups; ++g) {
       double acc = 0.0;
       for (const int end = gp[g + 1]; e < end; ++e) acc += hinv[pr[e]] * pv[e];
       M[tg[g]] += acc;

@@ -100,9 +100,16 @@ class DenseKkt final : public KktSolver {
   std::vector<int> row_ptr_, col_idx_, csc_to_csr_;
   std::vector<double> row_val_;
   // Nonnegative-row outer products grouped by target entry of M (see setup()): per product
-  // e its row, CSR positions p ≤ q and a_p·a_q; per group its target index in M.
+  // e its row, CSR positions p ≤ q and a_p·a_q; per group its target index in M. Groups of
+  // one and two products come first (pair_singles_, pair_doubles_ of them) and are summed
+  // without an inner loop.
   std::vector<int> pair_row_, pair_p_, pair_q_, pair_group_ptr_, pair_target_;
   std::vector<double> pair_prod_;
+  int pair_singles_ = 0, pair_doubles_ = 0;
+  // P scattered into M's lower triangle (M's starting value in factor()) and max |P_jj|,
+  // refreshed by update_values().
+  Eigen::MatrixXd P_image_;
+  double p_max_diag_ = 0.0;
   // Column support (sorted) of each SOC block, and the dense B = W⁻¹A_k workspace.
   std::vector<int> soc_supp_ptr_, soc_supp_;
   std::vector<int> col_slot_;  // column → slot within the current support, workspace

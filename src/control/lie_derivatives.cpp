@@ -27,6 +27,7 @@ LieDerivativeEngine::LieDerivativeEngine(const System& system) : system_(&system
     v.resize(n);
     v.setZero();
   });
+  lifted2_.assign(1 + system.augmented_input_dim(), VecX<Dual2>::Zero(n));
 }
 
 // ψ_K at scalar S: ψ_0 = h; ψ_K(x) = d/dε ψ_{K−1}(x + ε f(x)) — the drift is evaluated at
@@ -70,11 +71,35 @@ void LieDerivativeEngine::set_state(const Eigen::VectorXd& x) noexcept {
   system_->drift(x0_, f0_);
   B0_.setZero();
   system_->input_matrix(x0_, B0_);
+  lifted2_ready_ = false;
+}
+
+// The same operations as psi_impl<1, Dual<double>> up to the call of h, for each seed.
+void LieDerivativeEngine::build_lifted2() noexcept {
+  using D = Dual<double>;
+  VecX<D>& y = std::get<VecX<D>>(Y_);
+  VecX<D>& F = std::get<VecX<D>>(F_);
+  const Eigen::Index n = x0_.size();
+  for (std::size_t c = 0; c < lifted2_.size(); ++c) {
+    for (Eigen::Index i = 0; i < n; ++i) y(i) = D(x0_(i), c == 0 ? f0_(i) : B0_(i, c - 1));
+    system_->drift(y, F);
+    VecX<Dual2>& z = lifted2_[c];
+    for (Eigen::Index i = 0; i < n; ++i) z(i) = Dual2(y(i), F(i));
+  }
+  lifted2_ready_ = true;
 }
 
 void LieDerivativeEngine::evaluate(const ScalarField& h, LieDerivatives& out) noexcept {
   const int m = out.relative_degree;
   for (int k = 0; k + 1 < m; ++k) out.psi(k) = dispatch<double>(h, k, x0_);
+  if (m == 2) {
+    if (!lifted2_ready_) build_lifted2();
+    const Dual<double> top = h(lifted2_[0]).d;
+    out.psi(1) = top.v;
+    out.a0 = top.d;
+    for (Eigen::Index j = 0; j < B0_.cols(); ++j) out.a(j) = h(lifted2_[1 + j]).d.d;
+    return;
+  }
   // One dual level above ψ_{m−1}: value ψ_{m−1}, tangent ∇ψ_{m−1}·v for v = f, B_{:,j}.
   using D = Dual<double>;
   VecX<D>& y = std::get<VecX<D>>(Y_);

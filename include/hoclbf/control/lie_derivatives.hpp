@@ -19,6 +19,7 @@
 #include <span>
 #include <string_view>
 #include <tuple>
+#include <vector>
 
 #include "hoclbf/control/system.hpp"
 
@@ -81,6 +82,14 @@ class LieDerivativeEngine {
   // F[k]: drift at Scalar<k>; Y[k]: the lifted point x + ε F at Scalar<k>.
   detail::PerScalar<VecX> F_;
   detail::PerScalar<VecX> Y_;
+  // Relative degree 2 (the common case: position, attitude, glide slope): the twice-lifted
+  // points (x + ε₁v) + ε₂ f(x + ε₁v) for the seeds v = f, B_{:,0}, … do not depend on h, so they
+  // are built once per state (on the first evaluate() after set_state()) and shared by every
+  // function instead of re-evaluating the dual drift 1 + n_w times per function.
+  using Dual2 = math::Dual<math::Dual<double>>;
+  std::vector<VecX<Dual2>> lifted2_;
+  bool lifted2_ready_ = false;
+  void build_lifted2() noexcept;
 };
 
 }  // namespace hoclbf::control
