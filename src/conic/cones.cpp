@@ -10,24 +10,27 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // t² − ‖u‖² computed as (t − ‖u‖)(t + ‖u‖) to keep accuracy near the boundary.
+template <int Dim = 0>
 double soc_residual(const double* v, int d) noexcept {
+  const int dd = soc_dim(SocDim<Dim>{}, d);
   double nu = 0.0;
-  for (int i = 1; i < d; ++i) nu += v[i] * v[i];
+  for (int i = 1; i < dd; ++i) nu += v[i] * v[i];
   nu = std::sqrt(nu);
   return (v[0] - nu) * (v[0] + nu);
 }
 
 // Largest α ≥ 0 with v + α dv in the SOC, v strictly interior: the smallest positive root of
 // (v₀+αd₀)² − ‖v₁+αd₁‖² (the line leaves the cone through its boundary first).
+template <int Dim>
 double soc_step(const double* v, const double* dv, int d) noexcept {
-  double a = dv[0] * dv[0], b = v[0] * dv[0], c = v[0] * v[0];
-  for (int i = 1; i < d; ++i) {
+  const int dd = soc_dim(SocDim<Dim>{}, d);
+  double a = dv[0] * dv[0], b = v[0] * dv[0];
+  for (int i = 1; i < dd; ++i) {
     a -= dv[i] * dv[i];
     b -= v[i] * dv[i];
-    c -= v[i] * v[i];
   }
   b *= 2.0;
-  c = soc_residual(v, d);
+  const double c = soc_residual<Dim>(v, d);
   double alpha = kInf;
   if (dv[0] < 0.0) alpha = -v[0] / dv[0];
   if (c <= 0.0) return 0.0;
@@ -165,35 +168,41 @@ bool update_scaling(const ConeLayout& L, const double* s, const double* z, ConeW
       case ConeType::SecondOrder: {
         // Nesterov–Todd point (docs/conic.md §Scaling): s̄ = s/√(sᵀJs), z̄ = z/√(zᵀJz),
         // γ = √((1 + s̄ᵀz̄)/2), w̄ = (s̄ + Jz̄)/(2γ), η = (sᵀJs / zᵀJz)^¼.
-        const double* sb = s + off;
-        const double* zb = z + off;
-        const double sres = soc_residual(sb, d), zres = soc_residual(zb, d);
-        if (!(sres > 0.0) || !(zres > 0.0) || !(sb[0] > 0.0) || !(zb[0] > 0.0)) return false;
-        const double ss = 1.0 / std::sqrt(sres), zs = 1.0 / std::sqrt(zres);
-        double dot = 0.0;
-        for (int i = 0; i < d; ++i) dot += sb[i] * zb[i];
-        dot *= ss * zs;
-        const double gamma = std::sqrt(0.5 * (1.0 + dot));
-        double* wb = w.soc_w.data() + L.soc_w_offset[k];
-        const double inv2g = 0.5 / gamma;
-        wb[0] = inv2g * (ss * sb[0] + zs * zb[0]);
-        for (int i = 1; i < d; ++i) wb[i] = inv2g * (ss * sb[i] - zs * zb[i]);
-        // Renormalise so that w̄ᵀJw̄ = 1 exactly: w̄₀ = √(1 + ‖w̄₁‖²).
-        double n1 = 0.0;
-        for (int i = 1; i < d; ++i) n1 += wb[i] * wb[i];
-        wb[0] = std::sqrt(1.0 + n1);
-        w.soc_inv_1pw0[k] = 1.0 / (1.0 + wb[0]);
-        const double eta = std::sqrt(std::sqrt(sres / zres));
-        w.eta[k] = eta;
-        w.eta_inv[k] = 1.0 / eta;
-        w.eta2[k] = eta * eta;
-        double* H = w.soc_H.data() + L.soc_dense_offset[k];
-        for (int cc = 0; cc < d; ++cc)
-          for (int r = 0; r < d; ++r) {
-            double v = 2.0 * wb[r] * wb[cc];
-            if (r == cc) v += (r == 0 ? -1.0 : 1.0);
-            H[cc * d + r] = w.eta2[k] * v;
-          }
+        const bool ok = dispatch_soc_dim(d, [&](auto D) {
+          constexpr int Dim = decltype(D)::value;
+          const int dd = soc_dim(D, d);
+          const double* sb = s + off;
+          const double* zb = z + off;
+          const double sres = soc_residual<Dim>(sb, d), zres = soc_residual<Dim>(zb, d);
+          if (!(sres > 0.0) || !(zres > 0.0) || !(sb[0] > 0.0) || !(zb[0] > 0.0)) return false;
+          const double ss = 1.0 / std::sqrt(sres), zs = 1.0 / std::sqrt(zres);
+          double dot = 0.0;
+          for (int i = 0; i < dd; ++i) dot += sb[i] * zb[i];
+          dot *= ss * zs;
+          const double gamma = std::sqrt(0.5 * (1.0 + dot));
+          double* wb = w.soc_w.data() + L.soc_w_offset[k];
+          const double inv2g = 0.5 / gamma;
+          wb[0] = inv2g * (ss * sb[0] + zs * zb[0]);
+          for (int i = 1; i < dd; ++i) wb[i] = inv2g * (ss * sb[i] - zs * zb[i]);
+          // Renormalise so that w̄ᵀJw̄ = 1 exactly: w̄₀ = √(1 + ‖w̄₁‖²).
+          double n1 = 0.0;
+          for (int i = 1; i < dd; ++i) n1 += wb[i] * wb[i];
+          wb[0] = std::sqrt(1.0 + n1);
+          w.soc_inv_1pw0[k] = 1.0 / (1.0 + wb[0]);
+          const double eta = std::sqrt(std::sqrt(sres / zres));
+          w.eta[k] = eta;
+          w.eta_inv[k] = 1.0 / eta;
+          w.eta2[k] = eta * eta;
+          double* H = w.soc_H.data() + L.soc_dense_offset[k];
+          for (int cc = 0; cc < dd; ++cc)
+            for (int r = 0; r < dd; ++r) {
+              double v = 2.0 * wb[r] * wb[cc];
+              if (r == cc) v += (r == 0 ? -1.0 : 1.0);
+              H[cc * dd + r] = w.eta2[k] * v;
+            }
+          return true;
+        });
+        if (!ok) return false;
         ++k;
         break;
       }
@@ -257,12 +266,15 @@ double quad_H(const ConeLayout& L, const ConeWork& w, const double* v) noexcept 
       // vᵀHv = ‖W v‖² (cancellation-free, see soc_mul_W).
       const double* wb = w.soc_w.data() + L.soc_w_offset[k];
       const double* vb = v + off;
-      double w1v = 0.0;
-      for (int i = 1; i < d; ++i) w1v += wb[i] * vb[i];
-      const double coef = vb[0] + w1v * w.soc_inv_1pw0[k];
-      double acc2 = (wb[0] * vb[0] + w1v) * (wb[0] * vb[0] + w1v);
-      for (int i = 1; i < d; ++i) acc2 += (vb[i] + coef * wb[i]) * (vb[i] + coef * wb[i]);
-      acc += w.eta2[k] * acc2;
+      acc += dispatch_soc_dim(d, [&](auto D) {
+        const int dd = soc_dim(D, d);
+        double w1v = 0.0;
+        for (int i = 1; i < dd; ++i) w1v += wb[i] * vb[i];
+        const double coef = vb[0] + w1v * w.soc_inv_1pw0[k];
+        double acc2 = (wb[0] * vb[0] + w1v) * (wb[0] * vb[0] + w1v);
+        for (int i = 1; i < dd; ++i) acc2 += (vb[i] + coef * wb[i]) * (vb[i] + coef * wb[i]);
+        return w.eta2[k] * acc2;
+      });
       ++k;
     }
   }
@@ -279,9 +291,12 @@ void add_H(const ConeLayout& L, const ConeWork& w, const double* v, double* out)
       // H v = W (W v).
       const double* wb = w.soc_w.data() + L.soc_w_offset[k];
       double* t = w.tmp.data() + off;
-      soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], d, v + off, t);
-      soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], d, t, t);
-      for (int i = 0; i < d; ++i) out[off + i] += t[i];
+      dispatch_soc_dim(d, [&](auto D) {
+        const int dd = soc_dim(D, d);
+        soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], dd, v + off, t);
+        soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], dd, t, t);
+        for (int i = 0; i < dd; ++i) out[off + i] += t[i];
+      });
       ++k;
     }
   }
@@ -302,10 +317,13 @@ void jordan_prod(const ConeLayout& L, const double* u, const double* v, double* 
         const double* ub = u + off;
         const double* vb = v + off;
         double* ob = out + off;
-        double dot = 0.0;
-        for (int i = 0; i < d; ++i) dot += ub[i] * vb[i];
-        for (int i = 1; i < d; ++i) ob[i] = ub[0] * vb[i] + vb[0] * ub[i];
-        ob[0] = dot;
+        dispatch_soc_dim(d, [&](auto D) {
+          const int dd = soc_dim(D, d);
+          double dot = 0.0;
+          for (int i = 0; i < dd; ++i) dot += ub[i] * vb[i];
+          for (int i = 1; i < dd; ++i) ob[i] = ub[0] * vb[i] + vb[0] * ub[i];
+          ob[0] = dot;
+        });
         break;
       }
     }
@@ -328,12 +346,15 @@ void jordan_div(const ConeLayout& L, const ConeWork& w, const double* v, double*
         const double* lb = lambda + off;
         const double* vb = v + off;
         double* ob = out + off;
-        double l1v = 0.0;
-        for (int i = 1; i < d; ++i) l1v += lb[i] * vb[i];
-        const double rho = soc_residual(lb, d);
-        const double x0 = (lb[0] * vb[0] - l1v) / rho;
-        for (int i = 1; i < d; ++i) ob[i] = (vb[i] - x0 * lb[i]) / lb[0];
-        ob[0] = x0;
+        dispatch_soc_dim(d, [&](auto D) {
+          const int dd = soc_dim(D, d);
+          double l1v = 0.0;
+          for (int i = 1; i < dd; ++i) l1v += lb[i] * vb[i];
+          const double rho = soc_residual<decltype(D)::value>(lb, d);
+          const double x0 = (lb[0] * vb[0] - l1v) / rho;
+          for (int i = 1; i < dd; ++i) ob[i] = (vb[i] - x0 * lb[i]) / lb[0];
+          ob[0] = x0;
+        });
         break;
       }
     }
@@ -359,7 +380,9 @@ double step_length_cone(const ConeLayout& L, const double* v, const double* dv,
     if (L.cones[c].type == ConeType::Nonnegative) {
       alpha = orthant_step(v + off, dv + off, d, alpha);
     } else if (L.cones[c].type == ConeType::SecondOrder) {
-      alpha = std::min(alpha, soc_step(v + off, dv + off, d));
+      const double a = dispatch_soc_dim(
+          d, [&](auto D) { return soc_step<decltype(D)::value>(v + off, dv + off, d); });
+      alpha = std::min(alpha, a);
     }
   }
   return std::max(alpha, 0.0);

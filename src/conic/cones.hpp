@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "kkt.hpp"
+#include "soc_dim.hpp"
 
 namespace hoclbf::conic::detail {
 
@@ -19,23 +20,29 @@ namespace hoclbf::conic::detail {
 /// when w̄₀ is large (iterates near the cone boundary). out may equal v.
 inline void soc_mul_W(const double* w, double eta, double inv_1pw0, int d, const double* v,
                       double* out) noexcept {
-  double w1v = 0.0;
-  for (int i = 1; i < d; ++i) w1v += w[i] * v[i];
-  const double coef = v[0] + w1v * inv_1pw0;
-  const double o0 = eta * (w[0] * v[0] + w1v);
-  for (int i = 1; i < d; ++i) out[i] = eta * (v[i] + coef * w[i]);
-  out[0] = o0;
+  dispatch_soc_dim(d, [&](auto D) {
+    const int dd = soc_dim(D, d);
+    double w1v = 0.0;
+    for (int i = 1; i < dd; ++i) w1v += w[i] * v[i];
+    const double coef = v[0] + w1v * inv_1pw0;
+    const double o0 = eta * (w[0] * v[0] + w1v);
+    for (int i = 1; i < dd; ++i) out[i] = eta * (v[i] + coef * w[i]);
+    out[0] = o0;
+  });
 }
 
 /// out = W⁻¹ v for one SOC block: W⁻¹ = η⁻¹ [w̄₀ −w̄₁ᵀ; −w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]. out may equal v.
 inline void soc_mul_Winv(const double* w, double inv_eta, double inv_1pw0, int d, const double* v,
                          double* out) noexcept {
-  double w1v = 0.0;
-  for (int i = 1; i < d; ++i) w1v += w[i] * v[i];
-  const double coef = -v[0] + w1v * inv_1pw0;
-  const double o0 = inv_eta * (w[0] * v[0] - w1v);
-  for (int i = 1; i < d; ++i) out[i] = inv_eta * (v[i] + coef * w[i]);
-  out[0] = o0;
+  dispatch_soc_dim(d, [&](auto D) {
+    const int dd = soc_dim(D, d);
+    double w1v = 0.0;
+    for (int i = 1; i < dd; ++i) w1v += w[i] * v[i];
+    const double coef = -v[0] + w1v * inv_1pw0;
+    const double o0 = inv_eta * (w[0] * v[0] - w1v);
+    for (int i = 1; i < dd; ++i) out[i] = inv_eta * (v[i] + coef * w[i]);
+    out[0] = o0;
+  });
 }
 
 /// Scaling state for the current iterate.

@@ -78,6 +78,14 @@ void Equilibration::setup(const Problem& problem, const ConeLayout& layout) {
       row_src_[pos] = k;
       row_col_[pos] = j;
     }
+  a_rows_.setup(row_ptr_.data(), m);
+  a_cols_.setup(As.outerIndexPtr(), static_cast<int>(As.outerSize()));
+  a_col_.assign(nnz, 0);
+  for (int j = 0; j < As.outerSize(); ++j)
+    for (int k = As.outerIndexPtr()[j]; k < As.outerIndexPtr()[j + 1]; ++k) a_col_[k] = j;
+  p_col_.assign(Ps.nonZeros(), 0);
+  for (int j = 0; j < Ps.outerSize(); ++j)
+    for (int k = Ps.outerIndexPtr()[j]; k < Ps.outerIndexPtr()[j + 1]; ++k) p_col_[k] = j;
 }
 
 void Equilibration::compute(const Problem& problem, const ConeLayout& layout,
@@ -99,36 +107,29 @@ void Equilibration::compute(const Problem& problem, const ConeLayout& layout,
   const int* Pp = Ps.outerIndexPtr();
   const int* Pi = Ps.innerIndexPtr();
   double* Pv = Ps.valuePtr();
-  const int* Ap = As.outerIndexPtr();
   const int* Ai = As.innerIndexPtr();
   double* Av = As.valuePtr();
-  const int* __restrict rp = row_ptr_.data();
   const int* __restrict rs = row_src_.data();
+  const int nnz_p = static_cast<int>(Ps.nonZeros()), nnz_a = static_cast<int>(As.nonZeros());
   const double lo = st.equilibrate_min_scaling, hi = st.equilibrate_max_scaling;
 
   for (int it = 0; it < st.equilibrate_max_iter; ++it) {
-    // ∞-norms of the columns of the symmetric KKT matrix [P Aᵀ; A 0]: a column's own maximum is
-    // kept in a register, P's symmetric maxima are scattered (P is small), A's row maxima are
-    // gathered row by row (scattering them stalled on store-to-load forwarding).
+    // ∞-norms of the columns of the symmetric KKT matrix [P Aᵀ; A 0]: P's entries count for
+    // their row and their column, then A's columns and rows are folded row by row (each
+    // maximum in a register; a maximum does not depend on the order it is taken in).
     double* __restrict dmax = dwork_.data();
     double* __restrict emax = ework_.data();
     for (int j = 0; j < n; ++j) dmax[j] = 0.0;
-    for (int j = 0, kp = 0, ka = 0; j < n; ++j) {
-      double col = dmax[j];
-      for (const int e = Pp[j + 1]; kp < e; ++kp) {
-        const double a = std::abs(Pv[kp]);
-        col = std::max(col, a);
-        const int i = Pi[kp];
-        if (i != j) dmax[i] = std::max(dmax[i], a);
-      }
-      for (const int e = Ap[j + 1]; ka < e; ++ka) col = std::max(col, std::abs(Av[ka]));
-      dmax[j] = col;
+    for (int k = 0; k < nnz_p; ++k) {
+      const double a = std::abs(Pv[k]);
+      dmax[p_col_[k]] = std::max(dmax[p_col_[k]], a);
+      dmax[Pi[k]] = std::max(dmax[Pi[k]], a);
     }
-    for (int i = 0, p = 0; i < m; ++i) {
-      double row = 0.0;
-      for (const int e = rp[i + 1]; p < e; ++p) row = std::max(row, std::abs(Av[rs[p]]));
-      emax[i] = row;
-    }
+    const auto max_abs = [](double acc, double a) { return std::max(acc, a); };
+    a_cols_.fold(
+        dmax, [&](int j) { return dmax[j]; }, max_abs, [&](int k) { return std::abs(Av[k]); });
+    a_rows_.fold(
+        emax, [](int) { return 0.0; }, max_abs, [&](int p) { return std::abs(Av[rs[p]]); });
     column_step(n, D.data(), dmax, lo, hi);
     row_inv_sqrt(m, emax, lo, hi);
     // A second-order cone only survives a scaling that is a multiple of the identity on its
@@ -141,10 +142,8 @@ void Equilibration::compute(const Problem& problem, const ConeLayout& layout,
       for (int i = r0; i < r0 + d; ++i) ework_[i] = mean;
     }
     row_step(m, E.data(), emax, lo, hi);
-    for (int j = 0; j < n; ++j) {
-      for (int k = Pp[j]; k < Pp[j + 1]; ++k) Pv[k] *= dwork_[Pi[k]] * dwork_[j];
-      for (int k = Ap[j]; k < Ap[j + 1]; ++k) Av[k] *= ework_[Ai[k]] * dwork_[j];
-    }
+    for (int k = 0; k < nnz_p; ++k) Pv[k] *= dwork_[Pi[k]] * dwork_[p_col_[k]];
+    for (int k = 0; k < nnz_a; ++k) Av[k] *= ework_[Ai[k]] * dwork_[a_col_[k]];
   }
 
   // Cost scaling: c = 1 / max(mean column ∞-norm of P̂, ‖D q‖∞).

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "kkt.hpp"
+#include "row_buckets.hpp"
 
 namespace hoclbf::conic::detail {
 
@@ -27,6 +28,9 @@ struct Equilibration {
   const std::vector<int>& row_ptr() const noexcept { return row_ptr_; }
   const std::vector<int>& row_col() const noexcept { return row_col_; }
   const std::vector<int>& row_src() const noexcept { return row_src_; }
+  /// As's rows (the CSR above) and columns grouped by length, for folds over them.
+  const RowBuckets& row_buckets() const noexcept { return a_rows_; }
+  const RowBuckets& col_buckets() const noexcept { return a_cols_; }
   void compute(const Problem& problem, const ConeLayout& layout, const Settings& s) noexcept;
 
  private:
@@ -34,6 +38,8 @@ struct Equilibration {
   // A's entries row by row: row_ptr_ (m + 1) and, per CSR position, its index in As's values,
   // so that the row maxima are register maxima instead of scattered ones.
   std::vector<int> row_ptr_, row_col_, row_src_;
+  RowBuckets a_rows_, a_cols_;      // A's rows (the CSR above) and columns, grouped by length
+  std::vector<int> a_col_, p_col_;  // column of each stored entry of A and of P
 };
 
 }  // namespace hoclbf::conic::detail

@@ -182,6 +182,9 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
     }
   }
 
+  csr_rows_.setup(row_ptr_.data(), m_);
+  csc_cols_.setup(A.outerIndexPtr(), n_);
+
   // Nonnegative rows' contributions Σ h_i⁻¹ a_i a_iᵀ to the lower triangle of M, grouped by
   // target entry so that factor() accumulates each entry in a register and stores it once
   // (scattering row by row stalled on store-to-load forwarding: consecutive rows hit the same
@@ -341,16 +344,19 @@ void DenseKkt::soc_hinv(int k, const double* v, double* out) const noexcept {
   const double* __restrict x = v;
   double* __restrict o = out;
   const double c = inv_1pw0_[k], ie2 = inv_eta_[k] * inv_eta_[k];
-  // u = η W⁻¹ v: u₀ = w₀v₀ − w₁ᵀv₁, u₁ = v₁ + (w₁ᵀv₁ c − v₀) w₁.
-  double w1v = 0.0;
-  for (int i = 1; i < d; ++i) w1v += w[i] * x[i];
-  const double coef_v = w1v * c - x[0];
-  const double u0 = w[0] * x[0] - w1v;
-  // w₁ᵀu₁ = w₁ᵀv₁ + coef_v ‖w₁‖², ‖w₁‖² = w₀² − 1.
-  const double w1u = w1v + coef_v * (w[0] * w[0] - 1.0);
-  const double coef_u = w1u * c - u0;
-  o[0] = ie2 * (w[0] * u0 - w1u);
-  for (int i = 1; i < d; ++i) o[i] = ie2 * (x[i] + (coef_v + coef_u) * w[i]);
+  dispatch_soc_dim(d, [&](auto D) {
+    const int dd = soc_dim(D, d);
+    // u = η W⁻¹ v: u₀ = w₀v₀ − w₁ᵀv₁, u₁ = v₁ + (w₁ᵀv₁ c − v₀) w₁.
+    double w1v = 0.0;
+    for (int i = 1; i < dd; ++i) w1v += w[i] * x[i];
+    const double coef_v = w1v * c - x[0];
+    const double u0 = w[0] * x[0] - w1v;
+    // w₁ᵀu₁ = w₁ᵀv₁ + coef_v ‖w₁‖², ‖w₁‖² = w₀² − 1.
+    const double w1u = w1v + coef_v * (w[0] * w[0] - 1.0);
+    const double coef_u = w1u * c - u0;
+    o[0] = ie2 * (w[0] * u0 - w1u);
+    for (int i = 1; i < dd; ++i) o[i] = ie2 * (x[i] + (coef_v + coef_u) * w[i]);
+  });
 }
 
 KktStatus DenseKkt::factor() noexcept {
@@ -410,25 +416,29 @@ KktStatus DenseKkt::factor() noexcept {
     const double* w = w_.data() + L.soc_w_offset[k];
     const double inv_eta = inv_eta_[k];
     const double w0 = w[0];
-    for (int t = 0; t < ns; ++t) {
-      double* a = B_.data() + t * B_.rows();
-      double w1a = 0.0;  // ŵ₁ᵀ a₁ = −w̄₁ᵀ a₁
-      for (int i = 1; i < d; ++i) w1a -= w[i] * a[i];
-      const double a0 = a[0];
-      const double coef = a0 + w1a * inv_1pw0_[k];
-      a[0] = inv_eta * (w0 * a0 + w1a);
-      for (int i = 1; i < d; ++i) a[i] = inv_eta * (a[i] - w[i] * coef);
-    }
-    for (int t1 = 0; t1 < ns; ++t1) {
-      const double* b1 = B_.data() + t1 * B_.rows();
-      double* col = M + soc_supp_[sb + t1] * N;
-      for (int t2 = t1; t2 < ns; ++t2) {
-        const double* b2 = B_.data() + t2 * B_.rows();
-        double acc = 0.0;
-        for (int i = 0; i < d; ++i) acc += b1[i] * b2[i];
-        col[soc_supp_[sb + t2]] += acc;
+    const int ld = static_cast<int>(B_.rows());
+    dispatch_soc_dim(d, [&](auto D) {
+      const int dd = soc_dim(D, d);
+      for (int t = 0; t < ns; ++t) {
+        double* a = B_.data() + t * ld;
+        double w1a = 0.0;  // ŵ₁ᵀ a₁ = −w̄₁ᵀ a₁
+        for (int i = 1; i < dd; ++i) w1a -= w[i] * a[i];
+        const double a0 = a[0];
+        const double coef = a0 + w1a * inv_1pw0_[k];
+        a[0] = inv_eta * (w0 * a0 + w1a);
+        for (int i = 1; i < dd; ++i) a[i] = inv_eta * (a[i] - w[i] * coef);
       }
-    }
+      for (int t1 = 0; t1 < ns; ++t1) {
+        const double* b1 = B_.data() + t1 * ld;
+        double* col = M + soc_supp_[sb + t1] * N;
+        for (int t2 = t1; t2 < ns; ++t2) {
+          const double* b2 = B_.data() + t2 * ld;
+          double acc = 0.0;
+          for (int i = 0; i < dd; ++i) acc += b1[i] * b2[i];
+          col[soc_supp_[sb + t2]] += acc;
+        }
+      }
+    });
     for (int t = 0; t < ns; ++t) col_slot_[soc_supp_[sb + t]] = -1;
   }
 
@@ -488,16 +498,10 @@ void DenseKkt::reduce_rhs(const double* rx, const double* rz, double* y) noexcep
   for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
     for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) t[i] = hinv[i] * rz[i];
   for (int k = 0; k < L.num_soc; ++k) soc_hinv(k, rz + L.soc_row[k], t + L.soc_row[k]);
-  const int* __restrict Ap = A_->outerIndexPtr();
-  const int* __restrict Ai = A_->innerIndexPtr();
-  const double* __restrict Av = A_->valuePtr();
-  double* __restrict yy = y;
-  for (int j = 0, k = 0; j < n_; ++j) {
-    double acc = rx[j];
-    for (const int e = Ap[j + 1]; k < e; ++k) acc += Av[k] * t[Ai[k]];
-    yy[j] = acc;
-  }
-  for (int e = 0; e < neq_; ++e) yy[n_ + e] = rz[eq_rows_[e]];
+  csc_cols_.gather(
+      A_->innerIndexPtr(), A_->valuePtr(), t, y, [&](int j) { return rx[j]; },
+      [](double acc, double prod) { return acc + prod; });
+  for (int e = 0; e < neq_; ++e) y[n_ + e] = rz[eq_rows_[e]];
 }
 
 void DenseKkt::factor_solve(double* v) const noexcept {
@@ -513,14 +517,9 @@ void DenseKkt::recover(const double* v, const double* rz, double* dx, double* dz
   for (int e = 0; e < neq_; ++e) oz[eq_rows_[e]] = v[n_ + e];
   // t = A dx − r_z row by row (CSR gather: the sum stays in a register), then
   // dz = H⁻¹ t on the eliminated rows. residual() reuses t for the z rows.
-  const int* __restrict rp = row_ptr_.data();
-  const int* __restrict ci = col_idx_.data();
-  const double* __restrict rv = row_val_.data();
-  for (int i = 0, p = 0; i < m_; ++i) {
-    double acc = -rz[i];
-    for (const int e = rp[i + 1]; p < e; ++p) acc += rv[p] * ox[ci[p]];
-    t[i] = acc;
-  }
+  csr_rows_.gather(
+      col_idx_.data(), row_val_.data(), ox, t, [&](int i) { return -rz[i]; },
+      [](double acc, double prod) { return acc + prod; });
   const double* __restrict hinv = hinv_.data();
   for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
     for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) oz[i] = hinv[i] * t[i];
@@ -555,15 +554,10 @@ double DenseKkt::residual(const double* rhs_x, const double* rhs_z, const double
   const int* __restrict Pp = P_->outerIndexPtr();
   const int* __restrict Pi = P_->innerIndexPtr();
   const double* __restrict Pv = P_->valuePtr();
-  const int* __restrict Ap = A_->outerIndexPtr();
-  const int* __restrict Ai = A_->innerIndexPtr();
-  const double* __restrict Av = A_->valuePtr();
-  // Aᵀ sz by columns (gather), with the diagonal of P in the same pass.
-  for (int j = 0, k = 0; j < n_; ++j) {
-    double acc = rhs_x[j];
-    for (const int e = Ap[j + 1]; k < e; ++k) acc -= Av[k] * z[Ai[k]];
-    rx[j] = acc;
-  }
+  // Aᵀ sz by columns (gather).
+  csc_cols_.gather(
+      A_->innerIndexPtr(), A_->valuePtr(), z, rx, [&](int j) { return rhs_x[j]; },
+      [](double acc, double prod) { return acc - prod; });
   for (int j = 0, k = 0; j < n_; ++j) {
     double acc = 0.0;
     const double xj = x[j];
@@ -582,14 +576,9 @@ double DenseKkt::residual(const double* rhs_x, const double* rhs_z, const double
     // ax_minus_rhs = A sx − rhs_z from recover(): the z rows need no pass over A.
     for (int i = 0; i < m_; ++i) rz[i] = -ax_minus_rhs[i];
   } else {
-    const int* __restrict rp = row_ptr_.data();
-    const int* __restrict ci = col_idx_.data();
-    const double* __restrict rv = row_val_.data();
-    for (int i = 0, p = 0; i < m_; ++i) {
-      double acc = rhs_z[i];
-      for (const int e = rp[i + 1]; p < e; ++p) acc -= rv[p] * x[ci[p]];
-      rz[i] = acc;
-    }
+    csr_rows_.gather(
+        col_idx_.data(), row_val_.data(), x, rz, [&](int i) { return rhs_z[i]; },
+        [](double acc, double prod) { return acc - prod; });
   }
   // res_z += H sz (K₀'s (2,2) block is −H), blockwise over contiguous nonnegative ranges.
   const double* __restrict h = h_.data();
@@ -599,9 +588,12 @@ double DenseKkt::residual(const double* rhs_x, const double* rhs_z, const double
     const int d = L.soc_dim[k], r0 = L.soc_row[k];
     const double* w = w_.data() + L.soc_w_offset[k];
     double* t = tmp_m_.data() + r0;
-    soc_mul_W(w, eta_[k], inv_1pw0_[k], d, z + r0, t);
-    soc_mul_W(w, eta_[k], inv_1pw0_[k], d, t, t);
-    for (int r = 0; r < d; ++r) rz[r0 + r] += t[r];
+    dispatch_soc_dim(d, [&](auto D) {
+      const int dd = soc_dim(D, d);
+      soc_mul_W(w, eta_[k], inv_1pw0_[k], dd, z + r0, t);
+      soc_mul_W(w, eta_[k], inv_1pw0_[k], dd, t, t);
+      for (int r = 0; r < dd; ++r) rz[r0 + r] += t[r];
+    });
   }
   const double nx = inf_norm(rx, n_), nz = inf_norm(rz, m_);
   return std::isnan(nx) || std::isnan(nz) ? std::numeric_limits<double>::quiet_NaN()

@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "kkt.hpp"
+#include "row_buckets.hpp"
 
 namespace hoclbf::conic::detail {
 
@@ -99,6 +100,8 @@ class DenseKkt final : public KktSolver {
   // CSR copy of A (rows sorted by column) for row-wise outer products.
   std::vector<int> row_ptr_, col_idx_, csc_to_csr_;
   std::vector<double> row_val_;
+  RowBuckets csr_rows_;  // rows of A (CSR above): A x
+  RowBuckets csc_cols_;  // columns of A (A's own CSC): Aᵀ z
   // Nonnegative-row outer products grouped by target entry of M (see setup()): per product
   // e its row, CSR positions p ≤ q and a_p·a_q; per group its target index in M. Groups of
   // one and two products come first (pair_singles_, pair_doubles_ of them) and are summed

@@ -190,27 +190,18 @@ void sym_mul(const SparseMatrix& P, const double* x, double* y) noexcept {
 
 // y = A x row by row (a register sum per row; scattering over the columns stalled on
 // store-to-load forwarding, since consecutive columns hit the same rows) and w = Aᵀ z column by
-// column. The additions per entry are in the same order as a column sweep's.
+// column, both through the length-grouped rows of row_buckets.hpp. The additions per entry are
+// in the same order as a column sweep's.
 void a_mul_both(const detail::Equilibration& eq, const double* x, const double* z, double* y,
                 double* w) noexcept {
   const SparseMatrix& A = eq.As;
-  const int n = static_cast<int>(A.cols()), m = static_cast<int>(A.rows());
-  const int* __restrict Ap = A.outerIndexPtr();
-  const int* __restrict Ai = A.innerIndexPtr();
   const double* __restrict Av = A.valuePtr();
-  const int* __restrict rp = eq.row_ptr().data();
   const int* __restrict rc = eq.row_col().data();
   const int* __restrict rs = eq.row_src().data();
-  for (int i = 0, p = 0; i < m; ++i) {
-    double acc = 0.0;
-    for (const int e = rp[i + 1]; p < e; ++p) acc += Av[rs[p]] * x[rc[p]];
-    y[i] = acc;
-  }
-  for (int j = 0, k = 0; j < n; ++j) {
-    double acc = 0.0;
-    for (const int e = Ap[j + 1]; k < e; ++k) acc += Av[k] * z[Ai[k]];
-    w[j] = acc;
-  }
+  const auto zero = [](int) { return 0.0; };
+  const auto add = [](double acc, double t) { return acc + t; };
+  eq.row_buckets().fold(y, zero, add, [&](int p) { return Av[rs[p]] * x[rc[p]]; });
+  eq.col_buckets().gather(A.innerIndexPtr(), Av, z, w, zero, add);
 }
 
 double dot(const double* a, const double* b, int len) noexcept {
