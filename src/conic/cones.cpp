@@ -52,18 +52,25 @@ double soc_step(const double* v, const double* dv, int d) noexcept {
 // min(alpha, min over dv_i < 0 of v_i / (−dv_i)) on an orthant block, v strictly positive.
 // Branch-free: rows with dv_i ≥ 0 divide the (strictly positive) v_i by +0 and give +∞ (a
 // data-dependent branch mispredicted on about half of the rows). The divisions, the loop's cost,
-// run as their own loop so that it vectorises; the minimum is then taken in the same order as a
-// single loop would.
+// run as their own loop so that it vectorises; the minimum is then taken over four lanes (a
+// minimum does not depend on the order it is taken in, and four chains of comparisons are a
+// quarter as long as one).
 double orthant_step(const double* __restrict v, const double* __restrict dv, int len,
                     double alpha) noexcept {
   constexpr int kChunk = 64;
   double ratio[kChunk];
+  double lane[4] = {alpha, alpha, alpha, alpha};
   for (int b = 0; b < len; b += kChunk) {
     const int c = std::min(kChunk, len - b);
     for (int i = 0; i < c; ++i) ratio[i] = v[b + i] / std::max(0.0, -dv[b + i]);
-    for (int i = 0; i < c; ++i) alpha = ratio[i] < alpha ? ratio[i] : alpha;
+    int i = 0;
+    for (; i + 4 <= c; i += 4)
+      for (int l = 0; l < 4; ++l) lane[l] = ratio[i + l] < lane[l] ? ratio[i + l] : lane[l];
+    for (; i < c; ++i) lane[0] = ratio[i] < lane[0] ? ratio[i] : lane[0];
   }
-  return alpha;
+  const double m01 = lane[1] < lane[0] ? lane[1] : lane[0];
+  const double m23 = lane[3] < lane[2] ? lane[3] : lane[2];
+  return m23 < m01 ? m23 : m01;
 }
 }  // namespace
 

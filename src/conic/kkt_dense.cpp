@@ -14,14 +14,25 @@ namespace hoclbf::conic::detail {
 namespace {
 // NaN-propagating: std::max(r, NaN) would return r and let a NaN residual pass as converged.
 // The max is branch-free; the sum of |v_i| is NaN exactly when some v_i is.
+// Four lanes of maxima and sums: neither the maximum nor whether a sum is NaN depends on the
+// order of the entries, and four chains of additions are a quarter as long as one.
 double inf_norm(const double* __restrict v, int len) noexcept {
-  double r = 0.0, sum = 0.0;
-  for (int i = 0; i < len; ++i) {
+  double r[4] = {0.0, 0.0, 0.0, 0.0}, sum[4] = {0.0, 0.0, 0.0, 0.0};
+  int i = 0;
+  for (; i + 4 <= len; i += 4)
+    for (int l = 0; l < 4; ++l) {
+      const double a = std::abs(v[i + l]);
+      r[l] = a > r[l] ? a : r[l];
+      sum[l] += a;
+    }
+  for (; i < len; ++i) {
     const double a = std::abs(v[i]);
-    r = a > r ? a : r;
-    sum += a;
+    r[0] = a > r[0] ? a : r[0];
+    sum[0] += a;
   }
-  return std::isnan(sum) ? sum : r;
+  const double total = (sum[0] + sum[1]) + (sum[2] + sum[3]);
+  const double m01 = r[1] > r[0] ? r[1] : r[0], m23 = r[3] > r[2] ? r[3] : r[2];
+  return std::isnan(total) ? total : (m23 > m01 ? m23 : m01);
 }
 
 // Σ 0·v_i is 0 when every v_i is finite and NaN otherwise (0·±∞ = NaN).
