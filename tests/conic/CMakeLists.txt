@@ -15,3 +15,8 @@ target_include_directories(test_conic_dense_kkt PRIVATE ${PROJECT_SOURCE_DIR}/sr
 # Cone operations (src/conic/cones.cpp) against hand-computed cases.
 hoclbf_add_test(test_conic_cones SOURCES test_conic_cones.cpp DEPENDS hoclbf::conic)
 target_include_directories(test_conic_cones PRIVATE ${PROJECT_SOURCE_DIR}/src/conic)
+
+# Internal kernels (length-grouped gathers, SOC kernels on both sides of the dimension
+# specialisation) against plain loops and dense matrices.
+hoclbf_add_test(test_conic_kernels SOURCES test_conic_kernels.cpp DEPENDS hoclbf::conic)
+target_include_directories(test_conic_kernels PRIVATE ${PROJECT_SOURCE_DIR}/src/conic)

@@ -1,0 +1,140 @@
+// Internal kernels of the conic layer against independent references: the length-grouped
+// sparse gathers (src/conic/row_buckets.hpp) against a plain loop over each row, and the SOC
+// scaling kernels, specialised on the block dimension (src/conic/soc_dim.hpp), against the dense
+// Nesterov–Todd matrices of docs/conic.md §Scaling for dimensions on both sides of the
+// specialisation (2 and 5+ run-time, 3 and 4 compile-time).
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "cones.hpp"
+#include "row_buckets.hpp"
+
+namespace hoclbf::conic::detail {
+namespace {
+
+bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+TEST(ConicKernels, RowBucketGatherEqualsPlainRowLoopBitwise) {
+  // Row lengths 0 … 9 cover every bucket, the empty rows and the rows longer than
+  // kMaxBucketLength.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> val(-3.0, 3.0);
+  const int rows = 60, cols = 12;
+  std::vector<int> ptr = {0}, idx;
+  std::vector<double> v;
+  for (int r = 0; r < rows; ++r) {
+    const int len = r % 10;
+    for (int q = 0; q < len; ++q) {
+      idx.push_back(static_cast<int>(rng() % cols));
+      v.push_back(val(rng));
+    }
+    ptr.push_back(static_cast<int>(idx.size()));
+  }
+  std::vector<double> x(cols), init(rows);
+  for (double& e : x) e = val(rng);
+  for (double& e : init) e = val(rng);
+
+  RowBuckets buckets;
+  buckets.setup(ptr.data(), rows);
+  std::vector<double> out(rows, -1.0);
+  buckets.gather(
+      idx.data(), v.data(), x.data(), out.data(), [&](int r) { return init[r]; },
+      [](double acc, double t) { return acc - t; });
+  for (int r = 0; r < rows; ++r) {
+    double acc = init[r];
+    for (int p = ptr[r]; p < ptr[r + 1]; ++p) acc -= v[p] * x[idx[p]];
+    EXPECT_TRUE(same_bits(out[r], acc)) << "row " << r << ": " << out[r] << " vs " << acc;
+  }
+}
+
+// A strictly interior point of the SOC of dimension d.
+Eigen::VectorXd interior_point(std::mt19937& rng, int d) {
+  std::normal_distribution<double> g;
+  Eigen::VectorXd v(d);
+  for (int i = 1; i < d; ++i) v[i] = g(rng);
+  v[0] = v.tail(d - 1).norm() + 0.1 + std::abs(g(rng));
+  return v;
+}
+
+class ConicSocKernels : public ::testing::TestWithParam<int> {};
+
+TEST_P(ConicSocKernels, ScalingMatchesDenseNesterovToddMatrices) {
+  const int d = GetParam();
+  std::mt19937 rng(100 + d);
+  const ConeLayout L = make_cone_layout({{ConeType::SecondOrder, d}});
+  ConeWork w;
+  w.resize(L);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::VectorXd s = interior_point(rng, d), z = interior_point(rng, d);
+    ASSERT_TRUE(update_scaling(L, s.data(), z.data(), w));
+    // Dense W = η [w̄₀ w̄₁ᵀ; w̄₁ I + w̄₁w̄₁ᵀ/(1 + w̄₀)] and the NT property W z = W⁻¹ s (= λ).
+    const Eigen::Map<const Eigen::VectorXd> wb(w.soc_w.data(), d);
+    Eigen::MatrixXd W(d, d);
+    W(0, 0) = wb[0];
+    W.block(0, 1, 1, d - 1) = wb.tail(d - 1).transpose();
+    W.block(1, 0, d - 1, 1) = wb.tail(d - 1);
+    W.block(1, 1, d - 1, d - 1) = Eigen::MatrixXd::Identity(d - 1, d - 1) +
+                                  wb.tail(d - 1) * wb.tail(d - 1).transpose() / (1.0 + wb[0]);
+    W *= w.eta[0];
+    const Eigen::VectorXd lambda_dense = W * z;
+    const Eigen::VectorXd lambda_from_s = W.inverse() * s;
+    const Eigen::Map<const Eigen::VectorXd> lambda(w.lambda.data(), d);
+    const double scale = 1.0 + lambda_dense.norm();
+    EXPECT_LT((lambda - lambda_dense).norm(), 1e-12 * scale) << "d = " << d;
+    EXPECT_LT((lambda_dense - lambda_from_s).norm(), 1e-10 * scale) << "d = " << d;
+
+    const Eigen::VectorXd v = Eigen::VectorXd::Random(d);
+    Eigen::VectorXd Wv(d), WinvWv(d), Hv = Eigen::VectorXd::Zero(d);
+    mul_W(L, w, v.data(), Wv.data());
+    mul_Winv(L, w, Wv.data(), WinvWv.data());
+    add_H(L, w, v.data(), Hv.data());
+    EXPECT_LT((Wv - W * v).norm(), 1e-12 * (1.0 + (W * v).norm())) << "d = " << d;
+    EXPECT_LT((WinvWv - v).norm(), 1e-10 * (1.0 + v.norm())) << "d = " << d;
+    EXPECT_LT((Hv - W * (W * v)).norm(), 1e-11 * (1.0 + (W * W * v).norm())) << "d = " << d;
+    EXPECT_NEAR(quad_H(L, w, v.data()), v.dot(W * (W * v)), 1e-11 * (1.0 + v.squaredNorm()))
+        << "d = " << d;
+  }
+}
+
+TEST_P(ConicSocKernels, JordanDivisionInvertsJordanProduct) {
+  const int d = GetParam();
+  std::mt19937 rng(200 + d);
+  const ConeLayout L = make_cone_layout({{ConeType::SecondOrder, d}});
+  ConeWork w;
+  w.resize(L);
+  const Eigen::VectorXd s = interior_point(rng, d), z = interior_point(rng, d);
+  ASSERT_TRUE(update_scaling(L, s.data(), z.data(), w));
+  const Eigen::Map<const Eigen::VectorXd> lambda(w.lambda.data(), d);
+  const Eigen::VectorXd v = Eigen::VectorXd::Random(d);
+  Eigen::VectorXd x(d), back(d);
+  jordan_div(L, w, v.data(), x.data());
+  jordan_prod(L, lambda.data(), x.data(), back.data());
+  EXPECT_LT((back - v).norm(), 1e-10 * (1.0 + v.norm())) << "d = " << d;
+}
+
+TEST_P(ConicSocKernels, StepLengthReachesTheConeBoundary) {
+  const int d = GetParam();
+  std::mt19937 rng(300 + d);
+  const ConeLayout L = make_cone_layout({{ConeType::SecondOrder, d}});
+  const Eigen::VectorXd v = interior_point(rng, d);
+  Eigen::VectorXd dv = -v;
+  dv[0] -= 1.0;  // leaves the cone at some α < 1
+  const double a = step_length_cone(L, v.data(), dv.data(), 1e300);
+  ASSERT_GT(a, 0.0);
+  ASSERT_LT(a, 1.0);
+  const Eigen::VectorXd at = v + a * dv;
+  EXPECT_NEAR(at[0], at.tail(d - 1).norm(), 1e-12 * (1.0 + v.norm())) << "d = " << d;
+}
+
+INSTANTIATE_TEST_SUITE_P(BothSidesOfTheSpecialisation, ConicSocKernels,
+                         ::testing::Values(2, 3, 4, 5, 8));
+
+}  // namespace
+}  // namespace hoclbf::conic::detail
