@@ -28,6 +28,8 @@ struct Equilibration {
   const std::vector<int>& row_ptr() const noexcept { return row_ptr_; }
   const std::vector<int>& row_col() const noexcept { return row_col_; }
   const std::vector<int>& row_src() const noexcept { return row_src_; }
+  /// Every stored entry of P is on its diagonal (pattern property, fixed at setup()).
+  bool P_is_diagonal() const noexcept { return p_diagonal_; }
   /// As's rows (the CSR above) and columns grouped by length, for folds over them.
   const RowBuckets& row_buckets() const noexcept { return a_rows_; }
   const RowBuckets& col_buckets() const noexcept { return a_cols_; }
@@ -40,6 +42,7 @@ struct Equilibration {
   std::vector<int> row_ptr_, row_col_, row_src_;
   RowBuckets a_rows_, a_cols_;      // A's rows (the CSR above) and columns, grouped by length
   std::vector<int> a_col_, p_col_;  // column of each stored entry of A and of P
+  bool p_diagonal_ = false;
 };
 
 }  // namespace hoclbf::conic::detail

@@ -193,6 +193,10 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
     }
   }
 
+  p_diagonal_ = true;
+  for (int j = 0; j < n_; ++j)
+    for (int k = P.outerIndexPtr()[j]; k < P.outerIndexPtr()[j + 1]; ++k)
+      p_diagonal_ &= P.innerIndexPtr()[k] == j;
   csr_rows_.setup(row_ptr_.data(), m_);
   csc_cols_.setup(A.outerIndexPtr(), n_);
 
@@ -346,7 +350,8 @@ KktStatus DenseKkt::update_scaling(const ConeScaling& scaling) noexcept {
   return KktStatus::Ok;
 }
 
-void DenseKkt::soc_hinv(int k, const double* v, double* out) const noexcept {
+[[gnu::always_inline]] inline void DenseKkt::soc_hinv(int k, const double* v,
+                                                      double* out) const noexcept {
   // H⁻¹ v = W⁻¹(W⁻¹ v): two well-conditioned products instead of η⁻²(2ŵŵᵀ − J) v, which
   // cancels catastrophically near the cone boundary. Both products in one pass; the
   // intermediate u = η W⁻¹ v is never stored.
@@ -569,7 +574,11 @@ double DenseKkt::residual(const double* rhs_x, const double* rhs_z, const double
   csc_cols_.gather(
       A_->innerIndexPtr(), A_->valuePtr(), z, rx, [&](int j) { return rhs_x[j]; },
       [](double acc, double prod) { return acc - prod; });
-  for (int j = 0, k = 0; j < n_; ++j) {
+  if (p_diagonal_) {
+    // The general loop's rx_j −= 0 + P_jj x_j, without its per-column branch.
+    for (int k = 0; k < Pp[n_]; ++k) rx[Pi[k]] -= 0.0 + Pv[k] * x[Pi[k]];
+  }
+  for (int j = 0, k = 0; j < n_ && !p_diagonal_; ++j) {
     double acc = 0.0;
     const double xj = x[j];
     for (const int e = Pp[j + 1]; k < e; ++k) {

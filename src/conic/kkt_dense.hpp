@@ -113,6 +113,7 @@ class DenseKkt final : public KktSolver {
   // refreshed by update_values().
   Eigen::MatrixXd P_image_;
   double p_max_diag_ = 0.0;
+  bool p_diagonal_ = false;  // every stored entry of P is on its diagonal (setup())
   // Column support (sorted) of each SOC block, and the dense B = W⁻¹A_k workspace.
   std::vector<int> soc_supp_ptr_, soc_supp_;
   std::vector<int> col_slot_;  // column → slot within the current support, workspace

@@ -170,13 +170,20 @@ void validate(const Settings& s) {
     fail("Settings.dense_max_size = " + std::to_string(s.dense_max_size) + " must be >= 0");
 }
 
-// y = P x with P symmetric given by its upper triangle.
-void sym_mul(const SparseMatrix& P, const double* x, double* y) noexcept {
+// y = P x with P symmetric given by its upper triangle (eq.Ps).
+void sym_mul(const detail::Equilibration& eq, const double* x, double* y) noexcept {
+  const SparseMatrix& P = eq.Ps;
   const int n = static_cast<int>(P.cols());
   for (int j = 0; j < n; ++j) y[j] = 0.0;
   const int* Pp = P.outerIndexPtr();
   const int* Pi = P.innerIndexPtr();
   const double* Pv = P.valuePtr();
+  if (eq.P_is_diagonal()) {
+    // The general loop's y_j = (0 + P_jj x_j) + 0, without its per-column branch.
+    for (int k = 0; k < static_cast<int>(P.nonZeros()); ++k)
+      y[Pi[k]] = (0.0 + Pv[k] * x[Pi[k]]) + 0.0;
+    return;
+  }
   for (int j = 0; j < n; ++j) {
     double acc = 0.0;
     for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
@@ -307,7 +314,7 @@ void Solver::Impl::allocate() {
 // Residuals of the homogeneous embedding (docs/conic.md §Embedding), scaled data:
 //   r_x = P x + Aᵀz + q τ,  r_z = A x + s − b τ,  r_τ = qᵀx + bᵀz + κ + xᵀPx/τ.
 void Solver::Impl::compute_residuals() noexcept {
-  sym_mul(eq.Ps, x.data(), Px.data());
+  sym_mul(eq, x.data(), Px.data());
   a_mul_both(eq, x.data(), z.data(), Ax.data(), Atz.data());
   for (int j = 0; j < n; ++j) rx[j] = Px[j] + Atz[j] + eq.qs[j] * tau;
   for (int i = 0; i < m; ++i) rz[i] = Ax[i] + s[i] - eq.bs[i] * tau;
@@ -570,7 +577,7 @@ const Result& Solver::Impl::run() noexcept {
     // den = −[(x1 − x/τ)ᵀP(x1 − x/τ) + z1ᵀHz1 + κ/τ] < 0: the τ-row pivot, formed as a sum of
     // nonnegative terms so that it keeps its sign in floating point.
     for (int j = 0; j < n; ++j) v_n[j] = x1[j] - x[j] / tau;
-    sym_mul(eq.Ps, v_n.data(), Pv_n.data());
+    sym_mul(eq, v_n.data(), Pv_n.data());
     const double den = -(std::max(0.0, dot(v_n.data(), Pv_n.data(), n)) +
                          std::max(0.0, detail::quad_H(layout, cw, z1.data())) + kappa / tau);
 
