@@ -309,6 +309,34 @@ void add_H(const ConeLayout& L, const ConeWork& w, const double* v, double* out)
   }
 }
 
+void neg_sum_H(const ConeLayout& L, const ConeWork& w, const double* u, const double* v,
+               double* out) noexcept {
+  int k = 0;
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    switch (L.cones[c].type) {
+      case ConeType::Zero:
+        for (int i = off; i < off + d; ++i) out[i] = -u[i] - 0.0;
+        break;
+      case ConeType::Nonnegative:
+        for (int i = off; i < off + d; ++i) out[i] = -u[i] - (0.0 + w.h_nonneg[i] * v[i]);
+        break;
+      case ConeType::SecondOrder: {
+        const double* wb = w.soc_w.data() + L.soc_w_offset[k];
+        double* t = w.tmp.data() + off;
+        dispatch_soc_dim(d, [&](auto D) {
+          const int dd = soc_dim(D, d);
+          soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], dd, v + off, t);
+          soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], dd, t, t);
+          for (int i = 0; i < dd; ++i) out[off + i] = -u[off + i] - (0.0 + t[i]);
+        });
+        ++k;
+        break;
+      }
+    }
+  }
+}
+
 void jordan_prod(const ConeLayout& L, const double* u, const double* v, double* out) noexcept {
   for (std::size_t c = 0; c < L.cones.size(); ++c) {
     const int off = L.offsets[c], d = L.cones[c].dim;

@@ -82,6 +82,10 @@ void mul_Winv(const ConeLayout& layout, const ConeWork& w, const double* v, doub
 double quad_H(const ConeLayout& layout, const ConeWork& w, const double* v) noexcept;
 /// out += H v.
 void add_H(const ConeLayout& layout, const ConeWork& w, const double* v, double* out) noexcept;
+/// out = −u − (0 + H v) blockwise: the values of out = −u − t after t = 0, add_H(v, t), in one
+/// pass; 0 on zero rows' H part (out = −u − 0 there).
+void neg_sum_H(const ConeLayout& layout, const ConeWork& w, const double* u, const double* v,
+               double* out) noexcept;
 
 /// Jordan product out = u ∘ v and inverse product out = λ \ v (λ ∘ out = v); 0 on zero rows.
 void jordan_prod(const ConeLayout& layout, const double* u, const double* v, double* out) noexcept;

@@ -251,7 +251,7 @@ struct Solver::Impl {
   VectorXd x1, z1, x2, z2, v_n, Pv_n;
   VectorXd dx, dz, ds, dx_a, dz_a, ds_a;
   VectorXd rhs_x, rhs_z, d_s, t1, t2, t3;
-  double rtau = 0.0, xPx = 0.0;
+  double rtau = 0.0, xPx = 0.0, qx_dot = 0.0, bz_dot = 0.0;  // compute_residuals()
 
   // Termination metrics (unscaled).
   struct Metrics {
@@ -316,10 +316,21 @@ void Solver::Impl::allocate() {
 void Solver::Impl::compute_residuals() noexcept {
   sym_mul(eq, x.data(), Px.data());
   a_mul_both(eq, x.data(), z.data(), Ax.data(), Atz.data());
-  for (int j = 0; j < n; ++j) rx[j] = Px[j] + Atz[j] + eq.qs[j] * tau;
-  for (int i = 0; i < m; ++i) rz[i] = Ax[i] + s[i] - eq.bs[i] * tau;
-  xPx = dot(x.data(), Px.data(), n);
-  rtau = dot(eq.qs.data(), x.data(), n) + dot(eq.bs.data(), z.data(), m) + kappa + xPx / tau;
+  // The dot products are summed in index order within the same passes (as dot() would).
+  double xpx = 0.0, qx = 0.0, bz = 0.0;
+  for (int j = 0; j < n; ++j) {
+    rx[j] = Px[j] + Atz[j] + eq.qs[j] * tau;
+    xpx += x[j] * Px[j];
+    qx += eq.qs[j] * x[j];
+  }
+  for (int i = 0; i < m; ++i) {
+    rz[i] = Ax[i] + s[i] - eq.bs[i] * tau;
+    bz += eq.bs[i] * z[i];
+  }
+  xPx = xpx;
+  qx_dot = qx;
+  bz_dot = bz;
+  rtau = qx + bz + kappa + xPx / tau;
 }
 
 // Unscaled metrics: x = D x̂/τ, s = E⁻¹ŝ/τ, z = E ẑ/(cτ) (docs/conic.md §Termination).
@@ -343,8 +354,9 @@ void Solver::Impl::compute_metrics() noexcept {
     np = std::max(np, std::abs(rz[i] * Ei[i]));
     Axs_t = std::max(Axs_t, std::abs((Ax[i] + s[i]) * Ei[i]));
   }
-  const double qx = dot(eq.qs.data(), x.data(), n);
-  const double bz = dot(eq.bs.data(), z.data(), m);
+  // qᵀx̂ and bᵀẑ of compute_residuals() (same iterate).
+  const double qx = qx_dot;
+  const double bz = bz_dot;
   const double xPx_u = xPx * it * it / c;
   met.pcost = 0.5 * xPx_u + qx * it / c;
   met.dcost = -0.5 * xPx_u - bz * it / c;
@@ -426,9 +438,7 @@ bool Solver::Impl::direction(double eta_res, double d_kappa, double den, double&
   dtau = num / den;
   for (int j = 0; j < n; ++j) dx[j] = x2[j] + dtau * x1[j];
   for (int i = 0; i < m; ++i) dz[i] = z2[i] + dtau * z1[i];
-  t3.setZero();
-  detail::add_H(layout, cw, dz.data(), t3.data());
-  for (int i = 0; i < m; ++i) ds[i] = -t2[i] - t3[i];
+  detail::neg_sum_H(layout, cw, t2.data(), dz.data(), ds.data());
   dkappa = -(d_kappa + kappa * dtau) * inv_tau;
   return std::isfinite(dtau) && std::isfinite(dkappa);
 }
@@ -599,7 +609,7 @@ const Result& Solver::Impl::run() noexcept {
     detail::mul_Winv(layout, cw, ds_a.data(), t1.data());
     detail::mul_W(layout, cw, dz_a.data(), t2.data());
     detail::jordan_prod(layout, t1.data(), t2.data(), t3.data());
-    detail::jordan_prod(layout, cw.lambda.data(), cw.lambda.data(), d_s.data());
+    // d_s still holds λ∘λ: direction() only reads it.
     for (int i = 0; i < m; ++i) d_s[i] += t3[i];
     detail::add_identity(layout, -sigma * mu, d_s.data());
     double dtau = 0.0, dkappa = 0.0;
