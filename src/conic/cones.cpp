@@ -288,27 +288,6 @@ double quad_H(const ConeLayout& L, const ConeWork& w, const double* v) noexcept 
   return acc;
 }
 
-void add_H(const ConeLayout& L, const ConeWork& w, const double* v, double* out) noexcept {
-  int k = 0;
-  for (std::size_t c = 0; c < L.cones.size(); ++c) {
-    const int off = L.offsets[c], d = L.cones[c].dim;
-    if (L.cones[c].type == ConeType::Nonnegative) {
-      for (int i = off; i < off + d; ++i) out[i] += w.h_nonneg[i] * v[i];
-    } else if (L.cones[c].type == ConeType::SecondOrder) {
-      // H v = W (W v).
-      const double* wb = w.soc_w.data() + L.soc_w_offset[k];
-      double* t = w.tmp.data() + off;
-      dispatch_soc_dim(d, [&](auto D) {
-        const int dd = soc_dim(D, d);
-        soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], dd, v + off, t);
-        soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], dd, t, t);
-        for (int i = 0; i < dd; ++i) out[off + i] += t[i];
-      });
-      ++k;
-    }
-  }
-}
-
 void neg_sum_H(const ConeLayout& L, const ConeWork& w, const double* u, const double* v,
                double* out) noexcept {
   int k = 0;
@@ -326,8 +305,7 @@ void neg_sum_H(const ConeLayout& L, const ConeWork& w, const double* u, const do
         double* t = w.tmp.data() + off;
         dispatch_soc_dim(d, [&](auto D) {
           const int dd = soc_dim(D, d);
-          soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], dd, v + off, t);
-          soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], dd, t, t);
+          soc_mul_H(wb, w.eta[k], w.soc_inv_1pw0[k], dd, v + off, t);
           for (int i = 0; i < dd; ++i) out[off + i] = -u[off + i] - (0.0 + t[i]);
         });
         ++k;

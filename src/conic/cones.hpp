@@ -31,6 +31,13 @@ inline void soc_mul_W(const double* w, double eta, double inv_1pw0, int d, const
   });
 }
 
+/// out = H v = W (W v) for one SOC block (two products, not the dense H: see soc_mul_W).
+inline void soc_mul_H(const double* w, double eta, double inv_1pw0, int d, const double* v,
+                      double* out) noexcept {
+  soc_mul_W(w, eta, inv_1pw0, d, v, out);
+  soc_mul_W(w, eta, inv_1pw0, d, out, out);
+}
+
 /// out = W⁻¹ v for one SOC block: W⁻¹ = η⁻¹ [w̄₀ −w̄₁ᵀ; −w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]. out may equal v.
 inline void soc_mul_Winv(const double* w, double inv_eta, double inv_1pw0, int d, const double* v,
                          double* out) noexcept {
@@ -80,10 +87,8 @@ void mul_W(const ConeLayout& layout, const ConeWork& w, const double* v, double*
 void mul_Winv(const ConeLayout& layout, const ConeWork& w, const double* v, double* out) noexcept;
 /// vᵀ H v (H = WᵀW).
 double quad_H(const ConeLayout& layout, const ConeWork& w, const double* v) noexcept;
-/// out += H v.
-void add_H(const ConeLayout& layout, const ConeWork& w, const double* v, double* out) noexcept;
-/// out = −u − (0 + H v) blockwise: the values of out = −u − t after t = 0, add_H(v, t), in one
-/// pass; 0 on zero rows' H part (out = −u − 0 there).
+/// out = −u − (0 + H v) blockwise, in one pass (the IPM's Δs = −W(λ \ d_s) − HΔz; H = 0 on
+/// zero rows, out = −u − 0 there).
 void neg_sum_H(const ConeLayout& layout, const ConeWork& w, const double* u, const double* v,
                double* out) noexcept;
 

@@ -86,8 +86,7 @@ void Equilibration::setup(const Problem& problem, const ConeLayout& layout) {
   p_col_.assign(Ps.nonZeros(), 0);
   for (int j = 0; j < Ps.outerSize(); ++j)
     for (int k = Ps.outerIndexPtr()[j]; k < Ps.outerIndexPtr()[j + 1]; ++k) p_col_[k] = j;
-  p_diagonal_ = true;
-  for (int k = 0; k < Ps.nonZeros(); ++k) p_diagonal_ &= Ps.innerIndexPtr()[k] == p_col_[k];
+  p_diagonal_ = is_diagonal(Ps);
 }
 
 void Equilibration::compute(const Problem& problem, const ConeLayout& layout,

@@ -139,4 +139,13 @@ std::unique_ptr<KktSolver> make_kkt_solver(Backend requested, int n, int m, int 
 /// True when a sparse backend is compiled in.
 bool sparse_backend_available() noexcept;
 
+/// Every stored entry of the compressed matrix M lies on its diagonal (a pattern property: P's
+/// products can then skip the symmetric off-diagonal branch).
+inline bool is_diagonal(const SparseMatrix& M) noexcept {
+  for (int j = 0; j < M.outerSize(); ++j)
+    for (int k = M.outerIndexPtr()[j]; k < M.outerIndexPtr()[j + 1]; ++k)
+      if (M.innerIndexPtr()[k] != j) return false;
+  return true;
+}
+
 }  // namespace hoclbf::conic::detail

@@ -193,10 +193,7 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
     }
   }
 
-  p_diagonal_ = true;
-  for (int j = 0; j < n_; ++j)
-    for (int k = P.outerIndexPtr()[j]; k < P.outerIndexPtr()[j + 1]; ++k)
-      p_diagonal_ &= P.innerIndexPtr()[k] == j;
+  p_diagonal_ = is_diagonal(P);
   csr_rows_.setup(row_ptr_.data(), m_);
   csc_cols_.setup(A.outerIndexPtr(), n_);
 
@@ -215,23 +212,21 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
           pairs.push_back({col_idx_[p] * N_ + col_idx_[q], i, p, q});
     std::stable_sort(pairs.begin(), pairs.end(),
                      [](const Pair& a, const Pair& b) { return a.target < b.target; });
-    // Groups of one product, then of two, then the rest (each group keeps its products in row
-    // order, so every entry of M receives the same additions in the same order).
+    // Groups of one product first, then the rest (each group keeps its products in row order,
+    // so every entry of M receives the same additions in the same order). Single-product groups
+    // are most of them in control programs (44 of 61 on the control step, 57 of 75 on the rocket).
     {
       std::vector<std::vector<Pair>> groups;
       for (std::size_t e = 0; e < pairs.size(); ++e) {
         if (e == 0 || pairs[e].target != pairs[e - 1].target) groups.emplace_back();
         groups.back().push_back(pairs[e]);
       }
-      auto bucket = [](const std::vector<Pair>& g) { return g.size() <= 2 ? g.size() : 3; };
-      std::stable_sort(groups.begin(), groups.end(),
-                       [&](const auto& a, const auto& b) { return bucket(a) < bucket(b); });
+      std::stable_partition(groups.begin(), groups.end(),
+                            [](const std::vector<Pair>& g) { return g.size() == 1; });
       pair_singles_ = 0;
-      pair_doubles_ = 0;
       pairs.clear();
       for (const auto& g : groups) {
         pair_singles_ += g.size() == 1;
-        pair_doubles_ += g.size() == 2;
         pairs.insert(pairs.end(), g.begin(), g.end());
       }
     }
@@ -406,12 +401,10 @@ KktStatus DenseKkt::factor() noexcept {
     const double* __restrict pv = pair_prod_.data();
     const double* __restrict hinv = hinv_.data();
     const int groups = static_cast<int>(pair_target_.size());
-    const int singles = pair_singles_, doubles_end = pair_singles_ + pair_doubles_;
-    // The sums 0 + a and (0 + a) + b of the general loop are a and a + b exactly.
+    const int singles = pair_singles_;
+    // The general loop's sum 0 + a is a exactly.
     for (int g = 0; g < singles; ++g) M[tg[g]] += hinv[pr[g]] * pv[g];
-    for (int g = singles, e = singles; g < doubles_end; ++g, e += 2)
-      M[tg[g]] += hinv[pr[e]] * pv[e] + hinv[pr[e + 1]] * pv[e + 1];
-    for (int g = doubles_end, e = gp[doubles_end]; g < groups; ++g) {
+    for (int g = singles, e = gp[singles]; g < groups; ++g) {
       double acc = 0.0;
       for (const int end = gp[g + 1]; e < end; ++e) acc += hinv[pr[e]] * pv[e];
       M[tg[g]] += acc;
@@ -610,8 +603,7 @@ double DenseKkt::residual(const double* rhs_x, const double* rhs_z, const double
     double* t = tmp_m_.data() + r0;
     dispatch_soc_dim(d, [&](auto D) {
       const int dd = soc_dim(D, d);
-      soc_mul_W(w, eta_[k], inv_1pw0_[k], dd, z + r0, t);
-      soc_mul_W(w, eta_[k], inv_1pw0_[k], dd, t, t);
+      soc_mul_H(w, eta_[k], inv_1pw0_[k], dd, z + r0, t);
       for (int r = 0; r < dd; ++r) rz[r0 + r] += t[r];
     });
   }

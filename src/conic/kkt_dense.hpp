@@ -104,11 +104,10 @@ class DenseKkt final : public KktSolver {
   RowBuckets csc_cols_;  // columns of A (A's own CSC): Aᵀ z
   // Nonnegative-row outer products grouped by target entry of M (see setup()): per product
   // e its row, CSR positions p ≤ q and a_p·a_q; per group its target index in M. Groups of
-  // one and two products come first (pair_singles_, pair_doubles_ of them) and are summed
-  // without an inner loop.
+  // one product come first (pair_singles_ of them) and are summed without an inner loop.
   std::vector<int> pair_row_, pair_p_, pair_q_, pair_group_ptr_, pair_target_;
   std::vector<double> pair_prod_;
-  int pair_singles_ = 0, pair_doubles_ = 0;
+  int pair_singles_ = 0;
   // P scattered into M's lower triangle (M's starting value in factor()) and max |P_jj|,
   // refreshed by update_values().
   Eigen::MatrixXd P_image_;

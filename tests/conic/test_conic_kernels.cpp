@@ -63,14 +63,17 @@ Eigen::VectorXd interior_point(std::mt19937& rng, int d) {
   return v;
 }
 
-class ConicSocKernels : public ::testing::TestWithParam<int> {};
-
-TEST_P(ConicSocKernels, ScalingMatchesDenseNesterovToddMatrices) {
+// One SOC block of dimension d = GetParam() with its scaling workspace.
+class ConicSocKernels : public ::testing::TestWithParam<int> {
+ protected:
   const int d = GetParam();
-  std::mt19937 rng(100 + d);
   const ConeLayout L = make_cone_layout({{ConeType::SecondOrder, d}});
   ConeWork w;
-  w.resize(L);
+  void SetUp() override { w.resize(L); }
+};
+
+TEST_P(ConicSocKernels, ScalingMatchesDenseNesterovToddMatrices) {
+  std::mt19937 rng(100 + d);
   for (int trial = 0; trial < 20; ++trial) {
     const Eigen::VectorXd s = interior_point(rng, d), z = interior_point(rng, d);
     ASSERT_TRUE(update_scaling(L, s.data(), z.data(), w));
@@ -91,10 +94,12 @@ TEST_P(ConicSocKernels, ScalingMatchesDenseNesterovToddMatrices) {
     EXPECT_LT((lambda_dense - lambda_from_s).norm(), 1e-10 * scale) << "d = " << d;
 
     const Eigen::VectorXd v = Eigen::VectorXd::Random(d);
-    Eigen::VectorXd Wv(d), WinvWv(d), Hv = Eigen::VectorXd::Zero(d);
+    const Eigen::VectorXd u = Eigen::VectorXd::Random(d);
+    Eigen::VectorXd Wv(d), WinvWv(d), minus_u_Hv(d);
     mul_W(L, w, v.data(), Wv.data());
     mul_Winv(L, w, Wv.data(), WinvWv.data());
-    add_H(L, w, v.data(), Hv.data());
+    neg_sum_H(L, w, u.data(), v.data(), minus_u_Hv.data());
+    const Eigen::VectorXd Hv = -minus_u_Hv - u;
     EXPECT_LT((Wv - W * v).norm(), 1e-12 * (1.0 + (W * v).norm())) << "d = " << d;
     EXPECT_LT((WinvWv - v).norm(), 1e-10 * (1.0 + v.norm())) << "d = " << d;
     EXPECT_LT((Hv - W * (W * v)).norm(), 1e-11 * (1.0 + (W * W * v).norm())) << "d = " << d;
@@ -104,11 +109,7 @@ TEST_P(ConicSocKernels, ScalingMatchesDenseNesterovToddMatrices) {
 }
 
 TEST_P(ConicSocKernels, JordanDivisionInvertsJordanProduct) {
-  const int d = GetParam();
   std::mt19937 rng(200 + d);
-  const ConeLayout L = make_cone_layout({{ConeType::SecondOrder, d}});
-  ConeWork w;
-  w.resize(L);
   const Eigen::VectorXd s = interior_point(rng, d), z = interior_point(rng, d);
   ASSERT_TRUE(update_scaling(L, s.data(), z.data(), w));
   const Eigen::Map<const Eigen::VectorXd> lambda(w.lambda.data(), d);
@@ -120,9 +121,7 @@ TEST_P(ConicSocKernels, JordanDivisionInvertsJordanProduct) {
 }
 
 TEST_P(ConicSocKernels, StepLengthReachesTheConeBoundary) {
-  const int d = GetParam();
   std::mt19937 rng(300 + d);
-  const ConeLayout L = make_cone_layout({{ConeType::SecondOrder, d}});
   const Eigen::VectorXd v = interior_point(rng, d);
   Eigen::VectorXd dv = -v;
   dv[0] -= 1.0;  // leaves the cone at some α < 1
