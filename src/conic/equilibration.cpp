@@ -103,6 +103,7 @@ void Equilibration::compute(const Problem& problem, const ConeLayout& layout,
   Dinv.setOnes();
   Einv.setOnes();
   cost_scale = 1.0;
+  passes = 0;
   if (!st.equilibrate) return;
 
   const int* Pp = Ps.outerIndexPtr();
@@ -145,6 +146,15 @@ void Equilibration::compute(const Problem& problem, const ConeLayout& layout,
     row_step(m, E.data(), emax, lo, hi);
     for (int k = 0; k < nnz_p; ++k) Pv[k] *= dwork_[Pi[k]] * dwork_[p_col_[k]];
     for (int k = 0; k < nnz_a; ++k) Av[k] *= ework_[Ai[k]] * dwork_[a_col_[k]];
+    ++passes;
+    // Converged: this pass moved no scale by a factor outside [1 − tol, 1 + tol]. The clips and
+    // the SOC block means keep Ruiz from reaching all-unit norms, so without this test every
+    // solve ran all equilibrate_max_iter passes; after the first few they barely change the
+    // conditioning (docs/conic.md §Equilibration has the measurements).
+    double change = 0.0;
+    for (int j = 0; j < n; ++j) change = std::max(change, std::abs(dwork_[j] - 1.0));
+    for (int i = 0; i < m; ++i) change = std::max(change, std::abs(ework_[i] - 1.0));
+    if (change < st.equilibrate_tolerance) break;
   }
 
   // Cost scaling: c = 1 / max(mean column ∞-norm of P̂, ‖D q‖∞).

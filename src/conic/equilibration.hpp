@@ -21,6 +21,7 @@ struct Equilibration {
   Eigen::VectorXd Dinv, Einv;         ///< 1/D, 1/E
   double cost_scale = 1.0;            ///< c
   double q_norm = 0.0, b_norm = 0.0;  ///< ‖q‖∞, ‖b‖∞ of the unscaled data
+  int passes = 0;                     ///< Ruiz passes the last compute() ran
 
   void setup(const Problem& problem, const ConeLayout& layout);
   /// As row by row: row i spans [row_ptr[i], row_ptr[i + 1]); per position its column and its

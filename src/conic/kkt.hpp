@@ -45,9 +45,11 @@
 // terms that cancelled in that pivot). The dense backend regularises only the zero-cone rows
 // statically (its reduced x block is positive semidefinite by construction; kkt_dense.cpp).
 // solve() then runs iterative refinement against K₀ (not K̃): r = rhs − K₀·sol,
-// sol += K̃⁻¹ r, stopping when ‖r‖∞ ≤ abstol + reltol·‖rhs‖∞, after max_iter steps, or when
-// ‖r‖ fails to shrink by stop_ratio. A backend may skip the check when its own error estimate
-// says the solve already meets the tolerance (dense: kSkipRefine, a heuristic).
+// sol += K̃⁻¹ r, stopping when ‖r‖∞ ≤ tol = max(floor, abstol + reltol·‖rhs‖∞), after max_iter
+// steps, or when ‖r‖ fails to shrink by stop_ratio. `floor` is set by the IPM once per iteration
+// (set_refinement_floor; 0 until then): a Newton direction only needs an error well below the
+// residual it is to reduce (docs/conic.md §KKT backends). A backend may skip the check when its
+// own error estimate says the solve already meets the tolerance (dense: a heuristic).
 //
 // Signs and spans. rhs_x, dx have length n; rhs_z, dz have length m. rhs and outputs never
 // alias. All spans are owned by the caller.
@@ -128,8 +130,22 @@ class KktSolver {
   /// Solve K₀ [dx; dz] = [rhs_x; rhs_z] using the last factor() plus refinement.
   virtual KktStatus solve(std::span<const double> rhs_x, std::span<const double> rhs_z,
                           std::span<double> dx, std::span<double> dz) noexcept = 0;
+  /// Two solves with the same factor, as solve(rhs1) then solve(rhs2) (same answers); a backend
+  /// may share work between them (dense: one sweep for both).
+  virtual KktStatus solve2(std::span<const double> rhs1_x, std::span<const double> rhs1_z,
+                           std::span<double> dx1, std::span<double> dz1,
+                           std::span<const double> rhs2_x, std::span<const double> rhs2_z,
+                           std::span<double> dx2, std::span<double> dz2) noexcept {
+    const KktStatus st = solve(rhs1_x, rhs1_z, dx1, dz1);
+    return st != KktStatus::Ok ? st : solve(rhs2_x, rhs2_z, dx2, dz2);
+  }
   /// Which backend this is (reported in Result::backend_used).
   virtual Backend kind() const noexcept = 0;
+  /// Refinement tolerance floor for the following solves (see the contract above).
+  void set_refinement_floor(double floor) noexcept { refinement_floor_ = floor; }
+
+ protected:
+  double refinement_floor_ = 0.0;
 };
 
 /// Backend for `requested` (Automatic resolved with n + m against dense_max_size), or nullptr

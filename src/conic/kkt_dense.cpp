@@ -42,42 +42,81 @@ bool all_finite(const double* __restrict v, int len) noexcept {
   return acc == 0.0;
 }
 
-// Unpivoted right-looking LDLᵀ of the lower triangle of M (column-major N×N) in place, with
-// dynamic regularisation: expected pivot sign + on the first nx pivots (x block), − after. Lt
-// receives L row by row for the back substitution. Instantiated for a compile-time N up to
-// kFixedMax (fully unrolled, the control-step size) and for a run-time N (FixedN = 0); both
-// perform the same operations in the same order.
+// Four doubles as one vector (GCC/Clang vector extension; lowered to SSE2 pairs without AVX).
+// Lane-wise arithmetic: each lane performs exactly the scalar operations.
+typedef double Vec4 __attribute__((vector_size(32)));
+inline Vec4 load4(const double* p) noexcept {
+  Vec4 v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void store4(double* p, Vec4 v) noexcept {
+  __builtin_memcpy(p, &v, sizeof v);
+}
+
+// Unpivoted LDLᵀ of the lower triangle of M (column-major N×N) in place, with dynamic
+// regularisation: expected pivot sign + on the first nx pivots (x block), − after. Lt receives L
+// row by row for the back substitution. Left-looking: column j of the Schur complement is
+// M(j:, j) − Σ_{k<j} L(j:, k)·U(j, k), U(j, k) = L(j, k)·d_k the unscaled entry, accumulated in
+// registers and kept in M's upper triangle at (k, j) (free: nothing reads M above the diagonal,
+// nor column j's diagonal and upper part once column j is done). Each entry receives the same
+// subtractions in the same order (k ascending) as in the right-looking form, whose trailing
+// updates loaded and stored the remaining triangle once per column. Instantiated for a
+// compile-time N up to kFixedMax (fully unrolled, the control-step size; from N = 4 on, rows in
+// blocks of four, the last block overlapping the one before) and for a run-time N (FixedN = 0);
+// all perform the same operations in the same order.
 template <int FixedN>
 HOCLBF_CONIC_MULTIVERSION bool ldl_factor(int n_rt, double* M, double* D, double* Dinv, double* Lt,
-                                          double* tmp, double* pert, const LdlParams& p) noexcept {
+                                          double* acc, double* pert, const LdlParams& p) noexcept {
   const int N = FixedN > 0 ? FixedN : n_rt;
+  constexpr bool kBlocked = FixedN >= 4;
 #pragma GCC unroll 16
   for (int j = 0; j < N; ++j) {
     double* cj = M + j * N;
-    double d = cj[j];
+    double d = 0.0;
+    if constexpr (kBlocked) {
+      // Blocks of rows [b, b + 4) covering [j, N); starting at N − 4 once fewer than four
+      // remain (rows above j in that block compute values nobody reads).
+      constexpr int kMaxBlocks = (FixedN + 3) / 4;
+      Vec4 a[kMaxBlocks];
+      const int nb = (N - j + 3) / 4;
+#pragma GCC unroll 4
+      for (int t = 0; t < nb; ++t) a[t] = load4(cj + std::min(j + 4 * t, N - 4));
+#pragma GCC unroll 16
+      for (int k = 0; k < j; ++k) {
+        const double u = cj[k];  // U(j, k), upper triangle
+        const double* lk = M + k * N;
+#pragma GCC unroll 4
+        for (int t = 0; t < nb; ++t) a[t] -= load4(lk + std::min(j + 4 * t, N - 4)) * u;
+      }
+#pragma GCC unroll 4
+      for (int t = 0; t < nb; ++t) store4(acc + std::min(j + 4 * t, N - 4), a[t]);
+      d = acc[j];
+    } else {
+      for (int i = j; i < N; ++i) acc[i] = cj[i];
+      for (int k = 0; k < j; ++k) {
+        const double u = cj[k];  // U(j, k), upper triangle
+        if constexpr (FixedN == 0) {
+          if (u == 0.0) continue;  // sparse columns at larger sizes
+        }
+        const double* lk = M + k * N;
+        for (int i = j; i < N; ++i) acc[i] -= lk[i] * u;
+      }
+      d = acc[j];
+    }
     const double sign = j < p.nx ? 1.0 : -1.0;
     if (p.dyn && sign * d <= p.dyn_eps) d = sign * p.dyn_delta;
     if (!std::isfinite(d) || d == 0.0) return false;
     // Replacing the pivot is factoring M + (d − S_jj) e_j e_jᵀ exactly (S the Schur complement).
-    pert[j] = d - cj[j];
+    pert[j] = d - acc[j];
     D[j] = d;
     const double inv = 1.0 / d;
     Dinv[j] = inv;
 #pragma GCC unroll 16
     for (int i = j + 1; i < N; ++i) {
-      tmp[i] = cj[i];
-      cj[i] *= inv;
+      M[i * N + j] = acc[i];  // U(i, j)
+      cj[i] = acc[i] * inv;
       Lt[i * N + j] = cj[i];
-    }
-#pragma GCC unroll 16
-    for (int k = j + 1; k < N; ++k) {
-      const double f = tmp[k];
-      if constexpr (FixedN == 0) {
-        if (f == 0.0) continue;  // sparse columns at larger sizes
-      }
-      double* ck = M + k * N;
-#pragma GCC unroll 16
-      for (int i = k; i < N; ++i) ck[i] -= cj[i] * f;
     }
   }
   return true;
@@ -108,6 +147,39 @@ HOCLBF_CONIC_MULTIVERSION void ldl_solve(int n_rt, const double* __restrict M,
   }
 }
 
+// ldl_solve on two right-hand sides at once: the two sweeps' dependency chains interleave (one
+// solve is latency-bound). Each vector receives exactly ldl_solve's operations.
+template <int FixedN>
+HOCLBF_CONIC_MULTIVERSION void ldl_solve2(int n_rt, const double* __restrict M,
+                                          const double* __restrict Lt,
+                                          const double* __restrict Dinv, double* __restrict v,
+                                          double* __restrict w) noexcept {
+  const int N = FixedN > 0 ? FixedN : n_rt;
+#pragma GCC unroll 16
+  for (int j = 0; j < N; ++j) {
+    const double vj = v[j], wj = w[j];
+#pragma GCC unroll 16
+    for (int i = j + 1; i < N; ++i) {
+      v[i] -= M[j * N + i] * vj;
+      w[i] -= M[j * N + i] * wj;
+    }
+  }
+#pragma GCC unroll 16
+  for (int j = 0; j < N; ++j) {
+    v[j] *= Dinv[j];
+    w[j] *= Dinv[j];
+  }
+#pragma GCC unroll 16
+  for (int j = N - 1; j > 0; --j) {
+    const double vj = v[j], wj = w[j];
+#pragma GCC unroll 16
+    for (int i = 0; i < j; ++i) {
+      v[i] -= Lt[j * N + i] * vj;
+      w[i] -= Lt[j * N + i] * wj;
+    }
+  }
+}
+
 template <int... Ns>
 constexpr std::array<DenseKkt::FactorFn, sizeof...(Ns)> factor_table(
     std::integer_sequence<int, Ns...>) {
@@ -118,9 +190,15 @@ constexpr std::array<DenseKkt::SolveFn, sizeof...(Ns)> solve_table(
     std::integer_sequence<int, Ns...>) {
   return {&ldl_solve<Ns>...};
 }
+template <int... Ns>
+constexpr std::array<DenseKkt::Solve2Fn, sizeof...(Ns)> solve2_table(
+    std::integer_sequence<int, Ns...>) {
+  return {&ldl_solve2<Ns>...};
+}
 // Index 0 is the run-time-size kernel; index N ≤ kFixedMax the unrolled one.
 constexpr auto kFactorTable = factor_table(std::make_integer_sequence<int, kFixedMax + 1>{});
 constexpr auto kSolveTable = solve_table(std::make_integer_sequence<int, kFixedMax + 1>{});
+constexpr auto kSolve2Table = solve2_table(std::make_integer_sequence<int, kFixedMax + 1>{});
 
 // A reduced answer whose K₀ residual is below this (relative to 1 + ‖rhs‖∞) is kept even when
 // refinement stopped short of its tolerance: the IPM absorbs such errors, and switching factors
@@ -142,6 +220,9 @@ constexpr double kSkipRefine = 1e-12;
 // control steps almost_solved. (The sparse backend keeps the setting: at 2 one CVXOPT sparse
 // SOCP ended almost_solved.)
 constexpr double kDenseStopRatio = 2.0;
+
+// refined_full_solve's reduced_norm when there is no reduced answer to compare with.
+constexpr double kNoReducedAnswer = std::numeric_limits<double>::infinity();
 
 }  // namespace
 
@@ -175,6 +256,7 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
   N_ = n_ + neq_;
   factor_fn_ = kFactorTable[N_ <= kFixedMax ? N_ : 0];
   solve_fn_ = kSolveTable[N_ <= kFixedMax ? N_ : 0];
+  solve2_fn_ = kSolve2Table[N_ <= kFixedMax ? N_ : 0];
 
   // CSR structure of A; columns within a row come out sorted because we sweep columns in order.
   const int nnz = static_cast<int>(A.nonZeros());
@@ -286,6 +368,9 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
   pert_.setZero(N_);
   red_cor_.setZero(N_);
   t_eq_.setZero(m_);
+  y2_.setZero(N_);
+  tmp_m2_.setZero(m_);
+  t_eq2_.setZero(m_);
   res_x_.setZero(n_);
   res_z_.setZero(m_);
   cor_x_.setZero(n_);
@@ -493,7 +578,8 @@ KktStatus DenseKkt::factor() noexcept {
   // The perturbation-removal solve changes the answer by about rel (relative): skip it when that
   // is below the refinement tolerance.
   has_pert_ = rel > settings_.iterative_refinement_reltol;
-  skip_refine_ = std::numeric_limits<double>::epsilon() * (dmax / dmin) + rel * rel < kSkipRefine;
+  est_rel_error_ = std::numeric_limits<double>::epsilon() * (dmax / dmin) + rel * rel;
+  skip_refine_ = est_rel_error_ < kSkipRefine;
   factored_ = true;
   return KktStatus::Ok;
 }
@@ -549,6 +635,72 @@ void DenseKkt::reduced_solve(const double* rx, const double* rz, double* dx, dou
     for (int j = 0; j < N_; ++j) y[j] += c[j];
   }
   recover(y, rz, dx, dz);
+}
+
+void DenseKkt::reduced_solve2(const double* rx1, const double* rz1, double* dx1, double* dz1,
+                              const double* rx2, const double* rz2, double* dx2,
+                              double* dz2) noexcept {
+  const ConeLayout& L = *layout_;
+  double* y1 = y_.data();
+  double* y2 = y2_.data();
+  {
+    // reduce_rhs for both.
+    double* __restrict t1 = t_eq_.data();
+    double* __restrict t2 = t_eq2_.data();
+    const double* __restrict hinv = hinv_.data();
+    for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
+      for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) {
+        t1[i] = hinv[i] * rz1[i];
+        t2[i] = hinv[i] * rz2[i];
+      }
+    for (int k = 0; k < L.num_soc; ++k) {
+      soc_hinv(k, rz1 + L.soc_row[k], t1 + L.soc_row[k]);
+      soc_hinv(k, rz2 + L.soc_row[k], t2 + L.soc_row[k]);
+    }
+    csc_cols_.gather2(
+        A_->innerIndexPtr(), A_->valuePtr(), t1, t2, y1, y2, [&](int j) { return rx1[j]; },
+        [&](int j) { return rx2[j]; }, [](double acc, double prod) { return acc + prod; });
+    for (int e = 0; e < neq_; ++e) {
+      y1[n_ + e] = rz1[eq_rows_[e]];
+      y2[n_ + e] = rz2[eq_rows_[e]];
+    }
+  }
+  solve2_fn_(N_, M_.data(), Lt_.data(), Dinv_.data(), y1, y2);
+  if (has_pert_) {
+    // As in reduced_solve, for each right-hand side.
+    for (double* y : {y1, y2}) {
+      double* c = red_cor_.data();
+      for (int j = 0; j < N_; ++j) c[j] = pert_[j] * y[j];
+      factor_solve(c);
+      for (int j = 0; j < N_; ++j) y[j] += c[j];
+    }
+  }
+  {
+    // recover for both; tmp_m_ and tmp_m2_ keep A dx − r_z for the residuals.
+    for (int j = 0; j < n_; ++j) {
+      dx1[j] = y1[j];
+      dx2[j] = y2[j];
+    }
+    for (int e = 0; e < neq_; ++e) {
+      dz1[eq_rows_[e]] = y1[n_ + e];
+      dz2[eq_rows_[e]] = y2[n_ + e];
+    }
+    double* __restrict t1 = tmp_m_.data();
+    double* __restrict t2 = tmp_m2_.data();
+    csr_rows_.gather2(
+        col_idx_.data(), row_val_.data(), dx1, dx2, t1, t2, [&](int i) { return -rz1[i]; },
+        [&](int i) { return -rz2[i]; }, [](double acc, double prod) { return acc + prod; });
+    const double* __restrict hinv = hinv_.data();
+    for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
+      for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) {
+        dz1[i] = hinv[i] * t1[i];
+        dz2[i] = hinv[i] * t2[i];
+      }
+    for (int k = 0; k < L.num_soc; ++k) {
+      soc_hinv(k, t1 + L.soc_row[k], dz1 + L.soc_row[k]);
+      soc_hinv(k, t2 + L.soc_row[k], dz2 + L.soc_row[k]);
+    }
+  }
 }
 
 double DenseKkt::residual(const double* rhs_x, const double* rhs_z, const double* sx,
@@ -724,37 +876,66 @@ KktStatus DenseKkt::solve(std::span<const double> rhs_x, std::span<const double>
     } else {
       reduced_solve(rhs_x.data(), rhs_z.data(), sx, sz, false);
     }
-  } else if (skip_refine_ && reduced_ok_) {
-    reduced_solve(rhs_x.data(), rhs_z.data(), sx, sz, true);
-  } else {
-    const double rhs_norm = std::max(inf_norm(rhs_x.data(), n_), inf_norm(rhs_z.data(), m_));
-    const double tol =
-        settings_.iterative_refinement_abstol + settings_.iterative_refinement_reltol * rhs_norm;
-    // reduced_ok: the reduced LDLᵀ succeeded (false only when factor() fell back to K̃).
-    double reduced_norm = std::numeric_limits<double>::infinity();
-    if (reduced_ok_) {
-      reduced_solve(rhs_x.data(), rhs_z.data(), sx, sz, true);
-      const double norm =
-          residual(rhs_x.data(), rhs_z.data(), sx, sz, res_x_.data(), res_z_.data(), tmp_m_.data());
-      reduced_norm = refine(rhs_x.data(), rhs_z.data(), sx, sz, norm, tol, false);
-      if (reduced_norm <= std::max(tol, kFullFallbackResidual * (1.0 + rhs_norm)))
-        return finite_or_error(sx, sz);
-      // The reduced factor is far too inaccurate for this scaling: try the full K̃ (built once
-      // per factor()) and keep whichever answer has the smaller K₀ residual.
-      if (!full_ready_) full_ready_ = factor_full();
-      if (!full_ready_) return finite_or_error(sx, sz);
-      for (int j = 0; j < n_; ++j) alt_x_[j] = sx[j];
-      for (int i = 0; i < m_; ++i) alt_z_[i] = sz[i];
-    }
-    full_solve(rhs_x.data(), rhs_z.data(), sx, sz);
-    double norm =
-        residual(rhs_x.data(), rhs_z.data(), sx, sz, res_x_.data(), res_z_.data(), nullptr);
-    norm = refine(rhs_x.data(), rhs_z.data(), sx, sz, norm, tol, true);
-    // A non-finite residual loses.
-    if (reduced_ok_ && std::isfinite(reduced_norm) && !(norm < reduced_norm)) {
-      for (int j = 0; j < n_; ++j) sx[j] = alt_x_[j];
-      for (int i = 0; i < m_; ++i) sz[i] = alt_z_[i];
-    }
+    return finite_or_error(sx, sz);
+  }
+  if (!reduced_ok_) return refined_full_solve(rhs_x.data(), rhs_z.data(), sx, sz, kNoReducedAnswer);
+  reduced_solve(rhs_x.data(), rhs_z.data(), sx, sz, true);
+  return refine_reduced_answer(rhs_x.data(), rhs_z.data(), sx, sz, tmp_m_.data());
+}
+
+KktStatus DenseKkt::solve2(std::span<const double> rhs1_x, std::span<const double> rhs1_z,
+                           std::span<double> dx1, std::span<double> dz1,
+                           std::span<const double> rhs2_x, std::span<const double> rhs2_z,
+                           std::span<double> dx2, std::span<double> dz2) noexcept {
+  if (!factored_ || !settings_.iterative_refinement || !reduced_ok_)
+    return KktSolver::solve2(rhs1_x, rhs1_z, dx1, dz1, rhs2_x, rhs2_z, dx2, dz2);
+  reduced_solve2(rhs1_x.data(), rhs1_z.data(), dx1.data(), dz1.data(), rhs2_x.data(), rhs2_z.data(),
+                 dx2.data(), dz2.data());
+  // The first answer is finished before the second (as two solve() calls would): its
+  // refinement reuses tmp_m_, the second's A dx − r_z is in tmp_m2_.
+  const KktStatus st1 =
+      refine_reduced_answer(rhs1_x.data(), rhs1_z.data(), dx1.data(), dz1.data(), tmp_m_.data());
+  if (st1 != KktStatus::Ok) return st1;
+  return refine_reduced_answer(rhs2_x.data(), rhs2_z.data(), dx2.data(), dz2.data(),
+                               tmp_m2_.data());
+}
+
+KktStatus DenseKkt::refine_reduced_answer(const double* rhs_x, const double* rhs_z, double* sx,
+                                          double* sz, const double* ax_minus_rhs) noexcept {
+  if (skip_refine_) return finite_or_error(sx, sz);
+  const double rhs_norm = std::max(inf_norm(rhs_x, n_), inf_norm(rhs_z, m_));
+  const double tol =
+      std::max(refinement_floor_, settings_.iterative_refinement_abstol +
+                                      settings_.iterative_refinement_reltol * rhs_norm);
+  // The same heuristic as skip_refine_, against this solve's tolerance: with the IPM's floor
+  // (inexact Newton, kkt.hpp) most solves of the early iterations need no K₀ residual.
+  if (est_rel_error_ * rhs_norm <= tol) return finite_or_error(sx, sz);
+  const double norm = residual(rhs_x, rhs_z, sx, sz, res_x_.data(), res_z_.data(), ax_minus_rhs);
+  const double reduced_norm = refine(rhs_x, rhs_z, sx, sz, norm, tol, false);
+  if (reduced_norm <= std::max(tol, kFullFallbackResidual * (1.0 + rhs_norm)))
+    return finite_or_error(sx, sz);
+  // The reduced factor is far too inaccurate for this scaling: try the full K̃ (built once per
+  // factor()) and keep whichever answer has the smaller K₀ residual.
+  if (!full_ready_) full_ready_ = factor_full();
+  if (!full_ready_) return finite_or_error(sx, sz);
+  for (int j = 0; j < n_; ++j) alt_x_[j] = sx[j];
+  for (int i = 0; i < m_; ++i) alt_z_[i] = sz[i];
+  return refined_full_solve(rhs_x, rhs_z, sx, sz, reduced_norm);
+}
+
+KktStatus DenseKkt::refined_full_solve(const double* rhs_x, const double* rhs_z, double* sx,
+                                       double* sz, double reduced_norm) noexcept {
+  const double rhs_norm = std::max(inf_norm(rhs_x, n_), inf_norm(rhs_z, m_));
+  const double tol =
+      std::max(refinement_floor_, settings_.iterative_refinement_abstol +
+                                      settings_.iterative_refinement_reltol * rhs_norm);
+  full_solve(rhs_x, rhs_z, sx, sz);
+  double norm = residual(rhs_x, rhs_z, sx, sz, res_x_.data(), res_z_.data(), nullptr);
+  norm = refine(rhs_x, rhs_z, sx, sz, norm, tol, true);
+  // A non-finite residual loses; alt_x_/alt_z_ hold the reduced answer when there is one.
+  if (std::isfinite(reduced_norm) && !(norm < reduced_norm)) {
+    for (int j = 0; j < n_; ++j) sx[j] = alt_x_[j];
+    for (int i = 0; i < m_; ++i) sz[i] = alt_z_[i];
   }
   return finite_or_error(sx, sz);
 }

@@ -58,11 +58,17 @@ class DenseKkt final : public KktSolver {
   KktStatus factor() noexcept override;
   KktStatus solve(std::span<const double> rhs_x, std::span<const double> rhs_z,
                   std::span<double> dx, std::span<double> dz) noexcept override;
+  KktStatus solve2(std::span<const double> rhs1_x, std::span<const double> rhs1_z,
+                   std::span<double> dx1, std::span<double> dz1, std::span<const double> rhs2_x,
+                   std::span<const double> rhs2_z, std::span<double> dx2,
+                   std::span<double> dz2) noexcept override;
   Backend kind() const noexcept override { return Backend::Dense; }
 
   using FactorFn = bool (*)(int, double*, double*, double*, double*, double*, double*,
                             const LdlParams&) noexcept;
   using SolveFn = void (*)(int, const double*, const double*, const double*, double*) noexcept;
+  using Solve2Fn = void (*)(int, const double*, const double*, const double*, double*,
+                            double*) noexcept;
 
  private:
   // y = [r_x + Σ A_kᵀ H_k⁻¹ r_z,k; r_z,eq] (reduced right-hand side).
@@ -75,6 +81,17 @@ class DenseKkt final : public KktSolver {
   // remove_perturbation adds one exact reduced refinement step (see reduced_solve).
   void reduced_solve(const double* rx, const double* rz, double* dx, double* dz,
                      bool remove_perturbation) noexcept;
+  // reduced_solve(…, true) of two right-hand sides in one sweep (same answers).
+  void reduced_solve2(const double* rx1, const double* rz1, double* dx1, double* dz1,
+                      const double* rx2, const double* rz2, double* dx2, double* dz2) noexcept;
+  // After a reduced solve: the K₀ check and refinement, and the full-K̃ fallback.
+  // ax_minus_rhs: A sx − rhs_z from that solve's recover().
+  KktStatus refine_reduced_answer(const double* rhs_x, const double* rhs_z, double* sx, double* sz,
+                                  const double* ax_minus_rhs) noexcept;
+  // Solve and refine with the full K̃; when reduced_norm is finite, alt_x_/alt_z_ hold a
+  // reduced answer of that K₀ residual and the better one is kept.
+  KktStatus refined_full_solve(const double* rhs_x, const double* rhs_z, double* sx, double* sz,
+                               double reduced_norm) noexcept;
   // r = rhs − K₀ sol; returns ‖r‖∞. ax_minus_rhs: A sx − rhs_z when already known, or nullptr.
   double residual(const double* rhs_x, const double* rhs_z, const double* sx, const double* sz,
                   double* res_x, double* res_z, const double* ax_minus_rhs) const noexcept;
@@ -140,10 +157,13 @@ class DenseKkt final : public KktSolver {
   double eps_ = 0.0;
   bool full_ready_ = false;
   bool reduced_ok_ = true;
+  double est_rel_error_ = 0.0;    // a-priori relative error estimate of a reduced solve
   bool skip_refine_ = false;      // see factor(): the a-priori error estimate is below tolerance
   bool has_pert_ = true;          // the factor is of M₀ + diag(pert) with pert ≠ 0
   FactorFn factor_fn_ = nullptr;  // LDLᵀ kernel for N_ (unrolled when N_ ≤ kFixedMax)
   SolveFn solve_fn_ = nullptr;
+  Solve2Fn solve2_fn_ = nullptr;
+  Eigen::VectorXd y2_, tmp_m2_, t_eq2_;  // second right-hand side of reduced_solve2
   bool factored_ = false;
 };
 

@@ -49,6 +49,28 @@ class RowBuckets {
     fold(out, init, step, [&](int p) { return val[p] * x[idx[p]]; });
   }
 
+  /// Two product gathers over the same rows in one sweep (a paired KKT solve): the index and
+  /// value loads are shared and the two sums' chains interleave. Each output is bitwise that of
+  /// its own gather().
+  template <class Init1, class Init2, class Step>
+  void gather2(const int* __restrict idx, const double* __restrict val, const double* __restrict x1,
+               const double* __restrict x2, double* __restrict out1, double* __restrict out2,
+               Init1 init1, Init2 init2, Step step) const noexcept {
+    gather2_fixed(std::make_integer_sequence<int, kMaxBucketLength + 1>{}, idx, val, x1, x2, out1,
+                  out2, init1, init2, step);
+    const std::vector<int>& rows = row_[kMaxBucketLength + 1];
+    const std::vector<int>& se = start_[kMaxBucketLength + 1];
+    for (std::size_t t = 0; t < rows.size(); ++t) {
+      double a1 = init1(rows[t]), a2 = init2(rows[t]);
+      for (int p = se[2 * t]; p < se[2 * t + 1]; ++p) {
+        a1 = step(a1, val[p] * x1[idx[p]]);
+        a2 = step(a2, val[p] * x2[idx[p]]);
+      }
+      out1[rows[t]] = a1;
+      out2[rows[t]] = a2;
+    }
+  }
+
  private:
   template <int K, class Init, class Step, class Term>
   void fold_length(double* out, Init& init, Step& step, Term& term) const noexcept {
@@ -61,6 +83,33 @@ class RowBuckets {
       for (int q = 0; q < K; ++q) acc = step(acc, term(s + q));
       out[rows[t]] = acc;
     }
+  }
+  template <int K, class Init1, class Init2, class Step>
+  void gather2_length(const int* __restrict idx, const double* __restrict val,
+                      const double* __restrict x1, const double* __restrict x2,
+                      double* __restrict out1, double* __restrict out2, Init1& init1, Init2& init2,
+                      Step& step) const noexcept {
+    const std::vector<int>& rows = row_[K];
+    const std::vector<int>& starts = start_[K];
+    for (std::size_t t = 0; t < rows.size(); ++t) {
+      const int s = starts[t];
+      double a1 = init1(rows[t]), a2 = init2(rows[t]);
+#pragma GCC unroll 8
+      for (int q = 0; q < K; ++q) {
+        const double v = val[s + q];
+        const int c = idx[s + q];
+        a1 = step(a1, v * x1[c]);
+        a2 = step(a2, v * x2[c]);
+      }
+      out1[rows[t]] = a1;
+      out2[rows[t]] = a2;
+    }
+  }
+  template <int... Ks, class Init1, class Init2, class Step>
+  void gather2_fixed(std::integer_sequence<int, Ks...>, const int* idx, const double* val,
+                     const double* x1, const double* x2, double* out1, double* out2, Init1& init1,
+                     Init2& init2, Step& step) const noexcept {
+    (gather2_length<Ks>(idx, val, x1, x2, out1, out2, init1, init2, step), ...);
   }
   template <int... Ks, class Init, class Step, class Term>
   void fold_fixed(std::integer_sequence<int, Ks...>, double* out, Init& init, Step& step,

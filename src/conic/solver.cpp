@@ -56,6 +56,14 @@ using detail::ConeWork;
 using detail::KktStatus;
 using Eigen::VectorXd;
 
+// Automatic values of Settings::equilibrate_tolerance and iterative_refinement_mu_fraction on
+// the dense backend (docs/conic.md §Measured figures: on the control step they cut the Ruiz
+// passes from 10 to 4.5 and the K₀ refinement steps by three quarters, all 10,000 instances
+// still solved). The sparse backend keeps 0 for both: its solves dominate its time, and with
+// either set, 1 to 3 of the 91 sparse CVXOPT problems ended almost_solved.
+constexpr double kDenseEquilibrateTolerance = 0.1;
+constexpr double kDenseRefinementMuFraction = 1e-2;
+
 std::string fmt_value(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -147,6 +155,9 @@ void validate(const Settings& s) {
   if (s.equilibrate_max_iter < 0)
     fail("Settings.equilibrate_max_iter = " + std::to_string(s.equilibrate_max_iter) +
          " must be >= 0");
+  if (!(s.equilibrate_tolerance < 1.0))
+    fail("Settings.equilibrate_tolerance = " + fmt_value(s.equilibrate_tolerance) +
+         " must be below 1 (negative: automatic)");
   pos(s.equilibrate_min_scaling, "equilibrate_min_scaling");
   pos(s.equilibrate_max_scaling, "equilibrate_max_scaling");
   if (s.equilibrate_min_scaling > s.equilibrate_max_scaling)
@@ -166,6 +177,9 @@ void validate(const Settings& s) {
     fail("Settings.iterative_refinement_max_iter = " +
          std::to_string(s.iterative_refinement_max_iter) + " must be >= 0");
   pos(s.iterative_refinement_stop_ratio, "iterative_refinement_stop_ratio");
+  if (!(s.iterative_refinement_mu_fraction < 1.0))
+    fail("Settings.iterative_refinement_mu_fraction = " +
+         fmt_value(s.iterative_refinement_mu_fraction) + " must be below 1 (negative: automatic)");
   if (s.dense_max_size < 0)
     fail("Settings.dense_max_size = " + std::to_string(s.dense_max_size) + " must be >= 0");
 }
@@ -250,7 +264,7 @@ struct Solver::Impl {
   VectorXd Px, Atz, Ax, rx, rz;
   VectorXd x1, z1, x2, z2, v_n, Pv_n;
   VectorXd dx, dz, ds, dx_a, dz_a, ds_a;
-  VectorXd rhs_x, rhs_z, d_s, t1, t2, t3;
+  VectorXd rhs_x, rhs_z, neg_q, d_s, t1, t2, t3;
   double rtau = 0.0, xPx = 0.0, qx_dot = 0.0, bz_dot = 0.0;  // compute_residuals()
 
   // Termination metrics (unscaled).
@@ -271,6 +285,9 @@ struct Solver::Impl {
   bool test_dual_infeasible(double abs_tol, double rel_tol) const noexcept;
   bool initial_point() noexcept;
   bool direction(double eta_res, double d_kappa, double den, double& dtau, double& dkappa) noexcept;
+  void direction_rhs(double eta_res) noexcept;
+  bool direction_finish(double eta_res, double d_kappa, double den, double& dtau,
+                        double& dkappa) noexcept;
   double step_length(double dtau, double dkappa) const noexcept;
   void write_result(Status status) noexcept;
   void print_header() const;
@@ -301,6 +318,7 @@ void Solver::Impl::allocate() {
   ds_a.setZero(m);
   rhs_x.setZero(n);
   rhs_z.setZero(m);
+  neg_q.setZero(n);
   d_s.setZero(m);
   t1.setZero(m);
   t2.setZero(m);
@@ -427,11 +445,22 @@ bool Solver::Impl::initial_point() noexcept {
 //   Δκ = −(d_κ + κ Δτ)/τ.
 bool Solver::Impl::direction(double eta_res, double d_kappa, double den, double& dtau,
                              double& dkappa) noexcept {
+  direction_rhs(eta_res);
+  if (kkt->solve(cs(rhs_x), cs(rhs_z), ms(x2), ms(z2)) != KktStatus::Ok) return false;
+  return direction_finish(eta_res, d_kappa, den, dtau, dkappa);
+}
+
+// direction()'s right-hand side (rhs_x, rhs_z; t2 = W(λ \ d_s), kept for direction_finish).
+void Solver::Impl::direction_rhs(double eta_res) noexcept {
   detail::jordan_div(layout, cw, d_s.data(), t1.data());
   detail::mul_W(layout, cw, t1.data(), t2.data());
   for (int j = 0; j < n; ++j) rhs_x[j] = -eta_res * rx[j];
   for (int i = 0; i < m; ++i) rhs_z[i] = -eta_res * rz[i] + t2[i];
-  if (kkt->solve(cs(rhs_x), cs(rhs_z), ms(x2), ms(z2)) != KktStatus::Ok) return false;
+}
+
+// direction() from its solve (x2, z2) on.
+bool Solver::Impl::direction_finish(double eta_res, double d_kappa, double den, double& dtau,
+                                    double& dkappa) noexcept {
   const double inv_tau = 1.0 / tau;
   const double num = -eta_res * rtau + d_kappa * inv_tau - dot(eq.qs.data(), x2.data(), n) -
                      2.0 * inv_tau * dot(Px.data(), x2.data(), n) - dot(eq.bs.data(), z2.data(), m);
@@ -539,6 +568,7 @@ const Result& Solver::Impl::run() noexcept {
   }
   result.iterations = 0;
   if (st.verbose) print_header();
+  kkt->set_refinement_floor(0.0);  // the initial point is solved to full accuracy
   if (!initial_point()) {
     compute_residuals();
     compute_metrics();
@@ -573,14 +603,21 @@ const Result& Solver::Impl::run() noexcept {
       break;
     }
 
-    // Scaling, factorisation and the constant solve K [x1; z1] = [−q; b].
+    // Inexact Newton (docs/conic.md §KKT backends): this iteration's directions need an error
+    // well below μ, the scale of their complementarity targets, not 1e-12.
+    kkt->set_refinement_floor(st.iterative_refinement_mu_fraction * mu);
+    // Scaling and factorisation; then, in one paired sweep, the constant solve
+    // K [x1; z1] = [−q; b] and the affine (predictor) solve (d_s = λ∘λ, d_κ = κτ, η = 1).
     if (!detail::update_scaling(layout, s.data(), z.data(), cw) ||
         kkt->update_scaling(cw.view()) != KktStatus::Ok || kkt->factor() != KktStatus::Ok) {
       stop = Stop::Numerical;
       break;
     }
-    for (int j = 0; j < n; ++j) rhs_x[j] = -eq.qs[j];
-    if (kkt->solve(cs(rhs_x), cs(eq.bs), ms(x1), ms(z1)) != KktStatus::Ok) {
+    for (int j = 0; j < n; ++j) neg_q[j] = -eq.qs[j];
+    detail::jordan_prod(layout, cw.lambda.data(), cw.lambda.data(), d_s.data());
+    direction_rhs(1.0);
+    if (kkt->solve2(cs(neg_q), cs(eq.bs), ms(x1), ms(z1), cs(rhs_x), cs(rhs_z), ms(x2), ms(z2)) !=
+        KktStatus::Ok) {
       stop = Stop::Numerical;
       break;
     }
@@ -591,10 +628,9 @@ const Result& Solver::Impl::run() noexcept {
     const double den = -(std::max(0.0, dot(v_n.data(), Pv_n.data(), n)) +
                          std::max(0.0, detail::quad_H(layout, cw, z1.data())) + kappa / tau);
 
-    // Affine (predictor) direction: d_s = λ∘λ, d_κ = κτ, η = 1.
-    detail::jordan_prod(layout, cw.lambda.data(), cw.lambda.data(), d_s.data());
+    // Affine (predictor) direction.
     double dtau_a = 0.0, dkappa_a = 0.0;
-    if (!direction(1.0, kappa * tau, den, dtau_a, dkappa_a)) {
+    if (!direction_finish(1.0, kappa * tau, den, dtau_a, dkappa_a)) {
       stop = Stop::Numerical;
       break;
     }
@@ -682,6 +718,12 @@ void Solver::setup(const Problem& problem, const Settings& settings) {
   if (!d.kkt)
     throw InvalidProblem(
         "Settings.backend = sparse: no sparse KKT backend is compiled into this build");
+  // Automatic (negative) settings resolved for the backend (measurements: docs/conic.md).
+  const bool dense = d.kkt->kind() == Backend::Dense;
+  if (d.settings.equilibrate_tolerance < 0.0)
+    d.settings.equilibrate_tolerance = dense ? kDenseEquilibrateTolerance : 0.0;
+  if (d.settings.iterative_refinement_mu_fraction < 0.0)
+    d.settings.iterative_refinement_mu_fraction = dense ? kDenseRefinementMuFraction : 0.0;
   detail::KktSettings ks;
   ks.static_regularization = settings.static_regularization;
   ks.static_regularization_constant = settings.static_regularization_constant;

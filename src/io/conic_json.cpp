@@ -67,6 +67,8 @@ constexpr std::array kDoubleSettings{
     DoubleSetting{"iterative_refinement_reltol", &Settings::iterative_refinement_reltol},
     DoubleSetting{"iterative_refinement_abstol", &Settings::iterative_refinement_abstol},
     DoubleSetting{"iterative_refinement_stop_ratio", &Settings::iterative_refinement_stop_ratio},
+    DoubleSetting{"iterative_refinement_mu_fraction", &Settings::iterative_refinement_mu_fraction},
+    DoubleSetting{"equilibrate_tolerance", &Settings::equilibrate_tolerance},
 };
 constexpr std::array kIntSettings{
     IntSetting{"max_iter", &Settings::max_iter, 0},

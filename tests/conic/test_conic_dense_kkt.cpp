@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <vector>
 
@@ -142,6 +143,88 @@ TEST(ConicDenseKkt, RefinementRemovesLargeStaticRegularisation) {
   KktSettings no_refinement = settings;
   no_refinement.iterative_refinement = false;
   EXPECT_GT(worst_error(c, no_refinement), 1e-8);  // the regularisation is visible unrefined
+}
+
+// solve2 against two solve() calls on a fresh factor each, bitwise (kkt.hpp: same answers).
+void expect_paired_solve_is_two_solves(const Case& c, const KktSettings& settings) {
+  const int n = static_cast<int>(c.P.rows()), m = c.layout.m;
+  DenseKkt one, pair;
+  for (DenseKkt* k : {&one, &pair}) {
+    ASSERT_EQ(k->setup(c.P, c.A, c.layout, settings), KktStatus::Ok);
+    ASSERT_EQ(k->update_scaling(c.view()), KktStatus::Ok);
+    ASSERT_EQ(k->factor(), KktStatus::Ok);
+  }
+  std::mt19937 gen(9);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::VectorXd r1(n + m), r2(n + m), a1(n + m), a2(n + m), b1(n + m), b2(n + m);
+  for (int i = 0; i < n + m; ++i) {
+    r1[i] = u(gen);
+    r2[i] = u(gen);
+  }
+  const auto in_x = [&](const Eigen::VectorXd& v) { return std::span<const double>(v.data(), n); };
+  const auto in_z = [&](const Eigen::VectorXd& v) {
+    return std::span<const double>(v.data() + n, m);
+  };
+  const auto out_x = [&](Eigen::VectorXd& v) { return std::span<double>(v.data(), n); };
+  const auto out_z = [&](Eigen::VectorXd& v) { return std::span<double>(v.data() + n, m); };
+  ASSERT_EQ(one.solve(in_x(r1), in_z(r1), out_x(a1), out_z(a1)), KktStatus::Ok);
+  ASSERT_EQ(one.solve(in_x(r2), in_z(r2), out_x(a2), out_z(a2)), KktStatus::Ok);
+  ASSERT_EQ(pair.solve2(in_x(r1), in_z(r1), out_x(b1), out_z(b1), in_x(r2), in_z(r2), out_x(b2),
+                        out_z(b2)),
+            KktStatus::Ok);
+  for (int i = 0; i < n + m; ++i) {
+    EXPECT_EQ(std::memcmp(&a1[i], &b1[i], sizeof(double)), 0) << "first, entry " << i;
+    EXPECT_EQ(std::memcmp(&a2[i], &b2[i], sizeof(double)), 0) << "second, entry " << i;
+  }
+}
+
+TEST(ConicDenseKkt, PairedSolveGivesBitwiseTheAnswersOfTwoSolves) {
+  expect_paired_solve_is_two_solves(make_case(8, 1, 10, {4, 3}, 4), KktSettings{});
+}
+
+TEST(ConicDenseKkt, PairedSolveWithRefinementGivesBitwiseTheAnswersOfTwoSolves) {
+  // A large static ε: both answers go through the perturbation step and the K₀ refinement.
+  KktSettings settings;
+  settings.static_regularization_constant = 1e-4;
+  expect_paired_solve_is_two_solves(make_case(8, 1, 10, {4, 3}, 5), settings);
+}
+
+TEST(ConicDenseKkt, PairedSolveAtRunTimeKernelSizeGivesBitwiseTheAnswersOfTwoSolves) {
+  expect_paired_solve_is_two_solves(make_case(20, 2, 25, {4, 4, 3}, 6), KktSettings{});
+}
+
+// ‖rhs − K₀·answer‖∞ of one solve with the given refinement floor.
+double k0_residual_with_floor(const Case& c, const KktSettings& settings, double floor) {
+  const int n = static_cast<int>(c.P.rows()), m = c.layout.m;
+  DenseKkt kkt;
+  EXPECT_EQ(kkt.setup(c.P, c.A, c.layout, settings), KktStatus::Ok);
+  EXPECT_EQ(kkt.update_scaling(c.view()), KktStatus::Ok);
+  EXPECT_EQ(kkt.factor(), KktStatus::Ok);
+  kkt.set_refinement_floor(floor);
+  std::mt19937 gen(13);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::VectorXd rhs(n + m), out(n + m);
+  for (int i = 0; i < n + m; ++i) rhs[i] = u(gen);
+  EXPECT_EQ(
+      kkt.solve(std::span<const double>(rhs.data(), n), std::span<const double>(rhs.data() + n, m),
+                std::span<double>(out.data(), n), std::span<double>(out.data() + n, m)),
+      KktStatus::Ok);
+  return (rhs - dense_K0(c) * out).lpNorm<Eigen::Infinity>();
+}
+
+TEST(ConicDenseKkt, RefinementStopsAtTheFloorTheSolverSets) {
+  // ε = 1e-4 leaves an unrefined K₀ residual far above 1e-12: without a floor the refinement
+  // reaches the fixed tolerance, with a floor of 1e-3 it stops at or below the floor, earlier.
+  const Case c = make_case(8, 1, 10, {4, 3}, 3);
+  KktSettings settings;
+  settings.static_regularization_constant = 1e-4;
+  settings.iterative_refinement_max_iter = 50;
+  settings.iterative_refinement_stop_ratio = 1.0;
+  const double full = k0_residual_with_floor(c, settings, 0.0);
+  const double floored = k0_residual_with_floor(c, settings, 1e-3);
+  EXPECT_LT(full, 1e-11);
+  EXPECT_LE(floored, 1e-3);
+  EXPECT_GT(floored, 10.0 * full);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cones.hpp"
+#include "equilibration.hpp"
 #include "row_buckets.hpp"
 
 namespace hoclbf::conic::detail {
@@ -52,6 +53,97 @@ TEST(ConicKernels, RowBucketGatherEqualsPlainRowLoopBitwise) {
     for (int p = ptr[r]; p < ptr[r + 1]; ++p) acc -= v[p] * x[idx[p]];
     EXPECT_TRUE(same_bits(out[r], acc)) << "row " << r << ": " << out[r] << " vs " << acc;
   }
+}
+
+TEST(ConicKernels, PairedRowBucketGatherEqualsTwoGathersBitwise) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> val(-3.0, 3.0);
+  const int rows = 60, cols = 12;
+  std::vector<int> ptr = {0}, idx;
+  std::vector<double> v;
+  for (int r = 0; r < rows; ++r) {
+    for (int q = 0; q < r % 10; ++q) {
+      idx.push_back(static_cast<int>(rng() % cols));
+      v.push_back(val(rng));
+    }
+    ptr.push_back(static_cast<int>(idx.size()));
+  }
+  std::vector<double> x1(cols), x2(cols), init1(rows), init2(rows);
+  for (double& e : x1) e = val(rng);
+  for (double& e : x2) e = val(rng);
+  for (double& e : init1) e = val(rng);
+  for (double& e : init2) e = val(rng);
+  RowBuckets buckets;
+  buckets.setup(ptr.data(), rows);
+  const auto add = [](double acc, double t) { return acc + t; };
+  std::vector<double> one1(rows), one2(rows), pair1(rows, -1.0), pair2(rows, -1.0);
+  buckets.gather(
+      idx.data(), v.data(), x1.data(), one1.data(), [&](int r) { return init1[r]; }, add);
+  buckets.gather(
+      idx.data(), v.data(), x2.data(), one2.data(), [&](int r) { return init2[r]; }, add);
+  buckets.gather2(
+      idx.data(), v.data(), x1.data(), x2.data(), pair1.data(), pair2.data(),
+      [&](int r) { return init1[r]; }, [&](int r) { return init2[r]; }, add);
+  for (int r = 0; r < rows; ++r) {
+    EXPECT_TRUE(same_bits(pair1[r], one1[r])) << "row " << r;
+    EXPECT_TRUE(same_bits(pair2[r], one2[r])) << "row " << r;
+  }
+}
+
+// Ruiz passes of Equilibration::compute on `p` with the given early-stop tolerance.
+int ruiz_passes(const Problem& p, double tolerance) {
+  const ConeLayout L = make_cone_layout(p.cones);
+  Equilibration eq;
+  eq.setup(p, L);
+  Settings st;
+  st.equilibrate_tolerance = tolerance;
+  eq.compute(p, L, st);
+  return eq.passes;
+}
+
+Problem identity_problem(int n) {
+  Problem p;
+  p.P.resize(n, n);
+  p.P.setIdentity();
+  p.A.resize(n, n);
+  p.A.setIdentity();
+  p.q = Eigen::VectorXd::Ones(n);
+  p.b = Eigen::VectorXd::Ones(n);
+  p.cones = {{ConeType::Nonnegative, n}};
+  return p;
+}
+
+TEST(ConicEquilibration, RuizOnAlreadyEquilibratedDataStopsAfterOnePass) {
+  // [P Aᵀ; A 0] = [I I; I 0] has unit column norms: the first pass changes no scale.
+  EXPECT_EQ(ruiz_passes(identity_problem(3), 0.1), 1);
+}
+
+TEST(ConicEquilibration, RuizWithoutToleranceRunsEveryPass) {
+  EXPECT_EQ(ruiz_passes(identity_problem(3), 0.0), Settings{}.equilibrate_max_iter);
+}
+
+TEST(ConicEquilibration, RuizOnBadlyScaledDataStopsOnceConverged) {
+  // Entries spanning 1e-2 … 1e2: the first passes change the scales by far more than 10 %, so
+  // the stop is a convergence test and not a first-pass exit.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> e(-2.0, 2.0);
+  const int n = 6, m = 9;
+  Problem p;
+  std::vector<Eigen::Triplet<double>> ta;
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < n; ++j)
+      if ((i + j) % 3 == 0) ta.emplace_back(i, j, std::pow(10.0, e(rng)));
+  p.A.resize(m, n);
+  p.A.setFromTriplets(ta.begin(), ta.end());
+  p.P.resize(n, n);
+  for (int j = 0; j < n; ++j) p.P.insert(j, j) = std::pow(10.0, e(rng));
+  p.P.makeCompressed();
+  p.q = Eigen::VectorXd::Ones(n);
+  p.b = Eigen::VectorXd::Ones(m);
+  p.cones = {{ConeType::Nonnegative, m}};
+  const int passes = ruiz_passes(p, 0.1);
+  EXPECT_GT(passes, 1);
+  EXPECT_LT(passes, Settings{}.equilibrate_max_iter);
 }
 
 // A strictly interior point of the SOC of dimension d.

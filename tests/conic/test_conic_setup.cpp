@@ -102,6 +102,35 @@ TEST(ConicSetup, NegativeToleranceIsRejected) {
   expect_mentions(setup_error(small_problem(), st), {"Settings.tol_feas"});
 }
 
+TEST(ConicSetup, EquilibrationToleranceOfOneIsRejected) {
+  Settings st;
+  st.equilibrate_tolerance = 1.0;
+  expect_mentions(setup_error(small_problem(), st), {"Settings.equilibrate_tolerance", "1"});
+}
+
+TEST(ConicSetup, RefinementMuFractionOfOneIsRejected) {
+  Settings st;
+  st.iterative_refinement_mu_fraction = 1.0;
+  expect_mentions(setup_error(small_problem(), st), {"Settings.iterative_refinement_mu_fraction"});
+}
+
+TEST(ConicSetup, AutomaticTolerancesResolveForTheDenseBackend) {
+  Solver s;
+  s.setup(small_problem());
+  EXPECT_EQ(s.settings().equilibrate_tolerance, 0.1);
+  EXPECT_EQ(s.settings().iterative_refinement_mu_fraction, 1e-2);
+}
+
+TEST(ConicSetup, ExplicitTolerancesAreKept) {
+  Settings st;
+  st.equilibrate_tolerance = 0.0;
+  st.iterative_refinement_mu_fraction = 0.0;
+  Solver s;
+  s.setup(small_problem(), st);
+  EXPECT_EQ(s.settings().equilibrate_tolerance, 0.0);
+  EXPECT_EQ(s.settings().iterative_refinement_mu_fraction, 0.0);
+}
+
 TEST(ConicSetup, SparseBackendWithoutImplementationIsASetupError) {
   Settings st;
   st.backend = Backend::Sparse;

@@ -238,3 +238,16 @@ TEST(ConicSparse, AutomaticPicksSparseAboveDenseMaxSize) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(ConicSparse, AutomaticTolerancesResolveToZeroOnTheSparseBackend) {
+  // docs/conic.md §Measured figures: the early Ruiz stop and the inexact refinement floor are
+  // dense-backend defaults only.
+  Solver solver;
+  solver.setup(gen::random_sparse_qp_socp({.n = 200, .seed = 10}), sparse_settings());
+  EXPECT_EQ(solver.settings().equilibrate_tolerance, 0.0);
+  EXPECT_EQ(solver.settings().iterative_refinement_mu_fraction, 0.0);
+}
+
+}  // namespace

@@ -86,6 +86,10 @@ struct Settings {
 
   bool equilibrate = true;
   int equilibrate_max_iter = 10;
+  /// Ruiz stops before equilibrate_max_iter once a pass changes every row and column scale by
+  /// a factor within [1 − this, 1 + this]; 0 always runs all passes. Negative: automatic, 0.1 on
+  /// the dense backend and 0 on the sparse one (docs/conic.md §Equilibration).
+  double equilibrate_tolerance = -1.0;
   double equilibrate_min_scaling = 1e-4;
   double equilibrate_max_scaling = 1e4;
 
@@ -102,6 +106,11 @@ struct Settings {
   double iterative_refinement_abstol = 1e-12;
   int iterative_refinement_max_iter = 10;
   double iterative_refinement_stop_ratio = 5.0;
+  /// Inexact Newton: the KKT solves of an iteration are refined only to
+  /// max(abstol + reltol·‖rhs‖∞, this · μ), μ of the current (scaled) iterate; 0 always refines
+  /// to abstol + reltol·‖rhs‖∞. Negative: automatic, 1e-2 on the dense backend and 0 on the
+  /// sparse one (docs/conic.md §KKT backends).
+  double iterative_refinement_mu_fraction = -1.0;
 
   Backend backend = Backend::Automatic;
   int dense_max_size = 200;  ///< n + m at or below which Automatic picks Dense
