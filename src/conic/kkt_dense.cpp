@@ -147,35 +147,42 @@ HOCLBF_CONIC_MULTIVERSION void ldl_solve(int n_rt, const double* __restrict M,
   }
 }
 
-// ldl_solve on two right-hand sides at once: the two sweeps' dependency chains interleave (one
-// solve is latency-bound). Each vector receives exactly ldl_solve's operations.
+// ldl_solve on two right-hand sides at once: entry i of both is one two-lane vector (v_i, w_i),
+// so the unrolled sweep keeps all N pairs in registers (as two separate scalar sets they did not
+// fit and spilled) and each operation serves both chains. Each lane receives exactly
+// ldl_solve's operations.
+typedef double Vec2 __attribute__((vector_size(16)));
 template <int FixedN>
 HOCLBF_CONIC_MULTIVERSION void ldl_solve2(int n_rt, const double* __restrict M,
                                           const double* __restrict Lt,
                                           const double* __restrict Dinv, double* __restrict v,
                                           double* __restrict w) noexcept {
-  const int N = FixedN > 0 ? FixedN : n_rt;
+  if constexpr (FixedN == 0) {
+    ldl_solve<0>(n_rt, M, Lt, Dinv, v);
+    ldl_solve<0>(n_rt, M, Lt, Dinv, w);
+  } else {
+    constexpr int N = FixedN;
+    Vec2 x[N];
 #pragma GCC unroll 16
-  for (int j = 0; j < N; ++j) {
-    const double vj = v[j], wj = w[j];
+    for (int i = 0; i < N; ++i) x[i] = Vec2{v[i], w[i]};
 #pragma GCC unroll 16
-    for (int i = j + 1; i < N; ++i) {
-      v[i] -= M[j * N + i] * vj;
-      w[i] -= M[j * N + i] * wj;
+    for (int j = 0; j < N; ++j) {
+      const Vec2 xj = x[j];
+#pragma GCC unroll 16
+      for (int i = j + 1; i < N; ++i) x[i] -= M[j * N + i] * xj;
     }
-  }
 #pragma GCC unroll 16
-  for (int j = 0; j < N; ++j) {
-    v[j] *= Dinv[j];
-    w[j] *= Dinv[j];
-  }
+    for (int j = 0; j < N; ++j) x[j] *= Dinv[j];
 #pragma GCC unroll 16
-  for (int j = N - 1; j > 0; --j) {
-    const double vj = v[j], wj = w[j];
+    for (int j = N - 1; j > 0; --j) {
+      const Vec2 xj = x[j];
 #pragma GCC unroll 16
-    for (int i = 0; i < j; ++i) {
-      v[i] -= Lt[j * N + i] * vj;
-      w[i] -= Lt[j * N + i] * wj;
+      for (int i = 0; i < j; ++i) x[i] -= Lt[j * N + i] * xj;
+    }
+#pragma GCC unroll 16
+    for (int i = 0; i < N; ++i) {
+      v[i] = x[i][0];
+      w[i] = x[i][1];
     }
   }
 }

@@ -598,7 +598,10 @@ const Result& Solver::Impl::run() noexcept {
       stop = Stop::MaxIter;
       break;
     }
-    if (std::chrono::duration<double>(clock::now() - t0).count() > st.time_limit_s) {
+    // No clock read per iteration without a limit (the default): one costs about 1 % of a
+    // control-step solve.
+    if (std::isfinite(st.time_limit_s) &&
+        std::chrono::duration<double>(clock::now() - t0).count() > st.time_limit_s) {
       stop = Stop::Time;
       break;
     }
