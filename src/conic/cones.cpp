@@ -72,6 +72,25 @@ double orthant_step(const double* __restrict v, const double* __restrict dv, int
   const double m23 = lane[3] < lane[2] ? lane[3] : lane[2];
   return m23 < m01 ? m23 : m01;
 }
+
+// NT scaling of an orthant block: W = √(s/z), λ = W z = √(sz); two divisions per row. Its own
+// function with every pointer restrict: inlined into update_scaling's cone loop, GCC 12 did
+// not vectorise it ("no vectype" for the loads) and the scalar divisions and square roots were
+// half of update_scaling's time.
+void orthant_scaling(int d, const double* __restrict s, const double* __restrict z,
+                     double* __restrict hh, double* __restrict ww, double* __restrict li_inv,
+                     double* __restrict wi_inv) noexcept {
+  for (int i = 0; i < d; ++i) {
+    const double h = s[i] * (1.0 / z[i]);
+    const double wi = std::sqrt(h);
+    const double li = wi * z[i];
+    const double linv = 1.0 / li;
+    hh[i] = h;
+    ww[i] = wi;
+    li_inv[i] = linv;
+    wi_inv[i] = z[i] * linv;
+  }
+}
 }  // namespace
 
 void ConeWork::resize(const ConeLayout& layout) {
@@ -155,21 +174,8 @@ bool update_scaling(const ConeLayout& L, const double* s, const double* z, ConeW
         bool interior = true;
         for (int i = off; i < off + d; ++i) interior &= (s[i] > 0.0) & (z[i] > 0.0);
         if (!interior) return false;
-        double* __restrict hh = w.h_nonneg.data();
-        double* __restrict ww = w.w_nonneg.data();
-        double* __restrict li_inv = w.lambda_inv.data();
-        double* __restrict wi_inv = w.winv_nonneg.data();
-        for (int i = off; i < off + d; ++i) {
-          // W = √(s/z), λ = W z = √(sz); divisions kept to two per row.
-          const double h = s[i] * (1.0 / z[i]);
-          const double wi = std::sqrt(h);
-          const double li = wi * z[i];
-          const double linv = 1.0 / li;
-          hh[i] = h;
-          ww[i] = wi;
-          li_inv[i] = linv;
-          wi_inv[i] = z[i] * linv;
-        }
+        orthant_scaling(d, s + off, z + off, w.h_nonneg.data() + off, w.w_nonneg.data() + off,
+                        w.lambda_inv.data() + off, w.winv_nonneg.data() + off);
         break;
       }
       case ConeType::SecondOrder: {
