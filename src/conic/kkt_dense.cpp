@@ -54,45 +54,73 @@ inline void store4(double* p, Vec4 v) noexcept {
   __builtin_memcpy(p, &v, sizeof v);
 }
 
-// Unpivoted LDLᵀ of the lower triangle of M (column-major N×N) in place, with dynamic
-// regularisation: expected pivot sign + on the first nx pivots (x block), − after. Lt receives L
-// row by row for the back substitution. Left-looking: column j of the Schur complement is
-// M(j:, j) − Σ_{k<j} L(j:, k)·U(j, k), U(j, k) = L(j, k)·d_k the unscaled entry, accumulated in
-// registers and kept in M's upper triangle at (k, j) (free: nothing reads M above the diagonal,
-// nor column j's diagonal and upper part once column j is done). Each entry receives the same
-// subtractions in the same order (k ascending) as in the right-looking form, whose trailing
-// updates loaded and stored the remaining triangle once per column. Instantiated for a
-// compile-time N up to kFixedMax (fully unrolled, the control-step size; from N = 4 on, rows in
-// blocks of four, the last block overlapping the one before) and for a run-time N (FixedN = 0);
-// all perform the same operations in the same order.
+// Compile-time sizes N ≥ 4 use a blocked kernel whose L and U live in the Lt buffer with a
+// leading dimension padded to a multiple of four, kPaddedLd (see ldl_factor); the triangular
+// solves read L there. Smaller and run-time sizes keep L in M and L row by row in Lt.
+template <int FixedN>
+constexpr bool kBlockedLdl = FixedN >= 4;
+template <int FixedN>
+constexpr int kPaddedLd = (FixedN + 3) / 4 * 4;
+
+// Unpivoted LDLᵀ of the lower triangle of M (column-major N×N, read up to 3 entries past its
+// end) with dynamic regularisation: expected pivot sign + on the first nx pivots (x block), −
+// after. Left-looking: column j of the Schur complement is M(j:, j) − Σ_{k<j} L(j:, k)·U(j, k),
+// U(j, k) = L(j, k)·d_k the unscaled entry. Each entry receives the same subtractions in the same
+// order (k ascending) as in the right-looking form, whose trailing updates loaded and stored the
+// remaining triangle once per column.
+// Blocked (kBlockedLdl): column j is accumulated in registers as the aligned blocks of four rows
+// that cover [j, N) (rows above j in the first block, and the padding rows, compute values
+// nobody reads) and stored as the same blocks, L into Lt[0, ld²) and U into Lt[ld², 2ld²),
+// ld = kPaddedLd: every later load of a column is then one whole earlier store, which the CPU
+// forwards (with rows of N = 15 the blocks straddled the scalar stores of the column before, a
+// forwarding stall on the critical path of every column). Otherwise U goes into M's upper
+// triangle at (k, j), L into M's lower one and row by row into Lt. All perform the same
+// operations in the same order.
 template <int FixedN>
 HOCLBF_CONIC_MULTIVERSION bool ldl_factor(int n_rt, double* M, double* D, double* Dinv, double* Lt,
                                           double* acc, double* pert, const LdlParams& p) noexcept {
   const int N = FixedN > 0 ? FixedN : n_rt;
-  constexpr bool kBlocked = FixedN >= 4;
+  const auto pivot = [&](int j, double s_jj, double& inv) {
+    double d = s_jj;
+    const double sign = j < p.nx ? 1.0 : -1.0;
+    if (p.dyn && sign * d <= p.dyn_eps) d = sign * p.dyn_delta;
+    if (!std::isfinite(d) || d == 0.0) return false;
+    // Replacing the pivot is factoring M + (d − S_jj) e_j e_jᵀ exactly (S the Schur complement).
+    pert[j] = d - s_jj;
+    D[j] = d;
+    inv = 1.0 / d;
+    Dinv[j] = inv;
+    return true;
+  };
+  if constexpr (kBlockedLdl<FixedN>) {
+    constexpr int LD = kPaddedLd<FixedN>, NB = LD / 4;
+    double* Lp = Lt;
+    double* Up = Lt + LD * LD;
 #pragma GCC unroll 16
-  for (int j = 0; j < N; ++j) {
-    double* cj = M + j * N;
-    double d = 0.0;
-    if constexpr (kBlocked) {
-      // Blocks of rows [b, b + 4) covering [j, N); starting at N − 4 once fewer than four
-      // remain (rows above j in that block compute values nobody reads).
-      constexpr int kMaxBlocks = (FixedN + 3) / 4;
-      Vec4 a[kMaxBlocks];
-      const int nb = (N - j + 3) / 4;
+    for (int j = 0; j < N; ++j) {
+      const double* cj = M + j * N;
+      const int t0 = j / 4;
+      Vec4 a[NB];
 #pragma GCC unroll 4
-      for (int t = 0; t < nb; ++t) a[t] = load4(cj + std::min(j + 4 * t, N - 4));
+      for (int t = t0; t < NB; ++t) a[t] = load4(cj + 4 * t);
 #pragma GCC unroll 16
       for (int k = 0; k < j; ++k) {
-        const double u = cj[k];  // U(j, k), upper triangle
-        const double* lk = M + k * N;
+        const double u = Up[k * LD + j];  // U(j, k)
+        const double* lk = Lp + k * LD;
 #pragma GCC unroll 4
-        for (int t = 0; t < nb; ++t) a[t] -= load4(lk + std::min(j + 4 * t, N - 4)) * u;
+        for (int t = t0; t < NB; ++t) a[t] -= load4(lk + 4 * t) * u;
       }
+      double inv = 0.0;
+      if (!pivot(j, a[t0][j % 4], inv)) return false;
 #pragma GCC unroll 4
-      for (int t = 0; t < nb; ++t) store4(acc + std::min(j + 4 * t, N - 4), a[t]);
-      d = acc[j];
-    } else {
+      for (int t = t0; t < NB; ++t) {
+        store4(Up + j * LD + 4 * t, a[t]);
+        store4(Lp + j * LD + 4 * t, a[t] * inv);
+      }
+    }
+  } else {
+    for (int j = 0; j < N; ++j) {
+      double* cj = M + j * N;
       for (int i = j; i < N; ++i) acc[i] = cj[i];
       for (int k = 0; k < j; ++k) {
         const double u = cj[k];  // U(j, k), upper triangle
@@ -102,21 +130,13 @@ HOCLBF_CONIC_MULTIVERSION bool ldl_factor(int n_rt, double* M, double* D, double
         const double* lk = M + k * N;
         for (int i = j; i < N; ++i) acc[i] -= lk[i] * u;
       }
-      d = acc[j];
-    }
-    const double sign = j < p.nx ? 1.0 : -1.0;
-    if (p.dyn && sign * d <= p.dyn_eps) d = sign * p.dyn_delta;
-    if (!std::isfinite(d) || d == 0.0) return false;
-    // Replacing the pivot is factoring M + (d − S_jj) e_j e_jᵀ exactly (S the Schur complement).
-    pert[j] = d - acc[j];
-    D[j] = d;
-    const double inv = 1.0 / d;
-    Dinv[j] = inv;
-#pragma GCC unroll 16
-    for (int i = j + 1; i < N; ++i) {
-      M[i * N + j] = acc[i];  // U(i, j)
-      cj[i] = acc[i] * inv;
-      Lt[i * N + j] = cj[i];
+      double inv = 0.0;
+      if (!pivot(j, acc[j], inv)) return false;
+      for (int i = j + 1; i < N; ++i) {
+        M[i * N + j] = acc[i];  // U(i, j)
+        cj[i] = acc[i] * inv;
+        Lt[i * N + j] = cj[i];
+      }
     }
   }
   return true;
@@ -130,11 +150,15 @@ HOCLBF_CONIC_MULTIVERSION void ldl_solve(int n_rt, const double* __restrict M,
                                          const double* __restrict Lt, const double* __restrict Dinv,
                                          double* __restrict v) noexcept {
   const int N = FixedN > 0 ? FixedN : n_rt;
+  // L(i, j): in the padded L block of Lt (blocked kernel), else in M's lower triangle (forward)
+  // and in Lt row by row (back substitution).
+  constexpr bool kPad = kBlockedLdl<FixedN>;
+  constexpr int LD = kPaddedLd<FixedN>;
 #pragma GCC unroll 16
   for (int j = 0; j < N; ++j) {
     const double vj = v[j];
 #pragma GCC unroll 16
-    for (int i = j + 1; i < N; ++i) v[i] -= M[j * N + i] * vj;
+    for (int i = j + 1; i < N; ++i) v[i] -= (kPad ? Lt[j * LD + i] : M[j * N + i]) * vj;
   }
 #pragma GCC unroll 16
   for (int j = 0; j < N; ++j) v[j] *= Dinv[j];
@@ -143,7 +167,7 @@ HOCLBF_CONIC_MULTIVERSION void ldl_solve(int n_rt, const double* __restrict M,
   for (int j = N - 1; j > 0; --j) {
     const double vj = v[j];
 #pragma GCC unroll 16
-    for (int i = 0; i < j; ++i) v[i] -= Lt[j * N + i] * vj;
+    for (int i = 0; i < j; ++i) v[i] -= (kPad ? Lt[i * LD + j] : Lt[j * N + i]) * vj;
   }
 }
 
@@ -165,11 +189,13 @@ HOCLBF_CONIC_MULTIVERSION void ldl_solve2(int n_rt, const double* __restrict M,
     Vec2 x[N];
 #pragma GCC unroll 16
     for (int i = 0; i < N; ++i) x[i] = Vec2{v[i], w[i]};
+    constexpr bool kPad = kBlockedLdl<FixedN>;
+    constexpr int LD = kPaddedLd<FixedN>;
 #pragma GCC unroll 16
     for (int j = 0; j < N; ++j) {
       const Vec2 xj = x[j];
 #pragma GCC unroll 16
-      for (int i = j + 1; i < N; ++i) x[i] -= M[j * N + i] * xj;
+      for (int i = j + 1; i < N; ++i) x[i] -= (kPad ? Lt[j * LD + i] : M[j * N + i]) * xj;
     }
 #pragma GCC unroll 16
     for (int j = 0; j < N; ++j) x[j] *= Dinv[j];
@@ -177,7 +203,7 @@ HOCLBF_CONIC_MULTIVERSION void ldl_solve2(int n_rt, const double* __restrict M,
     for (int j = N - 1; j > 0; --j) {
       const Vec2 xj = x[j];
 #pragma GCC unroll 16
-      for (int i = 0; i < j; ++i) x[i] -= Lt[j * N + i] * xj;
+      for (int i = 0; i < j; ++i) x[i] -= (kPad ? Lt[i * LD + j] : Lt[j * N + i]) * xj;
     }
 #pragma GCC unroll 16
     for (int i = 0; i < N; ++i) {
@@ -364,9 +390,11 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
   w_.assign(layout.soc_w_size, 0.0);
   soc_H_.assign(layout.soc_dense_size, 0.0);
 
-  M_.setZero(N_, N_);
+  // The blocked factor kernel reads up to 3 entries past M and keeps L and U in Lt with a
+  // padded leading dimension (≤ 16 for N ≤ kFixedMax): 2·16² entries.
+  M_.setZero(N_ * N_ + 4);
   P_image_.setZero(N_, N_);
-  Lt_.setZero(N_, N_);
+  Lt_.setZero(std::max(N_ * N_, 2 * 16 * 16));
   D_.setZero(N_);
   Dinv_.setZero(N_);
   y_.setZero(N_);

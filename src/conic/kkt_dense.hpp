@@ -139,8 +139,12 @@ class DenseKkt final : public KktSolver {
   std::vector<double> h_, hinv_;
   std::vector<double> eta2_, eta_, inv_eta_, inv_1pw0_, w_, soc_H_;
 
-  Eigen::MatrixXd M_;   // lower triangle: K̃ reduced, then L (unit diagonal implied)
-  Eigen::MatrixXd Lt_;  // Lᵀ column-major (= L row by row), for an axpy back substitution
+  // N×N column-major (+ 4 entries the blocked factor may read): lower triangle K̃ reduced, then
+  // L (unit diagonal implied) unless the blocked kernel keeps L in Lt_.
+  Eigen::VectorXd M_;
+  // Lᵀ column-major (= L row by row) for an axpy back substitution, or the blocked kernel's
+  // padded L and U (ldl_factor).
+  Eigen::VectorXd Lt_;
   Eigen::VectorXd D_, Dinv_;
   Eigen::VectorXd pert_;     // factor = M₀ + diag(pert_) (static ±ε, replaced pivots)
   Eigen::VectorXd red_cor_;  // reduced correction workspace
