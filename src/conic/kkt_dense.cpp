@@ -45,12 +45,12 @@ bool all_finite(const double* __restrict v, int len) noexcept {
 // Four doubles as one vector (GCC/Clang vector extension; lowered to SSE2 pairs without AVX).
 // Lane-wise arithmetic: each lane performs exactly the scalar operations.
 typedef double Vec4 __attribute__((vector_size(32)));
-inline Vec4 load4(const double* p) noexcept {
-  Vec4 v;
+// By reference, not by value: a 32-byte vector passed or returned by value changes the ABI in
+// the baseline (non-AVX) build (-Wpsabi).
+inline void load4(Vec4& v, const double* p) noexcept {
   __builtin_memcpy(&v, p, sizeof v);
-  return v;
 }
-inline void store4(double* p, Vec4 v) noexcept {
+inline void store4(double* p, const Vec4& v) noexcept {
   __builtin_memcpy(p, &v, sizeof v);
 }
 
@@ -102,13 +102,17 @@ HOCLBF_CONIC_MULTIVERSION bool ldl_factor(int n_rt, double* M, double* D, double
       const int t0 = j / 4;
       Vec4 a[NB];
 #pragma GCC unroll 4
-      for (int t = t0; t < NB; ++t) a[t] = load4(cj + 4 * t);
+      for (int t = t0; t < NB; ++t) load4(a[t], cj + 4 * t);
 #pragma GCC unroll 16
       for (int k = 0; k < j; ++k) {
         const double u = Up[k * LD + j];  // U(j, k)
         const double* lk = Lp + k * LD;
 #pragma GCC unroll 4
-        for (int t = t0; t < NB; ++t) a[t] -= load4(lk + 4 * t) * u;
+        for (int t = t0; t < NB; ++t) {
+          Vec4 l;
+          load4(l, lk + 4 * t);
+          a[t] -= l * u;
+        }
       }
       double inv = 0.0;
       if (!pivot(j, a[t0][j % 4], inv)) return false;
