@@ -134,10 +134,6 @@ class DenseKkt final : public KktSolver {
   std::vector<int> soc_supp_ptr_, soc_supp_;
   std::vector<int> col_slot_;  // column → slot within the current support, workspace
   Eigen::MatrixXd B_;
-  // Per SOC block its rows of A, dense on the support with B_'s leading dimension, refreshed by
-  // update_values(): factor() copies them into B_ (A changes per data change, not per factor).
-  std::vector<int> soc_A_ptr_;
-  std::vector<double> soc_A_;
 
   // Current scaling: H on nonnegative rows and its inverse; SOC η², w̄, dense H.
   std::vector<double> h_, hinv_;
