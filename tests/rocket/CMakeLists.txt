@@ -20,10 +20,9 @@ if(TARGET hoclbf_cli)
   add_dependencies(rocket_cli_test hoclbf_cli)
   target_compile_definitions(rocket_cli_test PRIVATE
     HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios" HOCLBF_CLI="$<TARGET_FILE:hoclbf_cli>")
+  add_test(NAME rocket_cli.dump_failed_step_resolves_as_primal_infeasible
+    COMMAND ${CMAKE_COMMAND} -DHOCLBF=$<TARGET_FILE:hoclbf_cli>
+            -DSCENARIO=${CMAKE_CURRENT_SOURCE_DIR}/data/base_infeasible_60deg.toml
+            -DWORK=${CMAKE_CURRENT_BINARY_DIR}/dump_failed
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/dump_failed_step.cmake)
 endif()
-
-add_test(NAME rocket_cli.dump_failed_step_resolves_as_primal_infeasible
-  COMMAND ${CMAKE_COMMAND} -DHOCLBF=$<TARGET_FILE:hoclbf_cli>
-          -DSCENARIO=${CMAKE_CURRENT_SOURCE_DIR}/data/base_infeasible_60deg.toml
-          -DWORK=${CMAKE_CURRENT_BINARY_DIR}/dump_failed
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/dump_failed_step.cmake)
