@@ -3,16 +3,16 @@
 //     solved through the update path of one Solver at the default 1e-8 tolerances; reports
 //     the median and p99 solve time per instance (µs), iterations mean/max and % solved.
 //   BM_ScvxSized: one SCvx-sized SOCP (≈2,300 variables, ≈300 cones), Automatic backend.
-// Run: build-h1/bench/conic/bench_conic --benchmark_counters_tabular=true
+// Run: build/bench/conic/bench_conic --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <vector>
 
 #include "control_step_problem.hpp"
+#include "control_step_timing.hpp"
 #include "hoclbf/conic/solver.hpp"
 
 namespace {
@@ -23,12 +23,8 @@ using hoclbf::conic::Status;
 
 constexpr int kInstances = 10000;
 
-std::span<const double> values(const hoclbf::conic::SparseMatrix& M) {
-  return {M.valuePtr(), static_cast<std::size_t>(M.nonZeros())};
-}
-std::span<const double> values(const Eigen::VectorXd& v) {
-  return {v.data(), static_cast<std::size_t>(v.size())};
-}
+using hoclbf::bench::percentile;
+using hoclbf::bench::update_and_solve;
 
 const std::vector<Problem>& control_step_instances() {
   static const std::vector<Problem> instances = [] {
@@ -38,14 +34,6 @@ const std::vector<Problem>& control_step_instances() {
     return v;
   }();
   return instances;
-}
-
-double percentile(std::vector<double> v, double p) {
-  std::sort(v.begin(), v.end());
-  const double pos = p * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const auto hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
 // One benchmark iteration = update + solve of all 10,000 instances; each solve timed alone.
@@ -60,16 +48,9 @@ void BM_ControlStep(benchmark::State& state) {
   for (auto _ : state) {
     double batch = 0.0;
     for (std::size_t k = 0; k < inst.size(); ++k) {
-      const Problem& p = inst[k];
-      const auto t0 = std::chrono::steady_clock::now();
-      solver.update_P(values(p.P));
-      solver.update_q(values(p.q));
-      solver.update_A(values(p.A));
-      solver.update_b(values(p.b));
-      const auto& r = solver.solve();
-      const auto t1 = std::chrono::steady_clock::now();
+      double us = 0.0;
+      const auto& r = update_and_solve(solver, inst[k], us);
       benchmark::DoNotOptimize(r.x.data());
-      const double us = std::chrono::duration<double, std::micro>(t1 - t0).count();
       times[k] = std::min(times[k], us);
       batch += us;
       iter_sum += r.iterations;

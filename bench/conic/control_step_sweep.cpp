@@ -7,20 +7,20 @@
 // Solves INSTANCES consecutive seeds of tools/gen/control_step_problem through the update path
 // of one Solver, SWEEPS times; prints the FNV-1a hash of (x, z, s, iterations) of the first
 // sweep, the solved count, iterations mean / max, and the median and p99 over instances of each
-// instance's fastest solve (µs). Instances that do not end Solved are listed. Compare builds as
-// copies at paths of the same length, pinned (`taskset -c 0`), interleaved (README §Speed).
-// Instructions: valgrind --tool=callgrind control_step_sweep 300 1 (Solver::solve inclusive).
+// instance's fastest solve (µs, the percentiles of bench_conic). Instances that do not end Solved
+// are listed. Compare builds as copies at paths of the same length, pinned (`taskset -c 0`),
+// interleaved (README §Speed). Instructions: valgrind --tool=callgrind control_step_sweep 300 1
+// (Solver::solve inclusive).
 #include <algorithm>
-#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <limits>
 #include <string>
 #include <vector>
 
 #include "control_step_problem.hpp"
+#include "control_step_timing.hpp"
 #include "hoclbf/conic/solver.hpp"
 
 namespace {
@@ -28,13 +28,6 @@ namespace {
 using hoclbf::conic::Problem;
 using hoclbf::conic::Solver;
 using hoclbf::conic::Status;
-
-std::span<const double> values(const hoclbf::conic::SparseMatrix& M) {
-  return {M.valuePtr(), static_cast<std::size_t>(M.nonZeros())};
-}
-std::span<const double> values(const Eigen::VectorXd& v) {
-  return {v.data(), static_cast<std::size_t>(v.size())};
-}
 
 struct Fnv1a {
   std::uint64_t h = 1469598103934665603ull;
@@ -77,15 +70,9 @@ int main(int argc, char** argv) {
   long solved = 0, iter_sum = 0, iter_max = 0;
   for (long sweep = 0; sweep < sweeps; ++sweep) {
     for (std::size_t k = 0; k < inst.size(); ++k) {
-      const Problem& p = inst[k];
-      const auto t0 = std::chrono::steady_clock::now();
-      solver.update_P(values(p.P));
-      solver.update_q(values(p.q));
-      solver.update_A(values(p.A));
-      solver.update_b(values(p.b));
-      const auto& r = solver.solve();
-      const auto t1 = std::chrono::steady_clock::now();
-      best[k] = std::min(best[k], std::chrono::duration<double, std::micro>(t1 - t0).count());
+      double us = 0.0;
+      const auto& r = hoclbf::bench::update_and_solve(solver, inst[k], us);
+      best[k] = std::min(best[k], us);
       if (sweep > 0) continue;
       if (r.status == Status::Solved) {
         ++solved;
@@ -102,15 +89,11 @@ int main(int argc, char** argv) {
       fingerprint.add(&it, 1);
     }
   }
-  std::vector<double> sorted = best;
-  std::sort(sorted.begin(), sorted.end());
-  const auto at = [&](double q) {
-    return sorted[std::min(sorted.size() - 1, static_cast<std::size_t>(q * sorted.size()))];
-  };
   std::printf(
       "seeds %ld..%ld  hash %016llx  solved %ld/%ld  iterations %.3f mean / %ld max  "
       "median %.2f us  p99 %.2f us\n",
       first, first + n - 1, static_cast<unsigned long long>(fingerprint.h), solved, n,
-      static_cast<double>(iter_sum) / static_cast<double>(n), iter_max, at(0.5), at(0.99));
+      static_cast<double>(iter_sum) / static_cast<double>(n), iter_max,
+      hoclbf::bench::percentile(best, 0.5), hoclbf::bench::percentile(best, 0.99));
   return solved == n ? 0 : 1;
 }

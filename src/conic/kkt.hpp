@@ -67,6 +67,7 @@
 // ===============================================================================================
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <span>
 #include <vector>
@@ -145,6 +146,11 @@ class KktSolver {
   void set_refinement_floor(double floor) noexcept { refinement_floor_ = floor; }
 
  protected:
+  /// The contract's tol = max(floor, abstol + reltol·‖rhs‖∞) for a right-hand side of that norm.
+  double refinement_tolerance(const KktSettings& s, double rhs_norm) const noexcept {
+    return std::max(refinement_floor_,
+                    s.iterative_refinement_abstol + s.iterative_refinement_reltol * rhs_norm);
+  }
   double refinement_floor_ = 0.0;
 };
 

@@ -146,21 +146,22 @@ HOCLBF_CONIC_MULTIVERSION bool ldl_factor(int n_rt, double* M, double* D, double
   return true;
 }
 
-// v ← L⁻ᵀ D⁻¹ L⁻¹ v (L unit lower in M's strict lower triangle, Lt its rows). Both sweeps are
-// axpys on contiguous memory (a dot-product back substitution on M's columns measured slower:
-// one serial dependency chain).
-template <int FixedN>
-HOCLBF_CONIC_MULTIVERSION void ldl_solve(int n_rt, const double* __restrict M,
-                                         const double* __restrict Lt, const double* __restrict Dinv,
-                                         double* __restrict v) noexcept {
+// v ← L⁻ᵀ D⁻¹ L⁻¹ v (L unit lower in M's strict lower triangle, Lt its rows), for v of doubles
+// or of two-lane vectors (two right-hand sides, below). Both sweeps are axpys on contiguous
+// memory (a dot-product back substitution on M's columns measured slower: one serial
+// dependency chain). L(i, j) lives in the padded L block of Lt (blocked kernel), else in M's
+// lower triangle (forward) and in Lt row by row (back substitution).
+template <int FixedN, class T>
+[[gnu::always_inline]] inline void ldl_sweeps(int n_rt, const double* __restrict M,
+                                              const double* __restrict Lt,
+                                              const double* __restrict Dinv,
+                                              T* __restrict v) noexcept {
   const int N = FixedN > 0 ? FixedN : n_rt;
-  // L(i, j): in the padded L block of Lt (blocked kernel), else in M's lower triangle (forward)
-  // and in Lt row by row (back substitution).
   constexpr bool kPad = kBlockedLdl<FixedN>;
   constexpr int LD = kPaddedLd<FixedN>;
 #pragma GCC unroll 16
   for (int j = 0; j < N; ++j) {
-    const double vj = v[j];
+    const T vj = v[j];
 #pragma GCC unroll 16
     for (int i = j + 1; i < N; ++i) v[i] -= (kPad ? Lt[j * LD + i] : M[j * N + i]) * vj;
   }
@@ -169,10 +170,17 @@ HOCLBF_CONIC_MULTIVERSION void ldl_solve(int n_rt, const double* __restrict M,
     // Lᵀ v = w by columns of Lᵀ (rows of L): v_j is final, then v_i −= L_ji v_j for i < j.
 #pragma GCC unroll 16
   for (int j = N - 1; j > 0; --j) {
-    const double vj = v[j];
+    const T vj = v[j];
 #pragma GCC unroll 16
     for (int i = 0; i < j; ++i) v[i] -= (kPad ? Lt[i * LD + j] : Lt[j * N + i]) * vj;
   }
+}
+
+template <int FixedN>
+HOCLBF_CONIC_MULTIVERSION void ldl_solve(int n_rt, const double* __restrict M,
+                                         const double* __restrict Lt, const double* __restrict Dinv,
+                                         double* __restrict v) noexcept {
+  ldl_sweeps<FixedN>(n_rt, M, Lt, Dinv, v);
 }
 
 // ldl_solve on two right-hand sides at once: entry i of both is one two-lane vector (v_i, w_i),
@@ -186,31 +194,15 @@ HOCLBF_CONIC_MULTIVERSION void ldl_solve2(int n_rt, const double* __restrict M,
                                           const double* __restrict Dinv, double* __restrict v,
                                           double* __restrict w) noexcept {
   if constexpr (FixedN == 0) {
-    ldl_solve<0>(n_rt, M, Lt, Dinv, v);
-    ldl_solve<0>(n_rt, M, Lt, Dinv, w);
+    ldl_sweeps<0>(n_rt, M, Lt, Dinv, v);
+    ldl_sweeps<0>(n_rt, M, Lt, Dinv, w);
   } else {
-    constexpr int N = FixedN;
-    Vec2 x[N];
+    Vec2 x[FixedN];
 #pragma GCC unroll 16
-    for (int i = 0; i < N; ++i) x[i] = Vec2{v[i], w[i]};
-    constexpr bool kPad = kBlockedLdl<FixedN>;
-    constexpr int LD = kPaddedLd<FixedN>;
+    for (int i = 0; i < FixedN; ++i) x[i] = Vec2{v[i], w[i]};
+    ldl_sweeps<FixedN>(FixedN, M, Lt, Dinv, x);
 #pragma GCC unroll 16
-    for (int j = 0; j < N; ++j) {
-      const Vec2 xj = x[j];
-#pragma GCC unroll 16
-      for (int i = j + 1; i < N; ++i) x[i] -= (kPad ? Lt[j * LD + i] : M[j * N + i]) * xj;
-    }
-#pragma GCC unroll 16
-    for (int j = 0; j < N; ++j) x[j] *= Dinv[j];
-#pragma GCC unroll 16
-    for (int j = N - 1; j > 0; --j) {
-      const Vec2 xj = x[j];
-#pragma GCC unroll 16
-      for (int i = 0; i < j; ++i) x[i] -= (kPad ? Lt[i * LD + j] : Lt[j * N + i]) * xj;
-    }
-#pragma GCC unroll 16
-    for (int i = 0; i < N; ++i) {
+    for (int i = 0; i < FixedN; ++i) {
       v[i] = x[i][0];
       w[i] = x[i][1];
     }
@@ -917,7 +909,11 @@ KktStatus DenseKkt::solve(std::span<const double> rhs_x, std::span<const double>
     }
     return finite_or_error(sx, sz);
   }
-  if (!reduced_ok_) return refined_full_solve(rhs_x.data(), rhs_z.data(), sx, sz, kNoReducedAnswer);
+  if (!reduced_ok_) {
+    const double rhs_norm = std::max(inf_norm(rhs_x.data(), n_), inf_norm(rhs_z.data(), m_));
+    return refined_full_solve(rhs_x.data(), rhs_z.data(), sx, sz,
+                              refinement_tolerance(settings_, rhs_norm), kNoReducedAnswer);
+  }
   reduced_solve(rhs_x.data(), rhs_z.data(), sx, sz, true);
   return refine_reduced_answer(rhs_x.data(), rhs_z.data(), sx, sz, tmp_m_.data());
 }
@@ -943,9 +939,7 @@ KktStatus DenseKkt::refine_reduced_answer(const double* rhs_x, const double* rhs
                                           double* sz, const double* ax_minus_rhs) noexcept {
   if (skip_refine_) return finite_or_error(sx, sz);
   const double rhs_norm = std::max(inf_norm(rhs_x, n_), inf_norm(rhs_z, m_));
-  const double tol =
-      std::max(refinement_floor_, settings_.iterative_refinement_abstol +
-                                      settings_.iterative_refinement_reltol * rhs_norm);
+  const double tol = refinement_tolerance(settings_, rhs_norm);
   // The same heuristic as skip_refine_, against this solve's tolerance: with the IPM's floor
   // (inexact Newton, kkt.hpp) most solves of the early iterations need no K₀ residual.
   if (est_rel_error_ * rhs_norm <= tol) return finite_or_error(sx, sz);
@@ -959,15 +953,11 @@ KktStatus DenseKkt::refine_reduced_answer(const double* rhs_x, const double* rhs
   if (!full_ready_) return finite_or_error(sx, sz);
   for (int j = 0; j < n_; ++j) alt_x_[j] = sx[j];
   for (int i = 0; i < m_; ++i) alt_z_[i] = sz[i];
-  return refined_full_solve(rhs_x, rhs_z, sx, sz, reduced_norm);
+  return refined_full_solve(rhs_x, rhs_z, sx, sz, tol, reduced_norm);
 }
 
 KktStatus DenseKkt::refined_full_solve(const double* rhs_x, const double* rhs_z, double* sx,
-                                       double* sz, double reduced_norm) noexcept {
-  const double rhs_norm = std::max(inf_norm(rhs_x, n_), inf_norm(rhs_z, m_));
-  const double tol =
-      std::max(refinement_floor_, settings_.iterative_refinement_abstol +
-                                      settings_.iterative_refinement_reltol * rhs_norm);
+                                       double* sz, double tol, double reduced_norm) noexcept {
   full_solve(rhs_x, rhs_z, sx, sz);
   double norm = residual(rhs_x, rhs_z, sx, sz, res_x_.data(), res_z_.data(), nullptr);
   norm = refine(rhs_x, rhs_z, sx, sz, norm, tol, true);

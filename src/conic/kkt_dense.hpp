@@ -88,10 +88,10 @@ class DenseKkt final : public KktSolver {
   // ax_minus_rhs: A sx − rhs_z from that solve's recover().
   KktStatus refine_reduced_answer(const double* rhs_x, const double* rhs_z, double* sx, double* sz,
                                   const double* ax_minus_rhs) noexcept;
-  // Solve and refine with the full K̃; when reduced_norm is finite, alt_x_/alt_z_ hold a
-  // reduced answer of that K₀ residual and the better one is kept.
+  // Solve and refine (to tol) with the full K̃; when reduced_norm is finite, alt_x_/alt_z_ hold
+  // a reduced answer of that K₀ residual and the better one is kept.
   KktStatus refined_full_solve(const double* rhs_x, const double* rhs_z, double* sx, double* sz,
-                               double reduced_norm) noexcept;
+                               double tol, double reduced_norm) noexcept;
   // r = rhs − K₀ sol; returns ‖r‖∞. ax_minus_rhs: A sx − rhs_z when already known, or nullptr.
   double residual(const double* rhs_x, const double* rhs_z, const double* sx, const double* sz,
                   double* res_x, double* res_z, const double* ax_minus_rhs) const noexcept;

@@ -428,9 +428,7 @@ KktStatus SparseKkt::solve(std::span<const double> rhs_x, std::span<const double
 
   if (settings_.iterative_refinement) {
     // sol ← sol + K̃⁻¹(rhs − K₀ sol) while the residual shrinks by stop_ratio (kkt.hpp).
-    const double tol =
-        std::max(refinement_floor_, settings_.iterative_refinement_abstol +
-                                        settings_.iterative_refinement_reltol * inf_norm(rhs_));
+    const double tol = refinement_tolerance(settings_, inf_norm(rhs_));
     double norm = residual(rhs_, sol_, res_);
     for (int it = 0; it < settings_.iterative_refinement_max_iter && norm > tol; ++it) {
       cor_ = res_;

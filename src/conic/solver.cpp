@@ -420,16 +420,14 @@ bool Solver::Impl::initial_point() noexcept {
   if (kkt->update_scaling(cw.view()) != KktStatus::Ok) return false;
   if (kkt->factor() != KktStatus::Ok) return false;
   if (has_P) {
-    for (int j = 0; j < n; ++j) rhs_x[j] = -eq.qs[j];
-    if (kkt->solve(cs(rhs_x), cs(eq.bs), ms(x), ms(z)) != KktStatus::Ok) return false;
+    if (kkt->solve(cs(neg_q), cs(eq.bs), ms(x), ms(z)) != KktStatus::Ok) return false;
     for (int i = 0; i < m; ++i) s[i] = -z[i];
   } else {
     rhs_x.setZero();
     if (kkt->solve(cs(rhs_x), cs(eq.bs), ms(x), ms(t1)) != KktStatus::Ok) return false;
     for (int i = 0; i < m; ++i) s[i] = -t1[i];
-    for (int j = 0; j < n; ++j) rhs_x[j] = -eq.qs[j];
     rhs_z.setZero();
-    if (kkt->solve(cs(rhs_x), cs(rhs_z), ms(v_n), ms(z)) != KktStatus::Ok) return false;
+    if (kkt->solve(cs(neg_q), cs(rhs_z), ms(v_n), ms(z)) != KktStatus::Ok) return false;
   }
   detail::shift_to_cone(layout, s.data(), true);
   detail::shift_to_cone(layout, z.data(), false);
@@ -560,6 +558,7 @@ const Result& Solver::Impl::run() noexcept {
   }
   if (data_changed) {
     eq.compute(prob, layout, st);
+    for (int j = 0; j < n; ++j) neg_q[j] = -eq.qs[j];  // the constant solve's [−q; b]
     has_P = false;
     for (int k = 0; k < eq.Ps.nonZeros(); ++k)
       if (eq.Ps.valuePtr()[k] != 0.0) has_P = true;
@@ -616,7 +615,6 @@ const Result& Solver::Impl::run() noexcept {
       stop = Stop::Numerical;
       break;
     }
-    for (int j = 0; j < n; ++j) neg_q[j] = -eq.qs[j];
     detail::jordan_prod(layout, cw.lambda.data(), cw.lambda.data(), d_s.data());
     direction_rhs(1.0);
     if (kkt->solve2(cs(neg_q), cs(eq.bs), ms(x1), ms(z1), cs(rhs_x), cs(rhs_z), ms(x2), ms(z2)) !=

@@ -95,13 +95,17 @@ Eigen::MatrixXd dense_K0(const Case& c) {
   return K;
 }
 
+// setup, update_scaling and factor of the case; true when all three succeed.
+bool factor_case(DenseKkt& kkt, const Case& c, const KktSettings& settings) {
+  return kkt.setup(c.P, c.A, c.layout, settings) == KktStatus::Ok &&
+         kkt.update_scaling(c.view()) == KktStatus::Ok && kkt.factor() == KktStatus::Ok;
+}
+
 // max relative error of the backend's [dx; dz] against LU(K₀) over a few right-hand sides.
 double worst_error(const Case& c, const KktSettings& settings) {
   const int n = static_cast<int>(c.P.rows()), m = c.layout.m;
   DenseKkt kkt;
-  EXPECT_EQ(kkt.setup(c.P, c.A, c.layout, settings), KktStatus::Ok);
-  EXPECT_EQ(kkt.update_scaling(c.view()), KktStatus::Ok);
-  EXPECT_EQ(kkt.factor(), KktStatus::Ok);
+  EXPECT_TRUE(factor_case(kkt, c, settings));
   const auto lu = dense_K0(c).partialPivLu();
   std::mt19937 gen(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -149,11 +153,8 @@ TEST(ConicDenseKkt, RefinementRemovesLargeStaticRegularisation) {
 void expect_paired_solve_is_two_solves(const Case& c, const KktSettings& settings) {
   const int n = static_cast<int>(c.P.rows()), m = c.layout.m;
   DenseKkt one, pair;
-  for (DenseKkt* k : {&one, &pair}) {
-    ASSERT_EQ(k->setup(c.P, c.A, c.layout, settings), KktStatus::Ok);
-    ASSERT_EQ(k->update_scaling(c.view()), KktStatus::Ok);
-    ASSERT_EQ(k->factor(), KktStatus::Ok);
-  }
+  ASSERT_TRUE(factor_case(one, c, settings));
+  ASSERT_TRUE(factor_case(pair, c, settings));
   std::mt19937 gen(9);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Eigen::VectorXd r1(n + m), r2(n + m), a1(n + m), a2(n + m), b1(n + m), b2(n + m);
@@ -197,9 +198,7 @@ TEST(ConicDenseKkt, PairedSolveAtRunTimeKernelSizeGivesBitwiseTheAnswersOfTwoSol
 double k0_residual_with_floor(const Case& c, const KktSettings& settings, double floor) {
   const int n = static_cast<int>(c.P.rows()), m = c.layout.m;
   DenseKkt kkt;
-  EXPECT_EQ(kkt.setup(c.P, c.A, c.layout, settings), KktStatus::Ok);
-  EXPECT_EQ(kkt.update_scaling(c.view()), KktStatus::Ok);
-  EXPECT_EQ(kkt.factor(), KktStatus::Ok);
+  EXPECT_TRUE(factor_case(kkt, c, settings));
   kkt.set_refinement_floor(floor);
   std::mt19937 gen(13);
   std::uniform_real_distribution<double> u(-1.0, 1.0);

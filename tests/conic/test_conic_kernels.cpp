@@ -22,22 +22,32 @@ bool same_bits(double a, double b) {
   return std::memcmp(&a, &b, sizeof a) == 0;
 }
 
+// A compressed structure of `rows` rows over `cols` columns with random entries in [−3, 3]:
+// row lengths 0 … 9 cover every bucket, the empty rows and the rows longer than
+// kMaxBucketLength.
+struct RandomRows {
+  std::vector<int> ptr = {0}, idx;
+  std::vector<double> v;
+  RandomRows(std::mt19937& rng, int rows, int cols) {
+    std::uniform_real_distribution<double> val(-3.0, 3.0);
+    for (int r = 0; r < rows; ++r) {
+      for (int q = 0; q < r % 10; ++q) {
+        idx.push_back(static_cast<int>(rng() % cols));
+        v.push_back(val(rng));
+      }
+      ptr.push_back(static_cast<int>(idx.size()));
+    }
+  }
+};
+
 TEST(ConicKernels, RowBucketGatherEqualsPlainRowLoopBitwise) {
-  // Row lengths 0 … 9 cover every bucket, the empty rows and the rows longer than
-  // kMaxBucketLength.
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> val(-3.0, 3.0);
   const int rows = 60, cols = 12;
-  std::vector<int> ptr = {0}, idx;
-  std::vector<double> v;
-  for (int r = 0; r < rows; ++r) {
-    const int len = r % 10;
-    for (int q = 0; q < len; ++q) {
-      idx.push_back(static_cast<int>(rng() % cols));
-      v.push_back(val(rng));
-    }
-    ptr.push_back(static_cast<int>(idx.size()));
-  }
+  const RandomRows a(rng, rows, cols);
+  const std::vector<int>& ptr = a.ptr;
+  const std::vector<int>& idx = a.idx;
+  const std::vector<double>& v = a.v;
   std::vector<double> x(cols), init(rows);
   for (double& e : x) e = val(rng);
   for (double& e : init) e = val(rng);
@@ -59,15 +69,10 @@ TEST(ConicKernels, PairedRowBucketGatherEqualsTwoGathersBitwise) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> val(-3.0, 3.0);
   const int rows = 60, cols = 12;
-  std::vector<int> ptr = {0}, idx;
-  std::vector<double> v;
-  for (int r = 0; r < rows; ++r) {
-    for (int q = 0; q < r % 10; ++q) {
-      idx.push_back(static_cast<int>(rng() % cols));
-      v.push_back(val(rng));
-    }
-    ptr.push_back(static_cast<int>(idx.size()));
-  }
+  const RandomRows a(rng, rows, cols);
+  const std::vector<int>& ptr = a.ptr;
+  const std::vector<int>& idx = a.idx;
+  const std::vector<double>& v = a.v;
   std::vector<double> x1(cols), x2(cols), init1(rows), init2(rows);
   for (double& e : x1) e = val(rng);
   for (double& e : x2) e = val(rng);
