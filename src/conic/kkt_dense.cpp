@@ -35,11 +35,15 @@ double inf_norm(const double* __restrict v, int len) noexcept {
   return std::isnan(total) ? total : (m23 > m01 ? m23 : m01);
 }
 
-// Σ 0·v_i is 0 when every v_i is finite and NaN otherwise (0·±∞ = NaN).
+// Σ 0·v_i is 0 when every v_i is finite and NaN otherwise (0·±∞ = NaN), in four lanes: one
+// chain of dependent additions was latency-bound (three calls per IPM iteration).
 bool all_finite(const double* __restrict v, int len) noexcept {
-  double acc = 0.0;
-  for (int i = 0; i < len; ++i) acc += 0.0 * v[i];
-  return acc == 0.0;
+  double acc[4] = {0.0, 0.0, 0.0, 0.0};
+  int i = 0;
+  for (; i + 4 <= len; i += 4)
+    for (int l = 0; l < 4; ++l) acc[l] += 0.0 * v[i + l];
+  for (; i < len; ++i) acc[0] += 0.0 * v[i];
+  return (acc[0] + acc[1]) + (acc[2] + acc[3]) == 0.0;
 }
 
 // Four doubles as one vector (GCC/Clang vector extension; lowered to SSE2 pairs without AVX).

@@ -279,6 +279,8 @@ struct Solver::Impl {
 
   void allocate();
   void compute_residuals() noexcept;
+  void compute_costs() noexcept;
+  void compute_norms() noexcept;
   void compute_metrics() noexcept;
   bool test_solved(double gap_abs, double gap_rel, double feas, double ktratio) const noexcept;
   bool test_primal_infeasible(double abs_tol, double rel_tol) const noexcept;
@@ -351,8 +353,23 @@ void Solver::Impl::compute_residuals() noexcept {
   rtau = qx + bz + kappa + xPx / tau;
 }
 
-// Unscaled metrics: x = D x̂/τ, s = E⁻¹ŝ/τ, z = E ẑ/(cτ) (docs/conic.md §Termination).
-void Solver::Impl::compute_metrics() noexcept {
+// Unscaled metrics: x = D x̂/τ, s = E⁻¹ŝ/τ, z = E ẑ/(cτ) (docs/conic.md §Termination). The
+// costs, the gap and κ/τ come from compute_residuals()' dot products; the residual and iterate
+// norms take a pass over x, s, z (compute_norms), needed only when a stopping test can pass.
+void Solver::Impl::compute_costs() noexcept {
+  const double c = eq.cost_scale, it = 1.0 / tau;
+  const double xPx_u = xPx * it * it / c;
+  met.pcost = 0.5 * xPx_u + qx_dot * it / c;
+  met.dcost = -0.5 * xPx_u - bz_dot * it / c;
+  met.gap_abs = std::abs(met.pcost - met.dcost);
+  met.gap_rel = met.gap_abs / std::max(1.0, std::min(std::abs(met.pcost), std::abs(met.dcost)));
+  met.ktratio = kappa / tau;
+  // Unnormalised certificate candidates z̃ = E ẑ / c and x̃ = D x̂ (τ → 0 on infeasible problems).
+  met.bz_t = bz_dot / c;
+  met.qx_t = qx_dot / c;
+}
+
+void Solver::Impl::compute_norms() noexcept {
   const double c = eq.cost_scale, it = 1.0 / tau;
   const VectorXd& D = eq.D;
   const VectorXd& E = eq.E;
@@ -372,27 +389,20 @@ void Solver::Impl::compute_metrics() noexcept {
     np = std::max(np, std::abs(rz[i] * Ei[i]));
     Axs_t = std::max(Axs_t, std::abs((Ax[i] + s[i]) * Ei[i]));
   }
-  // qᵀx̂ and bᵀẑ of compute_residuals() (same iterate).
-  const double qx = qx_dot;
-  const double bz = bz_dot;
-  const double xPx_u = xPx * it * it / c;
-  met.pcost = 0.5 * xPx_u + qx * it / c;
-  met.dcost = -0.5 * xPx_u - bz * it / c;
   met.pres_abs = np * it;
   met.dres_abs = nd * it / c;
   met.res_primal = met.pres_abs / std::max(1.0, eq.b_norm + nx * it + ns * it);
   met.res_dual = met.dres_abs / std::max(1.0, eq.q_norm + nx * it + nz * it / c);
-  met.gap_abs = std::abs(met.pcost - met.dcost);
-  met.gap_rel = met.gap_abs / std::max(1.0, std::min(std::abs(met.pcost), std::abs(met.dcost)));
-  met.ktratio = kappa / tau;
-  // Unnormalised certificate candidates z̃ = E ẑ / c and x̃ = D x̂ (τ → 0 on infeasible problems).
-  met.bz_t = bz / c;
   met.zt_norm = nz / c;
   met.Atz_t_norm = Atz_t / c;
-  met.qx_t = qx / c;
   met.xt_norm = nx;
   met.Px_t_norm = Px_t / c;
   met.Axs_t_norm = Axs_t;
+}
+
+void Solver::Impl::compute_metrics() noexcept {
+  compute_costs();
+  compute_norms();
 }
 
 bool Solver::Impl::test_solved(double gap_abs, double gap_rel, double feas,
@@ -575,11 +585,17 @@ const Result& Solver::Impl::run() noexcept {
   }
 
   double mu = 0.0, step = 0.0;
+  bool norms_current = false;
   enum class Stop { None, MaxIter, Time, Numerical, Progress } stop = Stop::None;
   for (int iter = 0;; ++iter) {
     result.iterations = iter;
     compute_residuals();
-    compute_metrics();
+    compute_costs();
+    // test_solved needs the gap within tolerance and the infeasibility tests need κ/τ > 1:
+    // otherwise no test can pass and the norms wait (they are ~4 % of a control step).
+    norms_current = st.verbose || !(met.ktratio <= 1.0) || !(met.gap_abs > st.tol_gap_abs) ||
+                    !(met.gap_rel > st.tol_gap_rel);
+    if (norms_current) compute_norms();
     mu = (dot(s.data(), z.data(), m) + tau * kappa) / (degree + 1);
     if (st.verbose) print_iteration(iter, mu, step);
     if (!std::isfinite(met.pcost) || !std::isfinite(met.dcost) || !std::isfinite(mu)) {
@@ -669,6 +685,7 @@ const Result& Solver::Impl::run() noexcept {
   }
 
   // Reduced-accuracy fallbacks at the last iterate.
+  if (!norms_current) compute_norms();
   if (std::isfinite(met.pcost) && std::isfinite(met.dcost)) {
     if (test_solved(st.reduced_tol_gap_abs, st.reduced_tol_gap_rel, st.reduced_tol_feas,
                     st.reduced_tol_ktratio))
