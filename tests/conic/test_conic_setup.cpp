@@ -131,19 +131,19 @@ TEST(ConicSetup, ExplicitTolerancesAreKept) {
   EXPECT_EQ(s.settings().iterative_refinement_mu_fraction, 0.0);
 }
 
-TEST(ConicSetup, SparseBackendWithoutImplementationIsASetupError) {
+// An explicit Backend::Sparse overrides Automatic's dense choice even at 4 rows + columns, and
+// solves min ½‖x‖² + 1ᵀx s.t. x ≤ 1 to its closed form x = (−1, −1), objective −1.
+TEST(ConicSetup, ExplicitSparseBackendIsUsedBelowDenseMaxSize) {
   Settings st;
   st.backend = Backend::Sparse;
   Solver s;
-  bool threw = false;
-  try {
-    s.setup(small_problem(), st);
-    EXPECT_EQ(s.solve().backend_used, Backend::Sparse);  // a sparse backend is compiled in
-  } catch (const InvalidProblem& e) {
-    threw = true;
-    EXPECT_NE(std::string(e.what()).find("Settings.backend"), std::string::npos);
-  }
-  SUCCEED() << (threw ? "no sparse backend in this build" : "sparse backend available");
+  s.setup(small_problem(), st);
+  const Result& r = s.solve();
+  EXPECT_EQ(r.backend_used, Backend::Sparse);
+  ASSERT_EQ(r.status, Status::Solved);
+  EXPECT_NEAR(r.x[0], -1.0, 1e-8);
+  EXPECT_NEAR(r.x[1], -1.0, 1e-8);
+  EXPECT_NEAR(r.objective, -1.0, 1e-8);
 }
 
 TEST(ConicSetup, SolveBeforeSetupIsInvalidData) {
