@@ -72,8 +72,12 @@ BENCHMARK(BM_ControlStep)->UseManualTime()->Unit(benchmark::kMillisecond)->Itera
 
 // SCvx-like sparse SOCP: K nodes of a discretised double integrator with 14 states and 3
 // inputs, virtual controls ν with an ℓ₁ penalty (epigraph rows), a trust-region penalty, and
-// per node: ‖T‖ ≤ σ_k (SOC 4), gimbal cos δ‖T‖ ≤ T_z (SOC 4), glide slope (SOC 3), rate SOC.
-// Sizes are chosen to land near 2,300 variables and 300 cones.
+// per node: ‖T‖ ≤ σ_k (SOC 4), gimbal cos δ‖T‖ ≤ T_z (SOC 4), glide slope (SOC 3), rate SOC,
+// speed ‖v‖ ≤ 3 (SOC 4) and an attitude bound (SOC 5). Sizes are chosen to land near 2,300
+// variables and 300 cones. The initial state lies inside every cone and the virtual controls
+// keep the dynamics satisfiable, so the program is feasible; the counters report how the
+// solve ended (docs/conic.md §Known limitations: the sparse backend stops at reduced accuracy
+// on it, the dense one solves it).
 Problem scvx_sized_problem() {
   const int K = 50, nx = 14, nu = 3;
   // variables per node: x(14), u(3), σ(1), ν(14), t_ν(14) = 46 → 2,300.
@@ -95,7 +99,7 @@ Problem scvx_sized_problem() {
   // Zero cone: x0 fixed, dynamics x_{k+1} = A_k x_k + B_k u_k + ν_k (sparse A_k).
   for (int i = 0; i < nx; ++i, ++row) {
     A.emplace_back(row, X(0, i), 1.0);
-    b.push_back(0.1 * (i + 1));
+    b.push_back(0.01 * (i + 1));
   }
   for (int k = 0; k + 1 < K; ++k)
     for (int i = 0; i < nx; ++i, ++row) {
@@ -164,6 +168,22 @@ Problem scvx_sized_problem() {
       b.push_back(0.0);
     }
     cones.push_back({hoclbf::conic::ConeType::SecondOrder, 4});
+    // speed ‖(x3, x4, x5)‖ ≤ 3
+    b.push_back(3.0);
+    ++row;
+    for (int i = 3; i < 6; ++i, ++row) {
+      A.emplace_back(row, X(k, i), -1.0);
+      b.push_back(0.0);
+    }
+    cones.push_back({hoclbf::conic::ConeType::SecondOrder, 4});
+    // attitude ‖(x6, x7, x8, x9)‖ ≤ 3
+    b.push_back(3.0);
+    ++row;
+    for (int i = 6; i < 10; ++i, ++row) {
+      A.emplace_back(row, X(k, i), -1.0);
+      b.push_back(0.0);
+    }
+    cones.push_back({hoclbf::conic::ConeType::SecondOrder, 5});
   }
   Problem p;
   p.A.resize(row, n);
@@ -207,6 +227,7 @@ void BM_ScvxSized(benchmark::State& state) {
   state.counters["solved"] = status == Status::Solved ? 1.0 : 0.0;
   state.counters["sparse_backend"] =
       solver.result().backend_used == hoclbf::conic::Backend::Sparse ? 1.0 : 0.0;
+  state.counters["almost_solved"] = status == Status::AlmostSolved ? 1.0 : 0.0;
 }
 BENCHMARK(BM_ScvxSized)->Unit(benchmark::kMillisecond)->Iterations(1);
 
