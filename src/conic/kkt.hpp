@@ -43,7 +43,8 @@
 // ≤ dynamic_regularization_eps is replaced by a pivot of the expected sign — the dense backend
 // uses ±dynamic_regularization_delta, the sparse one ±max(δ, relative δ · the magnitude of the
 // terms that cancelled in that pivot). The dense backend regularises only the zero-cone rows
-// statically (its reduced x block is positive semidefinite by construction; kkt_dense.cpp).
+// statically (its reduced x block is positive semidefinite by construction; kkt_dense.cpp);
+// the sparse backend caps the x block's ε at 1e-5 · max P_jj when P has a nonzero diagonal.
 // solve() then runs iterative refinement against K₀ (not K̃): r = rhs − K₀·sol,
 // sol += K̃⁻¹ r, stopping when ‖r‖∞ ≤ tol = max(floor, abstol + reltol·‖rhs‖∞), after max_iter
 // steps, or when ‖r‖ fails to shrink by stop_ratio. `floor` is set by the IPM once per iteration

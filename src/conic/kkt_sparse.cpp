@@ -14,6 +14,11 @@ double inf_norm(const Eigen::VectorXd& v) noexcept {
   return v.size() == 0 ? 0.0 : v.lpNorm<Eigen::Infinity>();
 }
 
+// Cap of the x block's static regularisation relative to max P_jj. Measured window: 1e-6 …
+// 1e-4 solve the SCvx-sized SOCP (29, 26, 33 iterations) and keep all 91 sparse CVXOPT
+// problems; 1e-3 leaves the SCvx-sized SOCP almost_solved, 1e-7 a CVXOPT problem.
+constexpr double kXRegularizationOfP = 1e-5;
+
 // Where a value slot of the assembled upper triangle of K gets its number from.
 enum class Source : uint8_t { P, A, XDiag, ZDiag, Soc };
 
@@ -341,6 +346,18 @@ KktStatus SparseKkt::factor() noexcept {
                    settings_.static_regularization_proportional * max_diag
              : 0.0;
 
+  // The x block's ε at most kXRegularizationOfP · max P_jj (docs/conic.md §KKT backends): an
+  // ε comparable to P changes the Hessian the refinement has to recover. On the SCvx-sized
+  // SOCP (equilibrated P_jj = 1e-6, 0 on most variables) ε = 1e-8 on x stalled the constant
+  // solve [−q; b] of the last iterations at ‖r‖ = 0.2 and the solve ended almost_solved after
+  // 69 iterations; capped, it solves in 26 (the dense backend's count). With P = 0 (an LP)
+  // there is no scale to follow and ε stays.
+  double max_p_diag = 0.0;
+  for (int j = 0; j < n_; ++j) {
+    if (p_diag_value_[j] >= 0) max_p_diag = std::max(max_p_diag, std::abs(Pv[p_diag_value_[j]]));
+  }
+  eps_x_ = max_p_diag > 0.0 ? std::min(eps_, kXRegularizationOfP * max_p_diag) : eps_;
+
   // [P + εI  Aᵀ; A  −(H + εI)] written through the slot maps fixed at setup.
   // P and A only after update_values() (the values persist in the permuted matrix, which
   // factor() does not overwrite); the diagonals and H blocks change every iteration.
@@ -351,7 +368,7 @@ KktStatus SparseKkt::factor() noexcept {
   }
   for (int j = 0; j < n_; ++j) {
     const int pd = p_diag_value_[j];
-    C[xdiag_slot_[j]] = (pd >= 0 ? Pv[pd] : 0.0) + eps_;
+    C[xdiag_slot_[j]] = (pd >= 0 ? Pv[pd] : 0.0) + eps_x_;
   }
   for (int i = 0; i < m_; ++i) {
     if (zdiag_slot_[i] >= 0) C[zdiag_slot_[i]] = -(h_[i] + eps_);  // h = 0 on zero-cone rows

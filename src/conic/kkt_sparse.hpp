@@ -39,8 +39,11 @@ class SparseKkt final : public KktSolver {
 
   /// The factorisation, for diagnostics and tests (fill, pivots, regularised count).
   const SparseLdl& ldl() const noexcept { return ldl_; }
-  /// Static regularisation ε used by the last factor().
+  /// Static regularisation ε used by the last factor() (z block).
   double static_regularization() const noexcept { return eps_; }
+  /// The x block's static regularisation of the last factor(): min(ε, 1e-5 · max P_jj), or ε
+  /// when P has no nonzero diagonal (kkt_sparse.cpp).
+  double x_regularization() const noexcept { return eps_x_; }
   /// Refinement steps taken by the last solve().
   int refinement_steps() const noexcept { return refinement_steps_; }
 
@@ -66,6 +69,7 @@ class SparseKkt final : public KktSolver {
   // Current scaling: H_ii on nonnegative rows (0 elsewhere) and the dense SOC blocks.
   std::vector<double> h_, soc_H_;
   double eps_ = 0.0;
+  double eps_x_ = 0.0;
 
   Eigen::VectorXd rhs_, sol_, res_, cor_, trial_, trial_res_;
   int refinement_steps_ = 0;

@@ -13,4 +13,7 @@ hoclbf_add_test(conic_sparse_kkt_test SOURCES kkt_sparse_test.cpp DEPENDS hoclbf
 target_include_directories(conic_sparse_kkt_test PRIVATE ${PROJECT_SOURCE_DIR}/src/conic)
 
 # The whole solver through the public API with Backend::Sparse.
-hoclbf_add_test(conic_sparse_solver_test SOURCES solver_sparse_test.cpp DEPENDS hoclbf::conic)
+hoclbf_add_test(conic_sparse_solver_test
+  SOURCES solver_sparse_test.cpp ${PROJECT_SOURCE_DIR}/tools/gen/scvx_sized_problem.cpp
+  DEPENDS hoclbf::conic)
+target_include_directories(conic_sparse_solver_test PRIVATE ${PROJECT_SOURCE_DIR}/tools/gen)

@@ -178,6 +178,42 @@ TEST(SparseKkt, RefinementRemovesLargeStaticRegularisation) {
   EXPECT_GT(kkt.refinement_steps(), 0);
 }
 
+TEST(SparseKkt, XBlockRegularisationIsCappedRelativeToP) {
+  std::mt19937 gen(8);
+  KktProblem pr = random_kkt_problem(30, 2, 15, {3}, 0.15, gen);
+  for (int p = 0; p < pr.P.nonZeros(); ++p) pr.P.valuePtr()[p] *= 1e-6;
+  double max_p_diag = 0.0;
+  for (int j = 0; j < pr.P.outerSize(); ++j)
+    for (SparseMatrix::InnerIterator it(pr.P, j); it; ++it)
+      if (it.row() == j) max_p_diag = std::max(max_p_diag, std::abs(it.value()));
+  ASSERT_GT(max_p_diag, 0.0);
+  SparseKkt kkt;
+  ASSERT_EQ(kkt.setup(pr.P, pr.A, pr.layout, KktSettings{}), KktStatus::Ok);
+  const Scaling s = random_scaling(pr.layout, 1.0, gen);
+  ASSERT_EQ(kkt.update_scaling(s.view()), KktStatus::Ok);
+  ASSERT_EQ(kkt.factor(), KktStatus::Ok);
+  EXPECT_GE(kkt.static_regularization(), 1e-8);
+  EXPECT_DOUBLE_EQ(kkt.x_regularization(), 1e-5 * max_p_diag);
+  // The refined solve is still of K₀ itself.
+  const int n = static_cast<int>(pr.P.rows()), m = pr.layout.m;
+  const Eigen::VectorXd rhs = random_vector(n + m, gen);
+  const Eigen::VectorXd ref = dense_K0(pr, s).partialPivLu().solve(rhs);
+  EXPECT_LT(relative_error(seam_solve(kkt, rhs, n, m), ref), 1e-9);
+}
+
+TEST(SparseKkt, XBlockKeepsTheFullRegularisationWithoutAHessian) {
+  std::mt19937 gen(9);
+  KktProblem pr = random_kkt_problem(30, 2, 15, {3}, 0.15, gen);
+  pr.P.resize(30, 30);  // P = 0: an LP
+  pr.P.makeCompressed();
+  SparseKkt kkt;
+  ASSERT_EQ(kkt.setup(pr.P, pr.A, pr.layout, KktSettings{}), KktStatus::Ok);
+  const Scaling s = random_scaling(pr.layout, 1.0, gen);
+  ASSERT_EQ(kkt.update_scaling(s.view()), KktStatus::Ok);
+  ASSERT_EQ(kkt.factor(), KktStatus::Ok);
+  EXPECT_EQ(kkt.x_regularization(), kkt.static_regularization());
+}
+
 TEST(SparseKkt, NewValuesOfPAndAAreUsedAfterUpdateValues) {
   std::mt19937 gen(4);
   KktProblem pr = random_kkt_problem(30, 2, 15, {3}, 0.15, gen);

@@ -10,6 +10,7 @@
 #include "allocation_counter.hpp"
 #include "hoclbf/conic/solver.hpp"
 #include "random_conic_problems.hpp"
+#include "scvx_sized_problem.hpp"
 
 namespace {
 
@@ -124,6 +125,19 @@ TEST(ConicSparse, SolvesScvxSizedStaircaseToOptimality) {
   Solver solver;
   solver.setup(prob, sparse_settings());
   expect_optimal(prob, solver.solve(), 1e-6);
+}
+
+// Equilibrated P of 1e-6 and zero on most variables (tools/gen/scvx_sized_problem.hpp): with
+// the x block regularised by ε = 1e-8 regardless of P, the constant solve stalled in the last
+// iterations and the solve ended almost_solved after 69 iterations (kkt_sparse.cpp).
+TEST(ConicSparse, SolvesScvxSizedSocpWithSmallHessianToFullAccuracy) {
+  const Problem prob = hoclbf::gen::scvx_sized_problem();
+  Solver solver;
+  solver.setup(prob, sparse_settings());
+  const Result& r = solver.solve();
+  ASSERT_EQ(r.status, Status::Solved) << to_string(r.status) << " after " << r.iterations;
+  EXPECT_LT(r.iterations, 40);
+  expect_optimal(prob, r, 1e-6);
 }
 
 TEST(ConicSparse, RedundantEqualityRowLeavesObjectiveUnchanged) {
