@@ -285,6 +285,7 @@ struct Solver::Impl {
   bool test_solved(double gap_abs, double gap_rel, double feas, double ktratio) const noexcept;
   bool test_primal_infeasible(double abs_tol, double rel_tol) const noexcept;
   bool test_dual_infeasible(double abs_tol, double rel_tol) const noexcept;
+  Status equality_certificate() noexcept;
   bool initial_point() noexcept;
   bool direction(double eta_res, double d_kappa, double den, double& dtau, double& dkappa) noexcept;
   void direction_rhs(double eta_res) noexcept;
@@ -421,6 +422,55 @@ bool Solver::Impl::test_primal_infeasible(double abs_tol, double rel_tol) const 
 bool Solver::Impl::test_dual_infeasible(double abs_tol, double rel_tol) const noexcept {
   return met.ktratio > 1.0 && met.qx_t < -abs_tol * std::max(met.xt_norm, 1e-300) &&
          std::max(met.Px_t_norm, met.Axs_t_norm) <= -rel_tol * met.qx_t;
+}
+
+// Inconsistent equality rows (docs/conic.md §Certificates): the zero-cone rows of K̃ carry −ε,
+// so their multipliers grow like (A x − b)/ε from the initial point on, the first directions
+// are unusable and the iteration stops short. That z, restricted to those rows, is then a
+// primal infeasibility certificate: Aᵀz̃ stays of the size of P x + q while bᵀz̃ grows like
+// −‖A x − b‖²/ε. Tested with the same criteria as test_primal_infeasible (full, then reduced
+// tolerances); on success z holds the certificate and met the values write_result needs.
+Status Solver::Impl::equality_certificate() noexcept {
+  bool any = false;
+  for (int i = 0; i < m; ++i) t3[i] = 0.0;
+  for (std::size_t c = 0; c < layout.cones.size(); ++c) {
+    if (layout.cones[c].type != ConeType::Zero) continue;
+    for (int i = layout.offsets[c]; i < layout.offsets[c] + layout.cones[c].dim; ++i) {
+      t3[i] = z[i];
+      any = any || z[i] != 0.0;
+    }
+  }
+  if (!any) return Status::Unsolved;
+  // Unscaled z̃ = Eẑ: bᵀz̃ = b̂ᵀẑ, Aᵀz̃ = D⁻¹Âᵀẑ (Â = EAD).
+  const SparseMatrix& A = eq.As;
+  double atz = 0.0, zn = 0.0, bz = 0.0;
+  for (int j = 0; j < n; ++j) {
+    double acc = 0.0;
+    for (SparseMatrix::InnerIterator it(A, j); it; ++it) acc += it.value() * t3[it.row()];
+    atz = std::max(atz, std::abs(acc * eq.Dinv[j]));
+  }
+  for (int i = 0; i < m; ++i) {
+    bz += eq.bs[i] * t3[i];
+    zn = std::max(zn, std::abs(eq.E[i] * t3[i]));
+  }
+  if (!std::isfinite(bz) || !std::isfinite(atz) || !std::isfinite(zn)) return Status::Unsolved;
+  const Settings& st = settings;
+  auto certifies = [&](double abs_tol, double rel_tol) {
+    return bz < -abs_tol * zn && atz <= -rel_tol * bz;
+  };
+  Status status = Status::Unsolved;
+  if (certifies(st.tol_infeas_abs, st.tol_infeas_rel)) {
+    status = Status::PrimalInfeasible;
+  } else if (certifies(st.reduced_tol_infeas_abs, st.reduced_tol_infeas_rel)) {
+    status = Status::AlmostPrimalInfeasible;
+  }
+  if (status != Status::Unsolved) {
+    for (int i = 0; i < m; ++i) z[i] = t3[i];
+    met.bz_t = bz / eq.cost_scale;
+    met.zt_norm = zn / eq.cost_scale;
+    met.Atz_t_norm = atz / eq.cost_scale;
+  }
+  return status;
 }
 
 // Clarabel's initial point: with H = I solve [P Aᵀ; A −I][x; z] = [−q; b], s = −z, then
@@ -694,6 +744,11 @@ const Result& Solver::Impl::run() noexcept {
       return finish(Status::AlmostPrimalInfeasible, "reduced accuracy");
     if (test_dual_infeasible(st.reduced_tol_infeas_abs, st.reduced_tol_infeas_rel))
       return finish(Status::AlmostDualInfeasible, "reduced accuracy");
+  }
+  if (stop == Stop::Progress || stop == Stop::Numerical) {
+    const Status cert = equality_certificate();
+    if (cert != Status::Unsolved)
+      return finish(cert, "the equality (zero-cone) rows are inconsistent; z on them certifies it");
   }
   switch (stop) {
     case Stop::MaxIter:

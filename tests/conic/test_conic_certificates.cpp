@@ -56,9 +56,78 @@ TEST(ConicCertificates, DiscAndHalfPlaneApartArePrimalInfeasible) {
   expect_primal_certificate(p, s.solve());
 }
 
+// Inconsistent equalities end (almost) primal infeasible with z on the equality rows only:
+// bᵀz = −1, ‖Aᵀz‖∞ within the reduced tolerance (the IPM's −ε on those rows leaves Aᵀz̃ of the
+// size of Px + q against bᵀz̃ ≈ −‖Ax − b‖²/ε; solver.cpp, equality_certificate).
+void expect_equality_certificate(const Problem& p, const Result& r, int m_eq) {
+  ASSERT_TRUE(is_infeasible(r.status)) << to_string(r.status) << ": " << r.message;
+  const MatrixXd A = MatrixXd(p.A);
+  EXPECT_NEAR(p.b.dot(r.z), -1.0, 1e-9);
+  EXPECT_LT((A.transpose() * r.z).lpNorm<Eigen::Infinity>(), 5e-5);
+  EXPECT_EQ(r.z.tail(r.z.size() - m_eq).lpNorm<Eigen::Infinity>(), 0.0);
+}
+
+// x₁ + x₂ = 1 and x₁ + x₂ = 2 (with x ≥ 0): the certificate is z = (1, −1, 0, 0).
+TEST(ConicCertificates, InconsistentEqualitiesArePrimalInfeasibleWithCertificateOnTheirRows) {
+  MatrixXd A(4, 2);
+  A << 1, 1, 1, 1, -1, 0, 0, -1;
+  const Problem p = make_problem(MatrixXd::Identity(2, 2), VectorXd::Ones(2), A,
+                                 (VectorXd(4) << 1, 2, 0, 0).finished(),
+                                 {{ConeType::Zero, 2}, {ConeType::Nonnegative, 2}});
+  for (const Backend backend : {Backend::Dense, Backend::Sparse}) {
+    Settings st;
+    st.backend = backend;
+    Solver s;
+    s.setup(p, st);
+    const Result& r = s.solve();
+    SCOPED_TRACE(backend == Backend::Dense ? "dense" : "sparse");
+    expect_equality_certificate(p, r, 2);
+    EXPECT_NEAR(r.z[0], 1.0, 1e-6);
+    EXPECT_NEAR(r.z[1], -1.0, 1e-6);
+  }
+}
+
+// Random family: three equality rows of which the third is the sum of the first two with its
+// right-hand side off by one, a box, a random PSD objective; both backends.
+TEST(ConicCertificates, RandomInconsistentEqualityFamilyIsPrimalInfeasible) {
+  std::mt19937 gen(12);
+  std::normal_distribution<double> N01;
+  for (int trial = 0; trial < 20; ++trial) {
+    const int n = 4 + trial % 5, m_eq = 3;
+    MatrixXd A = MatrixXd::Zero(m_eq + 2 * n, n);
+    VectorXd b = VectorXd::Zero(A.rows());
+    for (int j = 0; j < n; ++j) {
+      A(0, j) = N01(gen);
+      A(1, j) = N01(gen);
+      A(2, j) = A(0, j) + A(1, j);
+      A(m_eq + 2 * j, j) = 1;  // box −3 ≤ x ≤ 3
+      A(m_eq + 2 * j + 1, j) = -1;
+      b[m_eq + 2 * j] = b[m_eq + 2 * j + 1] = 3;
+    }
+    b[0] = N01(gen);
+    b[1] = N01(gen);
+    b[2] = b[0] + b[1] + 1.0;
+    MatrixXd G(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) G(i, j) = N01(gen);
+    VectorXd q(n);
+    for (int i = 0; i < n; ++i) q[i] = N01(gen);
+    const Problem p = make_problem(G.transpose() * G, q, A, b,
+                                   {{ConeType::Zero, m_eq}, {ConeType::Nonnegative, 2 * n}});
+    for (const Backend backend : {Backend::Dense, Backend::Sparse}) {
+      Settings st;
+      st.backend = backend;
+      Solver s;
+      s.setup(p, st);
+      SCOPED_TRACE("trial " + std::to_string(trial) +
+                   (backend == Backend::Dense ? " dense" : " sparse"));
+      expect_equality_certificate(p, s.solve(), m_eq);
+    }
+  }
+}
+
 // Random family: a box, a consistent equality aᵀx = β, the contradictory pair aᵀx ≤ β − 1,
-// −aᵀx ≤ −β, and a random PSD objective. (Inconsistent *equalities* are not in this family: the
-// initial point's zero-cone multipliers then scale like 1/ε; see docs/conic.md, limitations.)
+// −aᵀx ≤ −β, and a random PSD objective.
 TEST(ConicCertificates, RandomInconsistentFamilyIsPrimalInfeasible) {
   std::mt19937 gen(11);
   std::normal_distribution<double> N01;
