@@ -57,6 +57,7 @@ constexpr std::array kDoubleSettings{
     DoubleSetting{"reduced_tol_infeas_rel", &Settings::reduced_tol_infeas_rel},
     DoubleSetting{"reduced_tol_ktratio", &Settings::reduced_tol_ktratio},
     DoubleSetting{"max_step_fraction", &Settings::max_step_fraction},
+    DoubleSetting{"min_terminate_step_length", &Settings::min_terminate_step_length},
     DoubleSetting{"equilibrate_min_scaling", &Settings::equilibrate_min_scaling},
     DoubleSetting{"equilibrate_max_scaling", &Settings::equilibrate_max_scaling},
     DoubleSetting{"static_regularization_constant", &Settings::static_regularization_constant},

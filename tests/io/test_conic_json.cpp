@@ -223,6 +223,48 @@ TEST(ConicJsonRoundTrip, SettingsOverridesSurviveAndOthersStayDefault) {
   EXPECT_EQ(s.iterative_refinement, defaults.iterative_refinement);
 }
 
+// Every floating-point member of Settings, set away from its default, survives a write and a
+// read (min_terminate_step_length was once missing from the file format).
+TEST(ConicJsonRoundTrip, EveryNumericSettingSurvives) {
+  constexpr double Settings::*kMembers[] = {&Settings::time_limit_s,
+                                            &Settings::tol_gap_abs,
+                                            &Settings::tol_gap_rel,
+                                            &Settings::tol_feas,
+                                            &Settings::tol_infeas_abs,
+                                            &Settings::tol_infeas_rel,
+                                            &Settings::tol_ktratio,
+                                            &Settings::reduced_tol_gap_abs,
+                                            &Settings::reduced_tol_gap_rel,
+                                            &Settings::reduced_tol_feas,
+                                            &Settings::reduced_tol_infeas_abs,
+                                            &Settings::reduced_tol_infeas_rel,
+                                            &Settings::reduced_tol_ktratio,
+                                            &Settings::max_step_fraction,
+                                            &Settings::min_terminate_step_length,
+                                            &Settings::equilibrate_min_scaling,
+                                            &Settings::equilibrate_max_scaling,
+                                            &Settings::static_regularization_constant,
+                                            &Settings::static_regularization_proportional,
+                                            &Settings::dynamic_regularization_eps,
+                                            &Settings::dynamic_regularization_delta,
+                                            &Settings::iterative_refinement_reltol,
+                                            &Settings::iterative_refinement_abstol,
+                                            &Settings::iterative_refinement_stop_ratio,
+                                            &Settings::iterative_refinement_mu_fraction,
+                                            &Settings::equilibrate_tolerance};
+  TempDir dir;
+  ConicProblemFile f = random_file(5);
+  double v = 0.125;
+  for (double Settings::*member : kMembers) {
+    f.settings.*member = v;
+    v += 0.0078125;
+  }
+  hoclbf::io::write_conic_problem(dir.path() / "p.json", f);
+  const Settings back = hoclbf::io::read_conic_problem(dir.path() / "p.json").settings;
+  for (std::size_t k = 0; k < std::size(kMembers); ++k)
+    EXPECT_EQ(back.*kMembers[k], f.settings.*kMembers[k]) << "member " << k;
+}
+
 TEST(ConicJsonRoundTrip, DefaultSettingsAreNotWritten) {
   ConicProblemFile f = random_file(4);
   f.settings = Settings{};
