@@ -157,6 +157,16 @@ TEST(SparseKkt, DenseLpWithEqualitiesFactorsAtTheInitialPointScaling) {
   EXPECT_LT(relative_error(seam_solve(kkt, rhs, n, m), ref), 1e-8);
 }
 
+// setup(), a random scaling and factor() of a fresh backend; returns the scaling.
+Scaling setup_and_factor(SparseKkt& kkt, const KktProblem& pr, const KktSettings& settings,
+                         std::mt19937& gen) {
+  EXPECT_EQ(kkt.setup(pr.P, pr.A, pr.layout, settings), KktStatus::Ok);
+  Scaling s = random_scaling(pr.layout, 1.0, gen);
+  EXPECT_EQ(kkt.update_scaling(s.view()), KktStatus::Ok);
+  EXPECT_EQ(kkt.factor(), KktStatus::Ok);
+  return s;
+}
+
 TEST(SparseKkt, RefinementRemovesLargeStaticRegularisation) {
   // With ε = 1e-4 the factor is of a visibly different matrix; refinement against K₀ must
   // still deliver K₀'s solution (kkt.hpp contract).
@@ -168,10 +178,7 @@ TEST(SparseKkt, RefinementRemovesLargeStaticRegularisation) {
   settings.iterative_refinement_max_iter = 50;
   settings.iterative_refinement_stop_ratio = 1.0;  // keep refining while it improves at all
   SparseKkt kkt;
-  ASSERT_EQ(kkt.setup(pr.P, pr.A, pr.layout, settings), KktStatus::Ok);
-  const Scaling s = random_scaling(pr.layout, 1.0, gen);
-  ASSERT_EQ(kkt.update_scaling(s.view()), KktStatus::Ok);
-  ASSERT_EQ(kkt.factor(), KktStatus::Ok);
+  const Scaling s = setup_and_factor(kkt, pr, settings, gen);
   const Eigen::VectorXd rhs = random_vector(n + m, gen);
   const Eigen::VectorXd ref = dense_K0(pr, s).partialPivLu().solve(rhs);
   EXPECT_LT(relative_error(seam_solve(kkt, rhs, n, m), ref), 1e-10);
@@ -188,10 +195,7 @@ TEST(SparseKkt, XBlockRegularisationIsCappedRelativeToP) {
       if (it.row() == j) max_p_diag = std::max(max_p_diag, std::abs(it.value()));
   ASSERT_GT(max_p_diag, 0.0);
   SparseKkt kkt;
-  ASSERT_EQ(kkt.setup(pr.P, pr.A, pr.layout, KktSettings{}), KktStatus::Ok);
-  const Scaling s = random_scaling(pr.layout, 1.0, gen);
-  ASSERT_EQ(kkt.update_scaling(s.view()), KktStatus::Ok);
-  ASSERT_EQ(kkt.factor(), KktStatus::Ok);
+  const Scaling s = setup_and_factor(kkt, pr, KktSettings{}, gen);
   EXPECT_GE(kkt.static_regularization(), 1e-8);
   EXPECT_DOUBLE_EQ(kkt.x_regularization(), 1e-5 * max_p_diag);
   // The refined solve is still of K₀ itself.
@@ -207,10 +211,7 @@ TEST(SparseKkt, XBlockKeepsTheFullRegularisationWithoutAHessian) {
   pr.P.resize(30, 30);  // P = 0: an LP
   pr.P.makeCompressed();
   SparseKkt kkt;
-  ASSERT_EQ(kkt.setup(pr.P, pr.A, pr.layout, KktSettings{}), KktStatus::Ok);
-  const Scaling s = random_scaling(pr.layout, 1.0, gen);
-  ASSERT_EQ(kkt.update_scaling(s.view()), KktStatus::Ok);
-  ASSERT_EQ(kkt.factor(), KktStatus::Ok);
+  setup_and_factor(kkt, pr, KktSettings{}, gen);
   EXPECT_EQ(kkt.x_regularization(), kkt.static_regularization());
 }
 
@@ -219,10 +220,7 @@ TEST(SparseKkt, NewValuesOfPAndAAreUsedAfterUpdateValues) {
   KktProblem pr = random_kkt_problem(30, 2, 15, {3}, 0.15, gen);
   const int n = static_cast<int>(pr.P.rows()), m = pr.layout.m;
   SparseKkt kkt;
-  ASSERT_EQ(kkt.setup(pr.P, pr.A, pr.layout, KktSettings{}), KktStatus::Ok);
-  const Scaling s = random_scaling(pr.layout, 1.0, gen);
-  ASSERT_EQ(kkt.update_scaling(s.view()), KktStatus::Ok);
-  ASSERT_EQ(kkt.factor(), KktStatus::Ok);
+  const Scaling s = setup_and_factor(kkt, pr, KktSettings{}, gen);
   // Same patterns, new numbers (the IPM's contract: same objects, values overwritten).
   for (int p = 0; p < pr.A.nonZeros(); ++p) pr.A.valuePtr()[p] *= -1.7;
   for (int p = 0; p < pr.P.nonZeros(); ++p) pr.P.valuePtr()[p] *= 2.5;
@@ -241,10 +239,7 @@ TEST(SparseKkt, SolvesWithoutConstraintRows) {
   for (int j = 0; j < 25; ++j) pr.P.coeffRef(j, j) += 1.0;
   pr.P.makeCompressed();
   SparseKkt kkt;
-  ASSERT_EQ(kkt.setup(pr.P, pr.A, pr.layout, KktSettings{}), KktStatus::Ok);
-  const Scaling s = random_scaling(pr.layout, 1.0, gen);
-  ASSERT_EQ(kkt.update_scaling(s.view()), KktStatus::Ok);
-  ASSERT_EQ(kkt.factor(), KktStatus::Ok);
+  const Scaling s = setup_and_factor(kkt, pr, KktSettings{}, gen);
   const Eigen::VectorXd rhs = random_vector(25, gen);
   const Eigen::VectorXd ref = dense_K0(pr, s).llt().solve(rhs);
   EXPECT_LT(relative_error(seam_solve(kkt, rhs, 25, 0), ref), 1e-10);
