@@ -490,6 +490,37 @@ KktStatus DenseKkt::update_scaling(const ConeScaling& scaling) noexcept {
   });
 }
 
+[[gnu::always_inline]] inline void DenseKkt::apply_hinv(const double* v,
+                                                        double* out) const noexcept {
+  const ConeLayout& L = *layout_;
+  const double* __restrict x = v;
+  double* __restrict o = out;
+  const double* __restrict hinv = hinv_.data();
+  for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
+    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) o[i] = hinv[i] * x[i];
+  for (int k = 0; k < L.num_soc; ++k) soc_hinv(k, x + L.soc_row[k], o + L.soc_row[k]);
+}
+
+[[gnu::always_inline]] inline void DenseKkt::apply_hinv2(const double* v1, const double* v2,
+                                                         double* out1,
+                                                         double* out2) const noexcept {
+  const ConeLayout& L = *layout_;
+  const double* __restrict x1 = v1;
+  const double* __restrict x2 = v2;
+  double* __restrict o1 = out1;
+  double* __restrict o2 = out2;
+  const double* __restrict hinv = hinv_.data();
+  for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
+    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) {
+      o1[i] = hinv[i] * x1[i];
+      o2[i] = hinv[i] * x2[i];
+    }
+  for (int k = 0; k < L.num_soc; ++k) {
+    soc_hinv(k, x1 + L.soc_row[k], o1 + L.soc_row[k]);
+    soc_hinv(k, x2 + L.soc_row[k], o2 + L.soc_row[k]);
+  }
+}
+
 KktStatus DenseKkt::factor() noexcept {
   factored_ = false;
   full_ready_ = false;
@@ -620,14 +651,10 @@ KktStatus DenseKkt::factor() noexcept {
 }
 
 void DenseKkt::reduce_rhs(const double* rx, const double* rz, double* y) noexcept {
-  const ConeLayout& L = *layout_;
   // t = H⁻¹ r_z on the eliminated rows (t_eq_ stays 0 on equality rows since setup);
   // y_x = r_x + Aᵀ t column by column.
-  double* __restrict t = t_eq_.data();
-  const double* __restrict hinv = hinv_.data();
-  for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
-    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) t[i] = hinv[i] * rz[i];
-  for (int k = 0; k < L.num_soc; ++k) soc_hinv(k, rz + L.soc_row[k], t + L.soc_row[k]);
+  double* t = t_eq_.data();
+  apply_hinv(rz, t);
   csc_cols_.gather(
       A_->innerIndexPtr(), A_->valuePtr(), t, y, [&](int j) { return rx[j]; },
       [](double acc, double prod) { return acc + prod; });
@@ -639,7 +666,6 @@ void DenseKkt::factor_solve(double* v) const noexcept {
 }
 
 void DenseKkt::recover(const double* v, const double* rz, double* dx, double* dz) noexcept {
-  const ConeLayout& L = *layout_;
   double* __restrict t = tmp_m_.data();
   double* __restrict ox = dx;
   double* __restrict oz = dz;
@@ -650,10 +676,7 @@ void DenseKkt::recover(const double* v, const double* rz, double* dx, double* dz
   csr_rows_.gather(
       col_idx_.data(), row_val_.data(), ox, t, [&](int i) { return -rz[i]; },
       [](double acc, double prod) { return acc + prod; });
-  const double* __restrict hinv = hinv_.data();
-  for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
-    for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) oz[i] = hinv[i] * t[i];
-  for (int k = 0; k < L.num_soc; ++k) soc_hinv(k, t + L.soc_row[k], oz + L.soc_row[k]);
+  apply_hinv(t, oz);
 }
 
 void DenseKkt::reduced_solve(const double* rx, const double* rz, double* dx, double* dz,
@@ -675,23 +698,13 @@ void DenseKkt::reduced_solve(const double* rx, const double* rz, double* dx, dou
 void DenseKkt::reduced_solve2(const double* rx1, const double* rz1, double* dx1, double* dz1,
                               const double* rx2, const double* rz2, double* dx2,
                               double* dz2) noexcept {
-  const ConeLayout& L = *layout_;
   double* y1 = y_.data();
   double* y2 = y2_.data();
   {
     // reduce_rhs for both.
-    double* __restrict t1 = t_eq_.data();
-    double* __restrict t2 = t_eq2_.data();
-    const double* __restrict hinv = hinv_.data();
-    for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
-      for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) {
-        t1[i] = hinv[i] * rz1[i];
-        t2[i] = hinv[i] * rz2[i];
-      }
-    for (int k = 0; k < L.num_soc; ++k) {
-      soc_hinv(k, rz1 + L.soc_row[k], t1 + L.soc_row[k]);
-      soc_hinv(k, rz2 + L.soc_row[k], t2 + L.soc_row[k]);
-    }
+    double* t1 = t_eq_.data();
+    double* t2 = t_eq2_.data();
+    apply_hinv2(rz1, rz2, t1, t2);
     csc_cols_.gather2(
         A_->innerIndexPtr(), A_->valuePtr(), t1, t2, y1, y2, [&](int j) { return rx1[j]; },
         [&](int j) { return rx2[j]; }, [](double acc, double prod) { return acc + prod; });
@@ -725,16 +738,7 @@ void DenseKkt::reduced_solve2(const double* rx1, const double* rz1, double* dx1,
     csr_rows_.gather2(
         col_idx_.data(), row_val_.data(), dx1, dx2, t1, t2, [&](int i) { return -rz1[i]; },
         [&](int i) { return -rz2[i]; }, [](double acc, double prod) { return acc + prod; });
-    const double* __restrict hinv = hinv_.data();
-    for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
-      for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) {
-        dz1[i] = hinv[i] * t1[i];
-        dz2[i] = hinv[i] * t2[i];
-      }
-    for (int k = 0; k < L.num_soc; ++k) {
-      soc_hinv(k, t1 + L.soc_row[k], dz1 + L.soc_row[k]);
-      soc_hinv(k, t2 + L.soc_row[k], dz2 + L.soc_row[k]);
-    }
+    apply_hinv2(t1, t2, dz1, dz2);
   }
 }
 

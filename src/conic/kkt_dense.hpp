@@ -97,6 +97,10 @@ class DenseKkt final : public KktSolver {
                   double* res_x, double* res_z, const double* ax_minus_rhs) const noexcept;
   // out = H_k⁻¹ v on SOC block k (v, out point at the block).
   void soc_hinv(int k, const double* v, double* out) const noexcept;
+  // out = H⁻¹ v on the eliminated (nonnegative and SOC) rows; other rows untouched.
+  void apply_hinv(const double* v, double* out) const noexcept;
+  // The same for two vectors in one pass (paired solves).
+  void apply_hinv2(const double* v1, const double* v2, double* out1, double* out2) const noexcept;
   // Fallback (see factor_full): LU with partial pivoting of the full regularised K̃.
   bool factor_full() noexcept;
   KktStatus finite_or_error(const double* sx, const double* sz) const noexcept;

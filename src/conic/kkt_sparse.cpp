@@ -331,10 +331,11 @@ KktStatus SparseKkt::factor() noexcept {
   const int nnzA = static_cast<int>(a_slot_.size());
 
   // Static regularisation ε = c + c_prop·max|diag K₀| (kkt.hpp contract).
-  double max_diag = 0.0;
+  double max_p_diag = 0.0;
   for (int j = 0; j < n_; ++j) {
-    if (p_diag_value_[j] >= 0) max_diag = std::max(max_diag, std::abs(Pv[p_diag_value_[j]]));
+    if (p_diag_value_[j] >= 0) max_p_diag = std::max(max_p_diag, std::abs(Pv[p_diag_value_[j]]));
   }
+  double max_diag = max_p_diag;
   for (int i = 0; i < m_; ++i) max_diag = std::max(max_diag, h_[i]);
   for (std::size_t k = 0; k < soc_row_.size(); ++k) {
     const int d = soc_dim_[k];
@@ -352,10 +353,6 @@ KktStatus SparseKkt::factor() noexcept {
   // solve [−q; b] of the last iterations at ‖r‖ = 0.2 and the solve ended almost_solved after
   // 69 iterations; capped, it solves in 26 (the dense backend's count). With P = 0 (an LP)
   // there is no scale to follow and ε stays.
-  double max_p_diag = 0.0;
-  for (int j = 0; j < n_; ++j) {
-    if (p_diag_value_[j] >= 0) max_p_diag = std::max(max_p_diag, std::abs(Pv[p_diag_value_[j]]));
-  }
   eps_x_ = max_p_diag > 0.0 ? std::min(eps_, kXRegularizationOfP * max_p_diag) : eps_;
 
   // [P + εI  Aᵀ; A  −(H + εI)] written through the slot maps fixed at setup.

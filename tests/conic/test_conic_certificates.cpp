@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <random>
+#include <utility>
 
 #include "conic_test_util.hpp"
 
@@ -14,6 +15,17 @@ namespace {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using test::make_problem;
+
+// A random PSD P = GᵀG and q with standard normal entries (G drawn first, row by row).
+std::pair<MatrixXd, VectorXd> random_objective(int n, std::mt19937& gen) {
+  std::normal_distribution<double> N01;
+  MatrixXd G(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) G(i, j) = N01(gen);
+  VectorXd q(n);
+  for (int i = 0; i < n; ++i) q[i] = N01(gen);
+  return {G.transpose() * G, q};
+}
 
 void expect_primal_certificate(const Problem& p, const Result& r) {
   ASSERT_EQ(r.status, Status::PrimalInfeasible) << to_string(r.status);
@@ -107,13 +119,9 @@ TEST(ConicCertificates, RandomInconsistentEqualityFamilyIsPrimalInfeasible) {
     b[0] = N01(gen);
     b[1] = N01(gen);
     b[2] = b[0] + b[1] + 1.0;
-    MatrixXd G(n, n);
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) G(i, j) = N01(gen);
-    VectorXd q(n);
-    for (int i = 0; i < n; ++i) q[i] = N01(gen);
-    const Problem p = make_problem(G.transpose() * G, q, A, b,
-                                   {{ConeType::Zero, m_eq}, {ConeType::Nonnegative, 2 * n}});
+    const auto [P, q] = random_objective(n, gen);
+    const Problem p =
+        make_problem(P, q, A, b, {{ConeType::Zero, m_eq}, {ConeType::Nonnegative, 2 * n}});
     for (const Backend backend : {Backend::Dense, Backend::Sparse}) {
       Settings st;
       st.backend = backend;
@@ -151,13 +159,9 @@ TEST(ConicCertificates, RandomInconsistentFamilyIsPrimalInfeasible) {
     Afull << a.transpose(), A.topRows(m_box + 2);
     VectorXd bfull(m_box + 3);
     bfull << beta, b.head(m_box + 2);
-    MatrixXd G(n, n);
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) G(i, j) = N01(gen);
-    VectorXd q(n);
-    for (int i = 0; i < n; ++i) q[i] = N01(gen);
-    const Problem p = make_problem(G.transpose() * G, q, Afull, bfull,
-                                   {{ConeType::Zero, 1}, {ConeType::Nonnegative, m_box + 2}});
+    const auto [P, q] = random_objective(n, gen);
+    const Problem p =
+        make_problem(P, q, Afull, bfull, {{ConeType::Zero, 1}, {ConeType::Nonnegative, m_box + 2}});
     Solver s;
     Settings st;
     st.verbose = trial == 0 && std::getenv("CONIC_VERBOSE") ? 1 : 0;

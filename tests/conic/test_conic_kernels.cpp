@@ -40,17 +40,21 @@ struct RandomRows {
   }
 };
 
+std::vector<double> random_values(std::mt19937& rng, int len) {
+  std::uniform_real_distribution<double> val(-3.0, 3.0);
+  std::vector<double> v(len);
+  for (double& e : v) e = val(rng);
+  return v;
+}
+
 TEST(ConicKernels, RowBucketGatherEqualsPlainRowLoopBitwise) {
   std::mt19937 rng(7);
-  std::uniform_real_distribution<double> val(-3.0, 3.0);
   const int rows = 60, cols = 12;
   const RandomRows a(rng, rows, cols);
   const std::vector<int>& ptr = a.ptr;
   const std::vector<int>& idx = a.idx;
   const std::vector<double>& v = a.v;
-  std::vector<double> x(cols), init(rows);
-  for (double& e : x) e = val(rng);
-  for (double& e : init) e = val(rng);
+  const std::vector<double> x = random_values(rng, cols), init = random_values(rng, rows);
 
   RowBuckets buckets;
   buckets.setup(ptr.data(), rows);
@@ -67,17 +71,13 @@ TEST(ConicKernels, RowBucketGatherEqualsPlainRowLoopBitwise) {
 
 TEST(ConicKernels, PairedRowBucketGatherEqualsTwoGathersBitwise) {
   std::mt19937 rng(11);
-  std::uniform_real_distribution<double> val(-3.0, 3.0);
   const int rows = 60, cols = 12;
   const RandomRows a(rng, rows, cols);
   const std::vector<int>& ptr = a.ptr;
   const std::vector<int>& idx = a.idx;
   const std::vector<double>& v = a.v;
-  std::vector<double> x1(cols), x2(cols), init1(rows), init2(rows);
-  for (double& e : x1) e = val(rng);
-  for (double& e : x2) e = val(rng);
-  for (double& e : init1) e = val(rng);
-  for (double& e : init2) e = val(rng);
+  const std::vector<double> x1 = random_values(rng, cols), x2 = random_values(rng, cols);
+  const std::vector<double> init1 = random_values(rng, rows), init2 = random_values(rng, rows);
   RowBuckets buckets;
   buckets.setup(ptr.data(), rows);
   const auto add = [](double acc, double t) { return acc + t; };
