@@ -733,7 +733,11 @@ const Result& Solver::Impl::run() noexcept {
       break;
     }
     detail::jordan_prod(layout, cw.lambda.data(), cw.lambda.data(), d_s.data());
-    direction_rhs(1.0);
+    // The predictor's W(λ \ (λ∘λ)) is Wλ = s (NT scaling: λ = Wz = W⁻¹s), so its right-hand
+    // side needs neither the Jordan division nor the product with W (docs/conic.md §Newton step).
+    for (int i = 0; i < m; ++i) t2[i] = s[i];
+    for (int j = 0; j < n; ++j) rhs_x[j] = -rx[j];
+    for (int i = 0; i < m; ++i) rhs_z[i] = -rz[i] + s[i];
     if (kkt->solve2(cs(neg_q), cs(eq.bs), ms(x1), ms(z1), cs(rhs_x), cs(rhs_z), ms(x2), ms(z2)) !=
         KktStatus::Ok) {
       stop = Stop::Numerical;
