@@ -138,13 +138,18 @@ class KktSolver {
                            std::span<double> dx1, std::span<double> dz1,
                            std::span<const double> rhs2_x, std::span<const double> rhs2_z,
                            std::span<double> dx2, std::span<double> dz2) noexcept {
+    const double floor = refinement_floor_;
+    refinement_floor_ = floor * first_floor_scale_;
     const KktStatus st = solve(rhs1_x, rhs1_z, dx1, dz1);
+    refinement_floor_ = floor;
     return st != KktStatus::Ok ? st : solve(rhs2_x, rhs2_z, dx2, dz2);
   }
   /// Which backend this is (reported in Result::backend_used).
   virtual Backend kind() const noexcept = 0;
   /// Refinement tolerance floor for the following solves (see the contract above).
   void set_refinement_floor(double floor) noexcept { refinement_floor_ = floor; }
+  /// solve2's first right-hand side is refined to `scale` times that floor (default 1).
+  void set_first_floor_scale(double scale) noexcept { first_floor_scale_ = scale; }
 
  protected:
   /// The contract's tol = max(floor, abstol + reltol·‖rhs‖∞) for a right-hand side of that norm.
@@ -153,6 +158,7 @@ class KktSolver {
                     s.iterative_refinement_abstol + s.iterative_refinement_reltol * rhs_norm);
   }
   double refinement_floor_ = 0.0;
+  double first_floor_scale_ = 1.0;
 };
 
 /// Backend for `requested` (Automatic resolved with n + m against dense_max_size), or nullptr

@@ -63,6 +63,12 @@ using Eigen::VectorXd;
 // either set, 1 to 3 of the 91 sparse CVXOPT problems ended almost_solved.
 constexpr double kDenseEquilibrateTolerance = 0.1;
 constexpr double kDenseRefinementMuFraction = 1e-2;
+// The constant solve's looser floor (run(), docs/conic.md §KKT backends): floor·τ/(10·|Δτ|) from
+// the last iteration's Δτ, at most 10³·floor. Control step: safety 1 / 3 / 10 / 30 re-solved in
+// 18,472 / 7,808 / 2,402 / 777 of its 92,270 iterations; 10 saves the most (2.6 % of the
+// instructions), a cap of 10² saves 1.6 %, 10⁴ 2.9 %. Every variant solved all 10,000.
+constexpr double kConstantFloorSafety = 10.0;
+constexpr double kMaxConstantFloorScale = 1e3;
 
 std::string fmt_value(double v) {
   char buf[64];
@@ -685,7 +691,7 @@ const Result& Solver::Impl::run() noexcept {
     return finish(Status::NumericalError, "KKT factorisation failed at the initial point");
   }
 
-  double mu = 0.0, step = 0.0;
+  double mu = 0.0, step = 0.0, last_rel_dtau = 0.0;
   bool norms_current = false;
   enum class Stop { None, MaxIter, Time, Numerical, Progress } stop = Stop::None;
   for (int iter = 0;; ++iter) {
@@ -724,7 +730,17 @@ const Result& Solver::Impl::run() noexcept {
 
     // Inexact Newton (docs/conic.md §KKT backends): this iteration's directions need an error
     // well below μ, the scale of their complementarity targets, not 1e-12.
-    kkt->set_refinement_floor(st.iterative_refinement_mu_fraction * mu);
+    const double refinement_floor = st.iterative_refinement_mu_fraction * mu;
+    kkt->set_refinement_floor(refinement_floor);
+    // The constant solve's error reaches the directions multiplied by Δτ (Δx = x2 + Δτ·x1), so
+    // it may be refined to floor·τ/|Δτ| (docs/conic.md §KKT backends). Δτ is known only after
+    // the solves: the scale is guessed from the last iteration's Δτ with a safety factor, and
+    // checked against this iteration's (constant_solve_too_loose below).
+    double const_scale = 1.0;
+    if (refinement_floor > 0.0 && last_rel_dtau > 0.0)
+      const_scale = std::max(
+          1.0, std::min(kMaxConstantFloorScale, 1.0 / (kConstantFloorSafety * last_rel_dtau)));
+    kkt->set_first_floor_scale(const_scale);
     // Scaling and factorisation; then, in one paired sweep, the constant solve
     // K [x1; z1] = [−q; b] and the affine (predictor) solve (d_s = λ∘λ, d_κ = κτ, η = 1).
     if (!detail::update_scaling(layout, s.data(), z.data(), cw) ||
@@ -745,14 +761,33 @@ const Result& Solver::Impl::run() noexcept {
     }
     // den = −[(x1 − x/τ)ᵀP(x1 − x/τ) + z1ᵀHz1 + κ/τ] < 0: the τ-row pivot, formed as a sum of
     // nonnegative terms so that it keeps its sign in floating point.
-    for (int j = 0; j < n; ++j) v_n[j] = x1[j] - x[j] / tau;
-    sym_mul(eq, v_n.data(), Pv_n.data());
-    const double den = -(std::max(0.0, dot(v_n.data(), Pv_n.data(), n)) +
-                         std::max(0.0, detail::quad_H(layout, cw, z1.data())) + kappa / tau);
+    const auto tau_pivot = [&] {
+      for (int j = 0; j < n; ++j) v_n[j] = x1[j] - x[j] / tau;
+      sym_mul(eq, v_n.data(), Pv_n.data());
+      return -(std::max(0.0, dot(v_n.data(), Pv_n.data(), n)) +
+               std::max(0.0, detail::quad_H(layout, cw, z1.data())) + kappa / tau);
+    };
+    double den = tau_pivot();
+    // A Δτ larger than the guess: the constant solve again at the plain floor, and the
+    // direction finished with it (control step: in 2,402 of 92,270 iterations).
+    const auto constant_solve_too_loose = [&](double dt) {
+      return const_scale > 1.0 && const_scale * std::abs(dt) > tau;
+    };
+    const auto resolve_constant = [&] {
+      const_scale = 1.0;
+      if (kkt->solve(cs(neg_q), cs(eq.bs), ms(x1), ms(z1)) != KktStatus::Ok) return false;
+      den = tau_pivot();
+      return true;
+    };
 
     // Affine (predictor) direction.
     double dtau_a = 0.0, dkappa_a = 0.0;
     if (!direction_finish(1.0, kappa * tau, den, dtau_a, dkappa_a)) {
+      stop = Stop::Numerical;
+      break;
+    }
+    if (constant_solve_too_loose(dtau_a) &&
+        (!resolve_constant() || !direction_finish(1.0, kappa * tau, den, dtau_a, dkappa_a))) {
       stop = Stop::Numerical;
       break;
     }
@@ -786,10 +821,17 @@ const Result& Solver::Impl::run() noexcept {
     for (int i = 0; i < m; ++i) d_s[i] += t3[i];
     detail::add_identity(layout, -sigma * mu, d_s.data());
     double dtau = 0.0, dkappa = 0.0;
-    if (!direction(1.0 - sigma, kappa * tau + dkappa_a * dtau_a - sigma * mu, den, dtau, dkappa)) {
+    const double d_kappa_c = kappa * tau + dkappa_a * dtau_a - sigma * mu;
+    if (!direction(1.0 - sigma, d_kappa_c, den, dtau, dkappa)) {
       stop = Stop::Numerical;
       break;
     }
+    if (constant_solve_too_loose(dtau) &&
+        (!resolve_constant() || !direction_finish(1.0 - sigma, d_kappa_c, den, dtau, dkappa))) {
+      stop = Stop::Numerical;
+      break;
+    }
+    last_rel_dtau = std::abs(dtau) / tau;
     step = st.max_step_fraction * std::min(1.0, step_length(dtau, dkappa));
     if (step < st.min_terminate_step_length) {
       stop = Stop::Progress;
