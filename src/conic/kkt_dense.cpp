@@ -402,7 +402,6 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
   tmp_m_.setZero(m_);
   pert_.setZero(N_);
   red_cor_.setZero(N_);
-  solve_lane2_.setZero(N_);
   t_eq_.setZero(m_);
   y2_.setZero(N_);
   tmp_m2_.setZero(m_);
@@ -663,12 +662,6 @@ void DenseKkt::reduce_rhs(const double* rx, const double* rz, double* y) noexcep
 }
 
 void DenseKkt::factor_solve(double* v) const noexcept {
-  if (N_ <= kFixedMax) {
-    double* w = solve_lane2_.data();
-    for (int j = 0; j < N_; ++j) w[j] = v[j];
-    solve2_fn_(N_, M_.data(), Lt_.data(), Dinv_.data(), v, w);
-    return;
-  }
   solve_fn_(N_, M_.data(), Lt_.data(), Dinv_.data(), v);
 }
 

@@ -152,8 +152,7 @@ class DenseKkt final : public KktSolver {
   Eigen::VectorXd D_, Dinv_;
   Eigen::VectorXd pert_;     // factor = M₀ + diag(pert_) (static ±ε, replaced pivots)
   Eigen::VectorXd red_cor_;  // reduced correction workspace
-  mutable Eigen::VectorXd solve_lane2_;  // factor_solve's second lane (a copy of v)
-  Eigen::VectorXd y_;                    // reduced rhs
+  Eigen::VectorXd y_;        // reduced rhs
   Eigen::VectorXd tmp_col_;
   mutable Eigen::VectorXd tmp_m_;
   Eigen::VectorXd t_eq_;  // H⁻¹ r_z in reduce_rhs; 0 on equality rows, never written there
