@@ -303,7 +303,7 @@ struct Solver::Impl {
   double step_length(double dtau, double dkappa) const noexcept;
   void write_result(Status status) noexcept;
   void print_header() const;
-  void print_iteration(int iter, double mu, double step) const;
+  void print_iteration(int iter, double mu, double step, bool predictor_only = false) const;
   const Result& run() noexcept;
 };
 
@@ -639,13 +639,15 @@ void Solver::Impl::print_header() const {
               "dres", "k/t", "mu", "step");
 }
 
-void Solver::Impl::print_iteration(int iter, double mu, double step) const {
+void Solver::Impl::print_iteration(int iter, double mu, double step, bool predictor_only) const {
   if (iter == 0) {
     std::printf("%4d %13.6e %13.6e %9.2e %9.2e %9.2e %9.2e %9.2e %8s\n", iter, met.pcost, met.dcost,
                 met.gap_abs, met.res_primal, met.res_dual, met.ktratio, mu, "---");
   } else {
-    std::printf("%4d %13.6e %13.6e %9.2e %9.2e %9.2e %9.2e %9.2e %8.4f\n", iter, met.pcost,
-                met.dcost, met.gap_abs, met.res_primal, met.res_dual, met.ktratio, mu, step);
+    // "p": the step was the predictor's alone (termination at the affine step, run()).
+    std::printf("%4d %13.6e %13.6e %9.2e %9.2e %9.2e %9.2e %9.2e %8.4f%s\n", iter, met.pcost,
+                met.dcost, met.gap_abs, met.res_primal, met.res_dual, met.ktratio, mu, step,
+                predictor_only ? "p" : "");
   }
 }
 
@@ -803,7 +805,7 @@ const Result& Solver::Impl::run() noexcept {
       result.iterations = iter + 1;
       if (st.verbose) {
         mu = (dot(s.data(), z.data(), m) + tau * kappa) / (degree + 1);
-        print_iteration(iter + 1, mu, step_aff);
+        print_iteration(iter + 1, mu, step_aff, true);
       }
       return finish(Status::Solved, {});
     }
