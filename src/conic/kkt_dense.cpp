@@ -380,6 +380,11 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
     max_supp = std::max(max_supp, soc_supp_ptr_[k + 1] - soc_supp_ptr_[k]);
   }
   B_.setZero(std::max(max_dim, 1), std::max(max_supp, 1));
+  soc_A_off_.assign(layout.num_soc + 1, 0);
+  for (int k = 0; k < layout.num_soc; ++k)
+    soc_A_off_[k + 1] =
+        soc_A_off_[k] + static_cast<int>(B_.rows()) * (soc_supp_ptr_[k + 1] - soc_supp_ptr_[k]);
+  soc_A_dense_.assign(std::max(soc_A_off_[layout.num_soc], 1), 0.0);
 
   h_.assign(m_, 1.0);
   hinv_.assign(m_, 1.0);
@@ -430,6 +435,18 @@ KktStatus DenseKkt::update_values() noexcept {
   for (int k = 0; k < nnz; ++k) row_val_[csc_to_csr_[k]] = v[k];
   for (std::size_t e = 0; e < pair_prod_.size(); ++e)
     pair_prod_[e] = row_val_[pair_p_[e]] * row_val_[pair_q_[e]];
+  const ConeLayout& L = *layout_;
+  const int ld = static_cast<int>(B_.rows());
+  for (int k = 0; k < L.num_soc; ++k) {
+    const int r0 = L.soc_row[k], sb = soc_supp_ptr_[k], ns = soc_supp_ptr_[k + 1] - sb;
+    for (int t = 0; t < ns; ++t) col_slot_[soc_supp_[sb + t]] = t;
+    double* Ak = soc_A_dense_.data() + soc_A_off_[k];
+    std::fill(Ak, Ak + ld * ns, 0.0);
+    for (int r = 0; r < L.soc_dim[k]; ++r)
+      for (int p = row_ptr_[r0 + r]; p < row_ptr_[r0 + r + 1]; ++p)
+        Ak[col_slot_[col_idx_[p]] * ld + r] = row_val_[p];
+    for (int t = 0; t < ns; ++t) col_slot_[soc_supp_[sb + t]] = -1;
+  }
   // P (upper CSC) into the lower triangle: M's starting value in every factor().
   P_image_.setZero();
   p_max_diag_ = 0.0;
@@ -564,15 +581,11 @@ KktStatus DenseKkt::factor() noexcept {
 
   // SOC blocks: BᵀB with B = W⁻¹ A_k on the block's column support.
   for (int k = 0; k < L.num_soc; ++k) {
-    const int d = L.soc_dim[k], r0 = L.soc_row[k];
+    const int d = L.soc_dim[k];
     const int sb = soc_supp_ptr_[k], ns = soc_supp_ptr_[k + 1] - sb;
-    for (int t = 0; t < ns; ++t) col_slot_[soc_supp_[sb + t]] = t;
-    // Dense A_k on the support, then B = W⁻¹ A_k row by row:
+    // B = W⁻¹ A_k column by column from the dense A_k of update_values():
     // W⁻¹ = η⁻¹ [ŵ₀ ŵ₁ᵀ; ŵ₁ I + ŵ₁ŵ₁ᵀ/(1+ŵ₀)], ŵ = Jw̄.
-    B_.topLeftCorner(d, ns).setZero();
-    for (int r = 0; r < d; ++r)
-      for (int p = row_ptr_[r0 + r]; p < row_ptr_[r0 + r + 1]; ++p)
-        B_(r, col_slot_[col_idx_[p]]) = row_val_[p];
+    const double* Ak = soc_A_dense_.data() + soc_A_off_[k];
     const double* w = w_.data() + L.soc_w_offset[k];
     const double inv_eta = inv_eta_[k];
     const double w0 = w[0];
@@ -580,13 +593,14 @@ KktStatus DenseKkt::factor() noexcept {
     dispatch_soc_dim(d, [&](auto D) {
       const int dd = soc_dim(D, d);
       for (int t = 0; t < ns; ++t) {
-        double* a = B_.data() + t * ld;
+        const double* a = Ak + t * ld;
+        double* b = B_.data() + t * ld;
         double w1a = 0.0;  // ŵ₁ᵀ a₁ = −w̄₁ᵀ a₁
         for (int i = 1; i < dd; ++i) w1a -= w[i] * a[i];
         const double a0 = a[0];
         const double coef = a0 + w1a * inv_1pw0_[k];
-        a[0] = inv_eta * (w0 * a0 + w1a);
-        for (int i = 1; i < dd; ++i) a[i] = inv_eta * (a[i] - w[i] * coef);
+        b[0] = inv_eta * (w0 * a0 + w1a);
+        for (int i = 1; i < dd; ++i) b[i] = inv_eta * (a[i] - w[i] * coef);
       }
       for (int t1 = 0; t1 < ns; ++t1) {
         const double* b1 = B_.data() + t1 * ld;
@@ -599,7 +613,6 @@ KktStatus DenseKkt::factor() noexcept {
         }
       }
     });
-    for (int t = 0; t < ns; ++t) col_slot_[soc_supp_[sb + t]] = -1;
   }
 
   // Zero-cone rows: A_eq below the x block (K₀ has 0 on their diagonal).

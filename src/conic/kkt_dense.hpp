@@ -138,6 +138,10 @@ class DenseKkt final : public KktSolver {
   std::vector<int> soc_supp_ptr_, soc_supp_;
   std::vector<int> col_slot_;  // column → slot within the current support, workspace
   Eigen::MatrixXd B_;
+  // Each SOC block's rows of A, dense on the block's column support (d × ns, column-major,
+  // leading dimension B_.rows()), rebuilt by update_values(): factor() reads them from here.
+  std::vector<double> soc_A_dense_;
+  std::vector<int> soc_A_off_;
 
   // Current scaling: H on nonnegative rows and its inverse; SOC η², w̄, dense H.
   std::vector<double> h_, hinv_;
