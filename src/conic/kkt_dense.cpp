@@ -538,6 +538,21 @@ KktStatus DenseKkt::update_scaling(const ConeScaling& scaling) noexcept {
   }
 }
 
+// ε = static_regularization_constant + static_regularization_proportional · max|diag K₀|.
+double DenseKkt::static_epsilon() const noexcept {
+  if (!settings_.static_regularization) return 0.0;
+  const ConeLayout& L = *layout_;
+  double max_diag = p_max_diag_;
+  for (int i : nn_rows_) max_diag = std::max(max_diag, h_[i]);
+  for (int k = 0; k < L.num_soc; ++k) {
+    const int d = L.soc_dim[k];
+    const double* Hk = soc_H_.data() + L.soc_dense_offset[k];
+    for (int i = 0; i < d; ++i) max_diag = std::max(max_diag, std::abs(Hk[i * d + i]));
+  }
+  return settings_.static_regularization_constant +
+         settings_.static_regularization_proportional * max_diag;
+}
+
 KktStatus DenseKkt::factor() noexcept {
   factored_ = false;
   full_ready_ = false;
@@ -548,18 +563,8 @@ KktStatus DenseKkt::factor() noexcept {
   // M starts as P's lower triangle (update_values()).
   std::copy(P_image_.data(), P_image_.data() + N * N, M);
 
-  double max_diag = p_max_diag_;
-  for (int i : nn_rows_) max_diag = std::max(max_diag, h_[i]);
-  for (int k = 0; k < L.num_soc; ++k) {
-    const int d = L.soc_dim[k];
-    const double* Hk = soc_H_.data() + L.soc_dense_offset[k];
-    for (int i = 0; i < d; ++i) max_diag = std::max(max_diag, std::abs(Hk[i * d + i]));
-  }
-  const double eps = settings_.static_regularization
-                         ? settings_.static_regularization_constant +
-                               settings_.static_regularization_proportional * max_diag
-                         : 0.0;
-  eps_ = eps;
+  // ε is needed here only on zero-cone rows; factor_full() takes its own.
+  const double eps = neq_ > 0 ? static_epsilon() : 0.0;
 
   // Nonnegative rows: Σ h⁻¹ a aᵀ, one register sum per lower-triangle entry (setup()).
   {
@@ -821,6 +826,7 @@ double DenseKkt::residual(const double* rhs_x, const double* rhs_z, const double
 bool DenseKkt::factor_full() noexcept {
   const ConeLayout& L = *layout_;
   const int N = n_ + m_;
+  eps_ = static_epsilon();
   double* K = K_.data();
   K_.setZero();
   for (int j = 0; j < n_; ++j) {

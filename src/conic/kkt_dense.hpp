@@ -103,6 +103,7 @@ class DenseKkt final : public KktSolver {
   void apply_hinv2(const double* v1, const double* v2, double* out1, double* out2) const noexcept;
   // Fallback (see factor_full): LU with partial pivoting of the full regularised K̃.
   bool factor_full() noexcept;
+  double static_epsilon() const noexcept;
   KktStatus finite_or_error(const double* sx, const double* sz) const noexcept;
   void full_solve(const double* rx, const double* rz, double* dx, double* dz) noexcept;
   // Refines (sx, sz) against K₀ with `full` picking the factor; returns the final ‖r‖∞.
