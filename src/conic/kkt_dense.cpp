@@ -462,11 +462,20 @@ KktStatus DenseKkt::update_values() noexcept {
 }
 
 KktStatus DenseKkt::update_scaling(const ConeScaling& scaling) noexcept {
-  for (int i : nn_rows_) {
-    const double h = scaling.h_nonneg[i];
-    if (!(h > 0.0) || !std::isfinite(h)) return KktStatus::FactorError;
-    h_[i] = h;
-    hinv_[i] = 1.0 / h;
+  // Over the contiguous nonnegative ranges, the validity test as one reduction (the loops
+  // vectorise): every h must be positive and finite (+∞ fails h < ∞, NaN both comparisons).
+  {
+    const double* __restrict hs = scaling.h_nonneg.data();
+    double* __restrict h = h_.data();
+    double* __restrict hinv = hinv_.data();
+    bool ok = true;
+    for (std::size_t b = 0; b + 1 < nn_ranges_.size(); b += 2)
+      for (int i = nn_ranges_[b]; i < nn_ranges_[b + 1]; ++i) {
+        ok &= hs[i] > 0.0 && hs[i] < std::numeric_limits<double>::infinity();
+        h[i] = hs[i];
+        hinv[i] = 1.0 / hs[i];
+      }
+    if (!ok) return KktStatus::FactorError;
   }
   std::copy(scaling.eta2.begin(), scaling.eta2.end(), eta2_.begin());
   for (std::size_t k = 0; k < eta2_.size(); ++k) {
