@@ -138,10 +138,7 @@ class KktSolver {
                            std::span<double> dx1, std::span<double> dz1,
                            std::span<const double> rhs2_x, std::span<const double> rhs2_z,
                            std::span<double> dx2, std::span<double> dz2) noexcept {
-    const double floor = refinement_floor_;
-    refinement_floor_ = floor * first_floor_scale_;
-    const KktStatus st = solve(rhs1_x, rhs1_z, dx1, dz1);
-    refinement_floor_ = floor;
+    const KktStatus st = with_first_floor([&] { return solve(rhs1_x, rhs1_z, dx1, dz1); });
     return st != KktStatus::Ok ? st : solve(rhs2_x, rhs2_z, dx2, dz2);
   }
   /// Which backend this is (reported in Result::backend_used).
@@ -156,6 +153,15 @@ class KktSolver {
   double refinement_tolerance(const KktSettings& s, double rhs_norm) const noexcept {
     return std::max(refinement_floor_,
                     s.iterative_refinement_abstol + s.iterative_refinement_reltol * rhs_norm);
+  }
+  /// f() run with the floor scaled for solve2's first right-hand side, then restored.
+  template <class F>
+  KktStatus with_first_floor(F&& f) noexcept {
+    const double floor = refinement_floor_;
+    refinement_floor_ = floor * first_floor_scale_;
+    const KktStatus st = f();
+    refinement_floor_ = floor;
+    return st;
   }
   double refinement_floor_ = 0.0;
   double first_floor_scale_ = 1.0;

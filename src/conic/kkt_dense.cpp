@@ -964,11 +964,10 @@ KktStatus DenseKkt::solve2(std::span<const double> rhs1_x, std::span<const doubl
                  dx2.data(), dz2.data());
   // The first answer is finished before the second (as two solve() calls would): its
   // refinement reuses tmp_m_, the second's A dx − r_z is in tmp_m2_.
-  const double floor = refinement_floor_;
-  refinement_floor_ = floor * first_floor_scale_;
-  const KktStatus st1 =
-      refine_reduced_answer(rhs1_x.data(), rhs1_z.data(), dx1.data(), dz1.data(), tmp_m_.data());
-  refinement_floor_ = floor;
+  const KktStatus st1 = with_first_floor([&] {
+    return refine_reduced_answer(rhs1_x.data(), rhs1_z.data(), dx1.data(), dz1.data(),
+                                 tmp_m_.data());
+  });
   if (st1 != KktStatus::Ok) return st1;
   return refine_reduced_answer(rhs2_x.data(), rhs2_z.data(), dx2.data(), dz2.data(),
                                tmp_m2_.data());
