@@ -73,6 +73,37 @@ double orthant_step(const double* __restrict v, const double* __restrict dv, int
   return m23 < m01 ? m23 : m01;
 }
 
+// orthant_step of (v, dv) and of (u, du) in one pass: two independent division chains per
+// chunk, the minimum taken over both in the same four lanes (each select ignores a NaN ratio,
+// as orthant_step's do, so the result is min(orthant_step(v), orthant_step(u)) bit for bit).
+double orthant_step2(const double* __restrict v, const double* __restrict dv,
+                     const double* __restrict u, const double* __restrict du, int len,
+                     double alpha) noexcept {
+  constexpr int kChunk = 64;
+  double ratio_v[kChunk], ratio_u[kChunk];
+  double lane[4] = {alpha, alpha, alpha, alpha};
+  for (int b = 0; b < len; b += kChunk) {
+    const int c = std::min(kChunk, len - b);
+    for (int i = 0; i < c; ++i) {
+      ratio_v[i] = v[b + i] / std::max(0.0, -dv[b + i]);
+      ratio_u[i] = u[b + i] / std::max(0.0, -du[b + i]);
+    }
+    int i = 0;
+    for (; i + 4 <= c; i += 4)
+      for (int l = 0; l < 4; ++l) {
+        lane[l] = ratio_v[i + l] < lane[l] ? ratio_v[i + l] : lane[l];
+        lane[l] = ratio_u[i + l] < lane[l] ? ratio_u[i + l] : lane[l];
+      }
+    for (; i < c; ++i) {
+      lane[0] = ratio_v[i] < lane[0] ? ratio_v[i] : lane[0];
+      lane[0] = ratio_u[i] < lane[0] ? ratio_u[i] : lane[0];
+    }
+  }
+  const double m01 = lane[1] < lane[0] ? lane[1] : lane[0];
+  const double m23 = lane[3] < lane[2] ? lane[3] : lane[2];
+  return m23 < m01 ? m23 : m01;
+}
+
 // NT scaling of an orthant block: W = √(s/z), λ = W z = √(sz); two divisions per row. Its own
 // function with every pointer restrict: inlined into update_scaling's cone loop, GCC 12 did
 // not vectorise it ("no vectype" for the loads) and the scalar divisions and square roots were
@@ -402,6 +433,25 @@ double step_length_cone(const ConeLayout& L, const double* v, const double* dv,
       const double a = dispatch_soc_dim(
           d, [&](auto D) { return soc_step<decltype(D)::value>(v + off, dv + off, d); });
       alpha = std::min(alpha, a);
+    }
+  }
+  return std::max(alpha, 0.0);
+}
+
+double step_length_pair(const ConeLayout& L, const double* s, const double* ds, const double* z,
+                        const double* dz, double alpha_max) noexcept {
+  double alpha = alpha_max;
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    if (L.cones[c].type == ConeType::Nonnegative) {
+      alpha = orthant_step2(s + off, ds + off, z + off, dz + off, d, alpha);
+    } else if (L.cones[c].type == ConeType::SecondOrder) {
+      dispatch_soc_dim(d, [&](auto D) {
+        const double a_s = soc_step<decltype(D)::value>(s + off, ds + off, d);
+        const double a_z = soc_step<decltype(D)::value>(z + off, dz + off, d);
+        alpha = std::min(alpha, a_s);
+        alpha = std::min(alpha, a_z);
+      });
     }
   }
   return std::max(alpha, 0.0);

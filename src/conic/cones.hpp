@@ -102,6 +102,13 @@ void add_identity(const ConeLayout& layout, double a, double* out) noexcept;
 double step_length_cone(const ConeLayout& layout, const double* v, const double* dv,
                         double alpha_max) noexcept;
 
+/// min(step_length_cone(s, ds), step_length_cone(z, dz)) with α ≤ alpha_max, bit for bit, in one
+/// pass: the division and square-root chains of s and z overlap (a minimum, and the NaN ratios
+/// it ignores, do not depend on the order the candidates come in). Every candidate is ≥ 0 for
+/// strictly interior s, z, and a negative one is clamped to 0 in both forms.
+double step_length_pair(const ConeLayout& layout, const double* s, const double* ds,
+                        const double* z, const double* dz, double alpha_max) noexcept;
+
 /// Shift v into the interior (Clarabel's rule, docs/conic.md §Initial point): one common shift
 /// v += a·e so that the worst block margin (min_i v_i on an orthant, t − ‖u‖ on an SOC) becomes
 /// max(1, 0.1·Σ positive margins / ν); a v already inside with that margin is left alone.

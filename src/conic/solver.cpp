@@ -591,9 +591,7 @@ double Solver::Impl::step_length(double dtau, double dkappa) const noexcept {
   double a = 1e300;
   if (dtau < 0.0) a = std::min(a, -tau / dtau);
   if (dkappa < 0.0) a = std::min(a, -kappa / dkappa);
-  a = detail::step_length_cone(layout, s.data(), ds.data(), a);
-  a = detail::step_length_cone(layout, z.data(), dz.data(), a);
-  return a;
+  return detail::step_length_pair(layout, s.data(), ds.data(), z.data(), dz.data(), a);
 }
 
 void Solver::Impl::write_result(Status status) noexcept {

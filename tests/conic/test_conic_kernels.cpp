@@ -229,6 +229,56 @@ TEST_P(ConicSocKernels, StepLengthReachesTheConeBoundary) {
   EXPECT_NEAR(at[0], at.tail(d - 1).norm(), 1e-12 * (1.0 + v.norm())) << "d = " << d;
 }
 
+// The paired step length of s and z must be the smaller of the two single ones bit for bit
+// (the IPM's iterates depend on it), over an orthant longer than one 64-row chunk, SOC blocks
+// on both sides of the dimension specialisation, directions that leave and that stay inside,
+// and NaN direction entries (ignored by both forms).
+TEST(ConicKernels, PairedStepLengthEqualsSmallerOfTwoSingleStepLengthsBitwise) {
+  const ConeLayout L = make_cone_layout({{ConeType::Zero, 2},
+                                         {ConeType::Nonnegative, 70},
+                                         {ConeType::SecondOrder, 3},
+                                         {ConeType::SecondOrder, 4},
+                                         {ConeType::SecondOrder, 6}});
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<double> s(L.m), z(L.m), ds(L.m), dz(L.m);
+    for (std::size_t c = 0; c < L.cones.size(); ++c) {
+      const int off = L.offsets[c], d = L.cones[c].dim;
+      for (double* v : {s.data(), z.data()}) {
+        if (L.cones[c].type != ConeType::SecondOrder) {
+          for (int i = off; i < off + d; ++i) v[i] = 1.1 + unit(rng);
+          continue;
+        }
+        double tail = 0.0;
+        for (int i = 1; i < d; ++i) {
+          v[off + i] = unit(rng);
+          tail += v[off + i] * v[off + i];
+        }
+        v[off] = std::sqrt(tail) + 1.1 + unit(rng);
+      }
+    }
+    // Small directions stay inside; one block of s or of z (cycling over the blocks) gets a
+    // large one, so that every block's step in turn is the binding one.
+    for (int i = 0; i < L.m; ++i) {
+      ds[i] = 0.05 * unit(rng);
+      dz[i] = 0.05 * unit(rng);
+    }
+    const std::size_t block = 1 + static_cast<std::size_t>(trial) % (L.cones.size() - 1);
+    std::vector<double>& big = (trial / 4) % 2 == 0 ? ds : dz;
+    for (int i = L.offsets[block]; i < L.offsets[block] + L.cones[block].dim; ++i)
+      big[i] = 4.0 * unit(rng);
+    if (trial % 7 == 0) ds[static_cast<std::size_t>(trial) % L.m] = std::nan("");
+    if (trial % 11 == 0) dz[static_cast<std::size_t>(trial * 3) % L.m] = std::nan("");
+    const double alpha_max = trial % 2 == 0 ? 1e300 : 0.7;
+    const double one_by_one = step_length_cone(L, z.data(), dz.data(),
+                                               step_length_cone(L, s.data(), ds.data(), alpha_max));
+    const double paired = step_length_pair(L, s.data(), ds.data(), z.data(), dz.data(), alpha_max);
+    EXPECT_TRUE(same_bits(paired, one_by_one))
+        << "trial " << trial << ": " << paired << " vs " << one_by_one;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(BothSidesOfTheSpecialisation, ConicSocKernels,
                          ::testing::Values(2, 3, 4, 5, 8));
 
