@@ -49,6 +49,30 @@ double soc_step(const double* v, const double* dv, int d) noexcept {
   return alpha;
 }
 
+// u ∘ v = (uᵀv, u₀v₁ + v₀u₁) on one SOC block.
+inline void soc_jordan_prod(int d, const double* ub, const double* vb, double* ob) noexcept {
+  dispatch_soc_dim(d, [&](auto D) {
+    const int dd = soc_dim(D, d);
+    double dot = 0.0;
+    for (int i = 0; i < dd; ++i) dot += ub[i] * vb[i];
+    for (int i = 1; i < dd; ++i) ob[i] = ub[0] * vb[i] + vb[0] * ub[i];
+    ob[0] = dot;
+  });
+}
+
+// λ \ v on one SOC block, Arw(λ) x = v: x₀ = (λ₀v₀ − λ₁ᵀv₁)/(λᵀJλ), x₁ = (v₁ − x₀λ₁)/λ₀.
+inline void soc_jordan_div(int d, const double* lb, const double* vb, double* ob) noexcept {
+  dispatch_soc_dim(d, [&](auto D) {
+    const int dd = soc_dim(D, d);
+    double l1v = 0.0;
+    for (int i = 1; i < dd; ++i) l1v += lb[i] * vb[i];
+    const double rho = soc_residual<decltype(D)::value>(lb, d);
+    const double x0 = (lb[0] * vb[0] - l1v) / rho;
+    for (int i = 1; i < dd; ++i) ob[i] = (vb[i] - x0 * lb[i]) / lb[0];
+    ob[0] = x0;
+  });
+}
+
 // min(alpha, min over dv_i < 0 of v_i / (−dv_i)) on an orthant block, v strictly positive.
 // Branch-free: rows with dv_i ≥ 0 divide the (strictly positive) v_i by +0 and give +∞ (a
 // data-dependent branch mispredicted on about half of the rows). The divisions, the loop's cost,
@@ -362,20 +386,9 @@ void jordan_prod(const ConeLayout& L, const double* u, const double* v, double* 
       case ConeType::Nonnegative:
         for (int i = off; i < off + d; ++i) out[i] = u[i] * v[i];
         break;
-      case ConeType::SecondOrder: {
-        // u ∘ v = (uᵀv, u₀v₁ + v₀u₁).
-        const double* ub = u + off;
-        const double* vb = v + off;
-        double* ob = out + off;
-        dispatch_soc_dim(d, [&](auto D) {
-          const int dd = soc_dim(D, d);
-          double dot = 0.0;
-          for (int i = 0; i < dd; ++i) dot += ub[i] * vb[i];
-          for (int i = 1; i < dd; ++i) ob[i] = ub[0] * vb[i] + vb[0] * ub[i];
-          ob[0] = dot;
-        });
+      case ConeType::SecondOrder:
+        soc_jordan_prod(d, u + off, v + off, out + off);
         break;
-      }
     }
   }
 }
@@ -391,20 +404,54 @@ void jordan_div(const ConeLayout& L, const ConeWork& w, const double* v, double*
       case ConeType::Nonnegative:
         for (int i = off; i < off + d; ++i) out[i] = v[i] * w.lambda_inv[i];
         break;
+      case ConeType::SecondOrder:
+        soc_jordan_div(d, lambda + off, v + off, out + off);
+        break;
+    }
+  }
+}
+
+void corrector_rhs(const ConeLayout& L, const ConeWork& w, const double* ds_a, const double* dz_a,
+                   double shift, double eta_res, const double* rz, double* d_s, double* t1,
+                   double* t2, double* t3, double* rhs_z) noexcept {
+  int k = 0;
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    switch (L.cones[c].type) {
+      case ConeType::Zero:
+        // W, W⁻¹ and the Jordan operations are 0 on zero rows; add_identity skips them.
+        for (int i = off; i < off + d; ++i) {
+          d_s[i] += 0.0;
+          t2[i] = 0.0;
+          rhs_z[i] = -eta_res * rz[i] + t2[i];
+        }
+        break;
+      case ConeType::Nonnegative: {
+        const double* __restrict wi = w.winv_nonneg.data();
+        const double* __restrict ww = w.w_nonneg.data();
+        const double* __restrict li = w.lambda_inv.data();
+        for (int i = off; i < off + d; ++i) {
+          const double a = ds_a[i] * wi[i];
+          const double b = ww[i] * dz_a[i];
+          double v = d_s[i] + a * b;
+          v += shift;
+          d_s[i] = v;
+          t2[i] = ww[i] * (v * li[i]);
+          rhs_z[i] = -eta_res * rz[i] + t2[i];
+        }
+        break;
+      }
       case ConeType::SecondOrder: {
-        // Arw(λ) x = v: x₀ = (λ₀v₀ − λ₁ᵀv₁)/(λᵀJλ), x₁ = (v₁ − x₀λ₁)/λ₀.
-        const double* lb = lambda + off;
-        const double* vb = v + off;
-        double* ob = out + off;
-        dispatch_soc_dim(d, [&](auto D) {
-          const int dd = soc_dim(D, d);
-          double l1v = 0.0;
-          for (int i = 1; i < dd; ++i) l1v += lb[i] * vb[i];
-          const double rho = soc_residual<decltype(D)::value>(lb, d);
-          const double x0 = (lb[0] * vb[0] - l1v) / rho;
-          for (int i = 1; i < dd; ++i) ob[i] = (vb[i] - x0 * lb[i]) / lb[0];
-          ob[0] = x0;
-        });
+        const double* wb = w.soc_w.data() + L.soc_w_offset[k];
+        soc_mul_Winv(wb, w.eta_inv[k], w.soc_inv_1pw0[k], d, ds_a + off, t1 + off);
+        soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], d, dz_a + off, t2 + off);
+        soc_jordan_prod(d, t1 + off, t2 + off, t3 + off);
+        for (int i = off; i < off + d; ++i) d_s[i] += t3[i];
+        d_s[off] += shift;
+        soc_jordan_div(d, w.lambda.data() + off, d_s + off, t1 + off);
+        soc_mul_W(wb, w.eta[k], w.soc_inv_1pw0[k], d, t1 + off, t2 + off);
+        for (int i = off; i < off + d; ++i) rhs_z[i] = -eta_res * rz[i] + t2[i];
+        ++k;
         break;
       }
     }

@@ -95,6 +95,14 @@ void neg_sum_H(const ConeLayout& layout, const ConeWork& w, const double* u, con
 /// Jordan product out = u ∘ v and inverse product out = λ \ v (λ ∘ out = v); 0 on zero rows.
 void jordan_prod(const ConeLayout& layout, const double* u, const double* v, double* out) noexcept;
 void jordan_div(const ConeLayout& layout, const ConeWork& w, const double* v, double* out) noexcept;
+/// The corrector's cone part in one pass over the blocks (docs/conic.md §Newton step):
+/// d_s ← d_s + (W⁻¹Δs_a)∘(WΔz_a) + shift·e, t2 = W(λ \ d_s), rhs_z = −eta_res·r_z + t2. The same
+/// operations in the same order as mul_Winv, mul_W, jordan_prod, the sum, add_identity,
+/// jordan_div, mul_W and the right-hand-side loop one after another (bitwise the same answers);
+/// t1, t3 are length-m workspace.
+void corrector_rhs(const ConeLayout& layout, const ConeWork& w, const double* ds_a,
+                   const double* dz_a, double shift, double eta_res, const double* rz, double* d_s,
+                   double* t1, double* t2, double* t3, double* rhs_z) noexcept;
 /// out += a·e (e the cone identity: 1 on Nonnegative rows, (1, 0…) per SOC).
 void add_identity(const ConeLayout& layout, double a, double* out) noexcept;
 

@@ -296,8 +296,6 @@ struct Solver::Impl {
   Status equality_certificate() noexcept;
   bool initial_point() noexcept;
   bool affine_step_solves(double step, double dtau, double dkappa) noexcept;
-  bool direction(double eta_res, double d_kappa, double den, double& dtau, double& dkappa) noexcept;
-  void direction_rhs(double eta_res) noexcept;
   bool direction_finish(double eta_res, double d_kappa, double den, double& dtau,
                         double& dkappa) noexcept;
   double step_length(double dtau, double dkappa) const noexcept;
@@ -513,27 +511,10 @@ bool Solver::Impl::initial_point() noexcept {
   return true;
 }
 
-// One Newton direction of the embedding (docs/conic.md §Newton step) for
-//   complementarity target d_s (in this->d_s) and d_κ, residual weight η:
-//   K [Δx; Δz] = [−η r_x − q Δτ; −η r_z + W(λ \ d_s) + b Δτ], K = [P Aᵀ; A −H];
-//   Δτ from the τ row via the constant solve (x1, z1); Δs = −W(λ \ d_s) − H Δz;
-//   Δκ = −(d_κ + κ Δτ)/τ.
-bool Solver::Impl::direction(double eta_res, double d_kappa, double den, double& dtau,
-                             double& dkappa) noexcept {
-  direction_rhs(eta_res);
-  if (kkt->solve(cs(rhs_x), cs(rhs_z), ms(x2), ms(z2)) != KktStatus::Ok) return false;
-  return direction_finish(eta_res, d_kappa, den, dtau, dkappa);
-}
-
-// direction()'s right-hand side (rhs_x, rhs_z; t2 = W(λ \ d_s), kept for direction_finish).
-void Solver::Impl::direction_rhs(double eta_res) noexcept {
-  detail::jordan_div(layout, cw, d_s.data(), t1.data());
-  detail::mul_W(layout, cw, t1.data(), t2.data());
-  for (int j = 0; j < n; ++j) rhs_x[j] = -eta_res * rx[j];
-  for (int i = 0; i < m; ++i) rhs_z[i] = -eta_res * rz[i] + t2[i];
-}
-
-// direction() from its solve (x2, z2) on.
+// One Newton direction of the embedding (docs/conic.md §Newton step) from its solve on: with
+// (x2, z2) the answer for [−η r_x; −η r_z + t2], t2 = W(λ \ d_s), and the constant solve
+// (x1, z1), Δτ from the τ row, Δx = x2 + Δτ x1, Δz = z2 + Δτ z1, Δs = −t2 − H Δz,
+// Δκ = −(d_κ + κ Δτ)/τ.
 bool Solver::Impl::direction_finish(double eta_res, double d_kappa, double den, double& dtau,
                                     double& dkappa) noexcept {
   const double inv_tau = 1.0 / tau;
@@ -812,17 +793,18 @@ const Result& Solver::Impl::run() noexcept {
     dz_a.swap(dz);
     ds_a.swap(ds);
 
-    // Combined (corrector) direction: d_s = λ∘λ + (W⁻¹Δs_a)∘(WΔz_a) − σμe,
-    // d_κ = κτ + Δκ_aΔτ_a − σμ, η = 1 − σ.
-    detail::mul_Winv(layout, cw, ds_a.data(), t1.data());
-    detail::mul_W(layout, cw, dz_a.data(), t2.data());
-    detail::jordan_prod(layout, t1.data(), t2.data(), t3.data());
-    // d_s still holds λ∘λ: direction() only reads it.
-    for (int i = 0; i < m; ++i) d_s[i] += t3[i];
-    detail::add_identity(layout, -sigma * mu, d_s.data());
+    // Combined (corrector) direction: d_s = λ∘λ + (W⁻¹Δs_a)∘(WΔz_a) − σμe (d_s holds λ∘λ from
+    // the predictor), d_κ = κτ + Δκ_aΔτ_a − σμ, η = 1 − σ; right-hand side
+    // [−ηr_x; −ηr_z + W(λ \ d_s)], t2 = W(λ \ d_s) kept for direction_finish. The cone part is
+    // one pass over the blocks (corrector_rhs).
+    const double eta_c = 1.0 - sigma;
+    detail::corrector_rhs(layout, cw, ds_a.data(), dz_a.data(), -sigma * mu, eta_c, rz.data(),
+                          d_s.data(), t1.data(), t2.data(), t3.data(), rhs_z.data());
+    for (int j = 0; j < n; ++j) rhs_x[j] = -eta_c * rx[j];
     double dtau = 0.0, dkappa = 0.0;
     const double d_kappa_c = kappa * tau + dkappa_a * dtau_a - sigma * mu;
-    if (!direction(1.0 - sigma, d_kappa_c, den, dtau, dkappa)) {
+    if (kkt->solve(cs(rhs_x), cs(rhs_z), ms(x2), ms(z2)) != KktStatus::Ok ||
+        !direction_finish(eta_c, d_kappa_c, den, dtau, dkappa)) {
       stop = Stop::Numerical;
       break;
     }

@@ -279,6 +279,62 @@ TEST(ConicKernels, PairedStepLengthEqualsSmallerOfTwoSingleStepLengthsBitwise) {
   }
 }
 
+// The corrector's fused cone pass must give bit for bit what the separate kernels give one after
+// another (mul_Winv, mul_W, jordan_prod, the sum, add_identity, jordan_div, mul_W and the
+// right-hand-side loop): the IPM's iterates depend on it.
+TEST(ConicKernels, FusedCorrectorRightHandSideEqualsSeparateKernelsBitwise) {
+  const ConeLayout L = make_cone_layout({{ConeType::Zero, 2},
+                                         {ConeType::Nonnegative, 23},
+                                         {ConeType::SecondOrder, 3},
+                                         {ConeType::SecondOrder, 4},
+                                         {ConeType::SecondOrder, 6}});
+  std::mt19937 rng(43);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    std::vector<double> s(L.m), z(L.m);
+    for (std::size_t c = 0; c < L.cones.size(); ++c) {
+      const int off = L.offsets[c], d = L.cones[c].dim;
+      for (double* v : {s.data(), z.data()}) {
+        if (L.cones[c].type != ConeType::SecondOrder) {
+          for (int i = off; i < off + d; ++i) v[i] = 1.1 + unit(rng);
+          continue;
+        }
+        double tail = 0.0;
+        for (int i = 1; i < d; ++i) {
+          v[off + i] = unit(rng);
+          tail += v[off + i] * v[off + i];
+        }
+        v[off] = std::sqrt(tail) + 1.1 + unit(rng);
+      }
+    }
+    ConeWork w;
+    w.resize(L);
+    ASSERT_TRUE(update_scaling(L, s.data(), z.data(), w));
+    const std::vector<double> ds_a = random_values(rng, L.m), dz_a = random_values(rng, L.m),
+                              rz = random_values(rng, L.m), d_s0 = random_values(rng, L.m);
+    const double shift = -0.1 * (1.0 + unit(rng)), eta = 0.5 + 0.5 * unit(rng);
+
+    std::vector<double> d_s = d_s0, t1(L.m), t2(L.m), t3(L.m), rhs_z(L.m);
+    mul_Winv(L, w, ds_a.data(), t1.data());
+    mul_W(L, w, dz_a.data(), t2.data());
+    jordan_prod(L, t1.data(), t2.data(), t3.data());
+    for (int i = 0; i < L.m; ++i) d_s[i] += t3[i];
+    add_identity(L, shift, d_s.data());
+    jordan_div(L, w, d_s.data(), t1.data());
+    mul_W(L, w, t1.data(), t2.data());
+    for (int i = 0; i < L.m; ++i) rhs_z[i] = -eta * rz[i] + t2[i];
+
+    std::vector<double> f_d_s = d_s0, f_t1(L.m), f_t2(L.m), f_t3(L.m), f_rhs_z(L.m);
+    corrector_rhs(L, w, ds_a.data(), dz_a.data(), shift, eta, rz.data(), f_d_s.data(), f_t1.data(),
+                  f_t2.data(), f_t3.data(), f_rhs_z.data());
+    for (int i = 0; i < L.m; ++i) {
+      EXPECT_TRUE(same_bits(f_d_s[i], d_s[i])) << "trial " << trial << ", d_s row " << i;
+      EXPECT_TRUE(same_bits(f_t2[i], t2[i])) << "trial " << trial << ", W(λ \\ d_s) row " << i;
+      EXPECT_TRUE(same_bits(f_rhs_z[i], rhs_z[i])) << "trial " << trial << ", rhs_z row " << i;
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(BothSidesOfTheSpecialisation, ConicSocKernels,
                          ::testing::Values(2, 3, 4, 5, 8));
 
