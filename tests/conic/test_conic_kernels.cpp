@@ -47,6 +47,27 @@ std::vector<double> random_values(std::mt19937& rng, int len) {
   return v;
 }
 
+// A strictly interior point of every Nonnegative and SOC block of L (margin ≥ 0.1), zero-cone
+// rows included with positive entries (they are never read as cone members).
+std::vector<double> interior_of(const ConeLayout& L, std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::vector<double> v(L.m);
+  for (std::size_t c = 0; c < L.cones.size(); ++c) {
+    const int off = L.offsets[c], d = L.cones[c].dim;
+    if (L.cones[c].type != ConeType::SecondOrder) {
+      for (int i = off; i < off + d; ++i) v[i] = 1.1 + unit(rng);
+      continue;
+    }
+    double tail = 0.0;
+    for (int i = 1; i < d; ++i) {
+      v[off + i] = unit(rng);
+      tail += v[off + i] * v[off + i];
+    }
+    v[off] = std::sqrt(tail) + 1.1 + unit(rng);
+  }
+  return v;
+}
+
 TEST(ConicKernels, RowBucketGatherEqualsPlainRowLoopBitwise) {
   std::mt19937 rng(7);
   const int rows = 60, cols = 12;
@@ -242,22 +263,8 @@ TEST(ConicKernels, PairedStepLengthEqualsSmallerOfTwoSingleStepLengthsBitwise) {
   std::mt19937 rng(41);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (int trial = 0; trial < 200; ++trial) {
-    std::vector<double> s(L.m), z(L.m), ds(L.m), dz(L.m);
-    for (std::size_t c = 0; c < L.cones.size(); ++c) {
-      const int off = L.offsets[c], d = L.cones[c].dim;
-      for (double* v : {s.data(), z.data()}) {
-        if (L.cones[c].type != ConeType::SecondOrder) {
-          for (int i = off; i < off + d; ++i) v[i] = 1.1 + unit(rng);
-          continue;
-        }
-        double tail = 0.0;
-        for (int i = 1; i < d; ++i) {
-          v[off + i] = unit(rng);
-          tail += v[off + i] * v[off + i];
-        }
-        v[off] = std::sqrt(tail) + 1.1 + unit(rng);
-      }
-    }
+    const std::vector<double> s = interior_of(L, rng), z = interior_of(L, rng);
+    std::vector<double> ds(L.m), dz(L.m);
     // Small directions stay inside; one block of s or of z (cycling over the blocks) gets a
     // large one, so that every block's step in turn is the binding one.
     for (int i = 0; i < L.m; ++i) {
@@ -291,22 +298,7 @@ TEST(ConicKernels, FusedCorrectorRightHandSideEqualsSeparateKernelsBitwise) {
   std::mt19937 rng(43);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (int trial = 0; trial < 50; ++trial) {
-    std::vector<double> s(L.m), z(L.m);
-    for (std::size_t c = 0; c < L.cones.size(); ++c) {
-      const int off = L.offsets[c], d = L.cones[c].dim;
-      for (double* v : {s.data(), z.data()}) {
-        if (L.cones[c].type != ConeType::SecondOrder) {
-          for (int i = off; i < off + d; ++i) v[i] = 1.1 + unit(rng);
-          continue;
-        }
-        double tail = 0.0;
-        for (int i = 1; i < d; ++i) {
-          v[off + i] = unit(rng);
-          tail += v[off + i] * v[off + i];
-        }
-        v[off] = std::sqrt(tail) + 1.1 + unit(rng);
-      }
-    }
+    const std::vector<double> s = interior_of(L, rng), z = interior_of(L, rng);
     ConeWork w;
     w.resize(L);
     ASSERT_TRUE(update_scaling(L, s.data(), z.data(), w));
