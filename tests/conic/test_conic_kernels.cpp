@@ -47,6 +47,16 @@ std::vector<double> random_values(std::mt19937& rng, int len) {
   return v;
 }
 
+// Zero rows, an orthant of `orthant_rows` rows and SOC blocks on both sides of the dimension
+// specialisation (3 and 4 compile-time, 6 run-time).
+ConeLayout mixed_layout(int orthant_rows) {
+  return make_cone_layout({{ConeType::Zero, 2},
+                           {ConeType::Nonnegative, orthant_rows},
+                           {ConeType::SecondOrder, 3},
+                           {ConeType::SecondOrder, 4},
+                           {ConeType::SecondOrder, 6}});
+}
+
 // A strictly interior point of every Nonnegative and SOC block of L (margin ≥ 0.1), zero-cone
 // rows included with positive entries (they are never read as cone members).
 std::vector<double> interior_of(const ConeLayout& L, std::mt19937& rng) {
@@ -255,11 +265,7 @@ TEST_P(ConicSocKernels, StepLengthReachesTheConeBoundary) {
 // on both sides of the dimension specialisation, directions that leave and that stay inside,
 // and NaN direction entries (ignored by both forms).
 TEST(ConicKernels, PairedStepLengthEqualsSmallerOfTwoSingleStepLengthsBitwise) {
-  const ConeLayout L = make_cone_layout({{ConeType::Zero, 2},
-                                         {ConeType::Nonnegative, 70},
-                                         {ConeType::SecondOrder, 3},
-                                         {ConeType::SecondOrder, 4},
-                                         {ConeType::SecondOrder, 6}});
+  const ConeLayout L = mixed_layout(70);
   std::mt19937 rng(41);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (int trial = 0; trial < 200; ++trial) {
@@ -290,11 +296,7 @@ TEST(ConicKernels, PairedStepLengthEqualsSmallerOfTwoSingleStepLengthsBitwise) {
 // another (mul_Winv, mul_W, jordan_prod, the sum, add_identity, jordan_div, mul_W and the
 // right-hand-side loop): the IPM's iterates depend on it.
 TEST(ConicKernels, FusedCorrectorRightHandSideEqualsSeparateKernelsBitwise) {
-  const ConeLayout L = make_cone_layout({{ConeType::Zero, 2},
-                                         {ConeType::Nonnegative, 23},
-                                         {ConeType::SecondOrder, 3},
-                                         {ConeType::SecondOrder, 4},
-                                         {ConeType::SecondOrder, 6}});
+  const ConeLayout L = mixed_layout(23);
   std::mt19937 rng(43);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   for (int trial = 0; trial < 50; ++trial) {
