@@ -106,7 +106,9 @@ void corrector_rhs(const ConeLayout& layout, const ConeWork& w, const double* ds
 /// out += a·e (e the cone identity: 1 on Nonnegative rows, (1, 0…) per SOC).
 void add_identity(const ConeLayout& layout, double a, double* out) noexcept;
 
-/// Largest α ≤ alpha_max with v + α dv in K (zero rows skipped).
+/// Largest α ≤ alpha_max with v + α dv in K (zero rows skipped). The IPM calls the fused
+/// step_length_pair and corrector_rhs below; this, mul_Winv and jordan_div are the one-operation
+/// forms they are tested against bit for bit (tests/conic/test_conic_kernels.cpp).
 double step_length_cone(const ConeLayout& layout, const double* v, const double* dv,
                         double alpha_max) noexcept;
 

@@ -3,6 +3,7 @@
 #include <Eigen/SparseCore>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <vector>
 
 namespace hoclbf::gen {
@@ -59,60 +60,29 @@ conic::Problem scvx_sized_problem() {
   const int n_nonneg = row - n_zero;
   std::vector<conic::Cone> cones = {{conic::ConeType::Zero, n_zero},
                                     {conic::ConeType::Nonnegative, n_nonneg}};
+  // One SOC block as rows s = b − A x: the head row (A entry head_a at head_col, none when
+  // head_col < 0; b = head_b), then a row −coef·x_j (b = 0) per tail variable j.
+  const auto soc_block = [&](int head_col, double head_a, double head_b,
+                             std::initializer_list<int> tail, double coef) {
+    if (head_col >= 0) A.emplace_back(row, head_col, head_a);
+    b.push_back(head_b);
+    ++row;
+    for (const int j : tail) {
+      A.emplace_back(row, j, -coef);
+      b.push_back(0.0);
+      ++row;
+    }
+    cones.push_back({conic::ConeType::SecondOrder, 1 + static_cast<int>(tail.size())});
+  };
   const double cg = std::cos(20.0 * 3.14159265358979 / 180.0);
   for (int k = 0; k < K; ++k) {
-    // ‖u‖ ≤ σ
-    A.emplace_back(row, S(k), -1.0);
-    b.push_back(0.0);
-    ++row;
-    for (int i = 0; i < nu; ++i, ++row) {
-      A.emplace_back(row, U(k, i), -1.0);
-      b.push_back(0.0);
-    }
-    cones.push_back({conic::ConeType::SecondOrder, 4});
-    // cos δ ‖u‖ ≤ u_z + 0.1
-    A.emplace_back(row, U(k, 2), -1.0);
-    b.push_back(0.1);
-    ++row;
-    for (int i = 0; i < nu; ++i, ++row) {
-      A.emplace_back(row, U(k, i), -cg);
-      b.push_back(0.0);
-    }
-    cones.push_back({conic::ConeType::SecondOrder, 4});
-    // glide slope ‖(x0, x1)‖ ≤ x2 + 2
-    A.emplace_back(row, X(k, 2), -1.0);
-    b.push_back(2.0);
-    ++row;
-    for (int i = 0; i < 2; ++i, ++row) {
-      A.emplace_back(row, X(k, i), -1.0);
-      b.push_back(0.0);
-    }
-    cones.push_back({conic::ConeType::SecondOrder, 3});
-    // rate ‖(x10, x11, x12)‖ ≤ 1
-    A.emplace_back(row, X(k, 13), 0.0 + 1e-3);
-    b.push_back(1.0);
-    ++row;
-    for (int i = 10; i < 13; ++i, ++row) {
-      A.emplace_back(row, X(k, i), -1.0);
-      b.push_back(0.0);
-    }
-    cones.push_back({conic::ConeType::SecondOrder, 4});
-    // speed ‖(x3, x4, x5)‖ ≤ 3
-    b.push_back(3.0);
-    ++row;
-    for (int i = 3; i < 6; ++i, ++row) {
-      A.emplace_back(row, X(k, i), -1.0);
-      b.push_back(0.0);
-    }
-    cones.push_back({conic::ConeType::SecondOrder, 4});
-    // attitude ‖(x6, x7, x8, x9)‖ ≤ 3
-    b.push_back(3.0);
-    ++row;
-    for (int i = 6; i < 10; ++i, ++row) {
-      A.emplace_back(row, X(k, i), -1.0);
-      b.push_back(0.0);
-    }
-    cones.push_back({conic::ConeType::SecondOrder, 5});
+    const std::initializer_list<int> u = {U(k, 0), U(k, 1), U(k, 2)};
+    soc_block(S(k), -1.0, 0.0, u, 1.0);                      // ‖u‖ ≤ σ
+    soc_block(U(k, 2), -1.0, 0.1, u, cg);                    // cos δ ‖u‖ ≤ u_z + 0.1
+    soc_block(X(k, 2), -1.0, 2.0, {X(k, 0), X(k, 1)}, 1.0);  // glide slope ‖(x0, x1)‖ ≤ x2 + 2
+    soc_block(X(k, 13), 0.0 + 1e-3, 1.0, {X(k, 10), X(k, 11), X(k, 12)}, 1.0);  // rate ≤ 1
+    soc_block(-1, 0.0, 3.0, {X(k, 3), X(k, 4), X(k, 5)}, 1.0);                  // speed ≤ 3
+    soc_block(-1, 0.0, 3.0, {X(k, 6), X(k, 7), X(k, 8), X(k, 9)}, 1.0);         // attitude ≤ 3
   }
   conic::Problem p;
   p.A.resize(row, n);
