@@ -36,7 +36,7 @@ int bench(std::vector<std::string> files, int repeat) {
       sim::RunSummary last;
       for (int r = 0; r < repeat; ++r) {
         sim::ClosedLoop loop;
-        loop.setup(*sc.system, sc.loop, sc.x0);
+        loop.setup(sc.parts.view(), sc.loop, sc.x0);
         last = loop.run();
         const auto& log = loop.log();
         all.conservativeResize(total + log.rows);

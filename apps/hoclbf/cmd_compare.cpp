@@ -160,7 +160,7 @@ int compare(std::vector<std::string> files, const std::string& out_dir, bool qui
       throw std::runtime_error(file + ": model \"" + sc.model +
                                "\" is not rocket6dof (compare tabulates rocket runs)");
     sim::ClosedLoop loop;
-    loop.setup(*sc.system, sc.loop, sc.x0);
+    loop.setup(sc.parts.view(), sc.loop, sc.x0);
     const sim::RunSummary sum = loop.run();
     const io::RunInfo info{sc.name, sc.file, sc.model, sc.controller_mode, sc.description};
     io::write_run_outputs(dir / sc.name, info, loop.layout(), loop.log(), sum, loop.settings());

@@ -21,20 +21,20 @@ std::string fmt(double v) {
 // Writes the program of the step just taken as a `hoclbf solve` file when that step failed,
 // so a user can re-solve it (verbose) and see which constraints conflict. Runs after the
 // step, outside the allocation-free path; at most `max_dumps` files.
-int dump_if_failed(const hoclbf::sim::ClosedLoop& loop, const hoclbf::sim::ControlledSystem& sys,
+int dump_if_failed(const hoclbf::sim::ClosedLoop& loop, const hoclbf::sim::ControlLaw& law,
                    const std::filesystem::path& dir, int dumped, int max_dumps) {
   using namespace hoclbf;
   const sim::RunLog& log = loop.log();
   if (dumped >= max_dumps || log.rows == 0) return dumped;
   const auto k = static_cast<std::size_t>(log.rows - 1);
-  if (sim::is_ok(log.status[k]) || sys.latest_program() == nullptr) return dumped;
+  const auto* program = dynamic_cast<const sim::ProgramSource*>(&law);
+  if (sim::is_ok(log.status[k]) || program == nullptr) return dumped;
   std::filesystem::create_directories(dir);
   const std::string name = "step_" + std::to_string(k) + "_" +
                            std::string(sim::to_string(log.status[k])) + "_t" +
                            fmt(log.time(static_cast<Eigen::Index>(k)));
-  const conic::Settings settings =
-      sys.latest_program_settings() != nullptr ? *sys.latest_program_settings() : conic::Settings{};
-  io::write_conic_problem(dir / (name + ".json"), *sys.latest_program(), settings, name);
+  io::write_conic_problem(dir / (name + ".json"), program->latest_program(),
+                          program->latest_program_settings(), name);
   return dumped + 1;
 }
 
@@ -43,7 +43,7 @@ int run(const std::string& file, const std::string& out_dir, const std::string& 
   using namespace hoclbf;
   io::Scenario sc = io::load_scenario(file);
   sim::ClosedLoop loop;
-  loop.setup(*sc.system, sc.loop, sc.x0);
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
   int dumped = 0;
   // The first failed step's explanation (which constraints conflict), kept for the summary.
   std::string first_failure;
@@ -53,8 +53,8 @@ int run(const std::string& file, const std::string& out_dir, const std::string& 
     if (first_failure.empty() && !sim::is_ok(log.status[k]))
       first_failure = "t = " + fmt(log.time(static_cast<Eigen::Index>(k))) + ": " +
                       std::string(sim::to_string(log.status[k])) + " — " +
-                      std::string(sc.system->latest_message());
-    if (!dump_dir.empty()) dumped = dump_if_failed(loop, *sc.system, dump_dir, dumped, max_dumps);
+                      std::string(sc.parts.law->latest_message());
+    if (!dump_dir.empty()) dumped = dump_if_failed(loop, *sc.parts.law, dump_dir, dumped, max_dumps);
   }
   const sim::RunSummary sum = loop.summary();
   const std::filesystem::path dir =

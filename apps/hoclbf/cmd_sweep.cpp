@@ -101,7 +101,7 @@ int sweep(const std::string& file, const std::string& out_dir, const std::string
       cell << doc;
       io::Scenario sc = io::parse_scenario(cell.str(), file);
       sim::ClosedLoop loop;
-      loop.setup(*sc.system, sc.loop, sc.x0);
+      loop.setup(sc.parts.view(), sc.loop, sc.x0);
       const sim::RunSummary sum = loop.run();
       const io::RocketRunMetrics m =
           io::rocket_run_metrics(loop.layout(), loop.log(), sum, loop.settings());

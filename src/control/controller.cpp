@@ -172,6 +172,10 @@ struct Controller::Impl {
   Eigen::VectorXd z_work;
   Eigen::VectorXd u_ref;
 
+  std::vector<std::uint8_t> cbf_on;  // per CBF: its row is enforced
+  std::unique_ptr<ReferenceSource> reference;
+  Controller* self = nullptr;  // the owner, for the reference source (reset on moves)
+
   StepResult result;
   Eigen::VectorXd last_u;
   MessageBuffer message;
@@ -184,7 +188,18 @@ struct Controller::Impl {
   bool theorem1_check();
   void name_infeasibility(const conic::Result& r);
   void step(double t, const Eigen::VectorXd& x);
+  void set_cbf_active(int k, bool active) noexcept;
 };
+
+// An inactive CBF's p̃ carry no reward (they are free in their bounds and do not pull the
+// solution); the row itself is switched in step().
+void Controller::Impl::set_cbf_active(int k, bool active) noexcept {
+  const auto uk = static_cast<std::size_t>(k);
+  cbf_on[uk] = active ? 1 : 0;
+  if (settings.mode != Mode::Hoclbf) return;
+  for (int j = 0; j < cbfs[uk].relative_degree; ++j)
+    q(layout.p_offset + layout.cbf_p_offset[uk] + j) = active ? -p_reward[uk](j) : 0.0;
+}
 
 void Controller::Impl::validate_specs() {
   auto finite = [](double v) { return std::isfinite(v); };
@@ -622,7 +637,8 @@ bool Controller::Impl::theorem1_check() {
   for (std::size_t i = 0; i < clfs.size(); ++i)
     if (!check_row(clf_d[i], false, layout.row_names[layout.clf_row[i]])) return false;
   for (std::size_t k = 0; k < cbfs.size(); ++k)
-    if (!check_row(cbf_d[k], true, layout.row_names[layout.cbf_row[k]])) return false;
+    if (cbf_on[k] && !check_row(cbf_d[k], true, layout.row_names[layout.cbf_row[k]]))
+      return false;
   return true;
 }
 
@@ -682,6 +698,12 @@ void Controller::Impl::fill_solution(const conic::Result& r) {
   for (std::size_t k = 0; k < cbfs.size(); ++k) {
     const int m = cbfs[k].relative_degree;
     const int off = L.cbf_p_offset[k];
+    if (!cbf_on[k]) {
+      result.p.segment(off, m).setConstant(kNaN);
+      result.cbf_real_negative_roots[k] = 0;
+      result.cbf_margin(k) = kNaN;
+      continue;
+    }
     for (int j = 0; j < m; ++j) result.p(off + j) = opt ? r.x(L.p_offset + off + j) : p_fixed[k](j);
     result.cbf_real_negative_roots[k] = real_negative_roots(result.p.data() + off, m) ? 1 : 0;
     result.cbf_margin(k) = r.s(L.cbf_row[k]);
@@ -703,6 +725,7 @@ void Controller::Impl::step(double t, const Eigen::VectorXd& x) {
     fail(StepStatus::InvalidState);
     return;
   }
+  if (reference) reference->update(t, x, *self);
   const ProgramLayout& L = layout;
   const bool opt = settings.mode == Mode::Hoclbf;
   // Planner (method.md §5), then every derivative (method.md §2–§3).
@@ -760,6 +783,15 @@ void Controller::Impl::step(double t, const Eigen::VectorXd& x) {
   for (std::size_t k = 0; k < cbfs.size(); ++k) {
     const LieDerivatives& d = cbf_d[k];
     const int m = d.relative_degree;
+    if (!cbf_on[k]) {
+      // Switched off: 0 ≤ 1 in the same pattern (the slack stays at 1, away from the cone
+      // boundary).
+      for (int j = 0; j < n_w; ++j) A_values(cbf_w_slot[k * n_w + j]) = 0.0;
+      if (opt)
+        for (int j = 1; j <= m; ++j) A_values(cbf_p_slot[pslot++]) = 0.0;
+      b(L.cbf_row[k]) = 1.0;
+      continue;
+    }
     for (int j = 0; j < n_w; ++j) A_values(cbf_w_slot[k * n_w + j]) = -d.a(j);
     double rhs = d.a0;
     for (int j = 1; j <= m; ++j) {
@@ -836,6 +868,10 @@ Controller::Controller(System system, std::vector<ClfSpec> clfs, std::vector<Cbf
   for (const CbfSpec& c : I.cbfs) I.cbf_d.emplace_back(c.relative_degree, I.n_w);
   I.check_relative_degrees(x_nominal);
   I.build_program();
+  I.self = this;
+  I.cbf_on.assign(I.cbfs.size(), 1);
+  for (std::size_t k = 0; k < I.cbfs.size(); ++k)
+    if (!I.cbfs[k].active) I.set_cbf_active(static_cast<int>(k), false);
   const std::size_t nc = I.clfs.size(), nk = I.cbfs.size();
   StepResult& r = I.result;
   r.u = I.last_u;
@@ -857,8 +893,14 @@ Controller::Controller(System system, std::vector<ClfSpec> clfs, std::vector<Cbf
 }
 
 Controller::~Controller() = default;
-Controller::Controller(Controller&&) noexcept = default;
-Controller& Controller::operator=(Controller&&) noexcept = default;
+Controller::Controller(Controller&& other) noexcept : impl_(std::move(other.impl_)) {
+  if (impl_) impl_->self = this;
+}
+Controller& Controller::operator=(Controller&& other) noexcept {
+  impl_ = std::move(other.impl_);
+  if (impl_) impl_->self = this;
+  return *this;
+}
 
 const StepResult& Controller::step(double t, const Eigen::VectorXd& x) noexcept {
   impl_->step(t, x);
@@ -870,6 +912,30 @@ const StepResult& Controller::result() const noexcept {
 
 void Controller::reset() noexcept {
   for (PidPlanner& p : impl_->planners) p.reset();
+}
+
+void Controller::reset(const Eigen::VectorXd& x0) noexcept {
+  reset();
+  if (impl_->reference) impl_->reference->reset(x0, *this);
+}
+
+void Controller::set_reference_source(std::unique_ptr<ReferenceSource> source) noexcept {
+  impl_->reference = std::move(source);
+}
+
+ReferenceSource* Controller::reference_source() const noexcept {
+  return impl_->reference.get();
+}
+
+bool Controller::set_cbf_active(int cbf, bool active) noexcept {
+  if (cbf < 0 || cbf >= static_cast<int>(impl_->cbfs.size())) return false;
+  impl_->set_cbf_active(cbf, active);
+  return true;
+}
+
+bool Controller::cbf_active(int cbf) const noexcept {
+  return cbf >= 0 && cbf < static_cast<int>(impl_->cbfs.size()) &&
+         impl_->cbf_on[static_cast<std::size_t>(cbf)] != 0;
 }
 
 bool Controller::set_target(int clf, const Eigen::VectorXd& s_f) noexcept {

@@ -115,19 +115,24 @@ Scenario parse_scenario(std::string_view text, const std::string& file) {
   TableReader target = root.table("target");
   ModelContext ctx{model, controller, initial, target, sc.name};
   try {
-    sc.system = (*builder)(ctx);
+    sc.parts = (*builder)(ctx);
   } catch (const ScenarioError&) {
     throw;
   } catch (const std::exception& e) {
     // A setup error of the control or models layer: name the file and the model.
     throw ScenarioError(file + ": model \"" + sc.model + "\" rejected the scenario: " + e.what());
   }
-  if (!sc.system) throw ScenarioError(file + ": model \"" + sc.model + "\" built nothing");
+  if (!sc.parts.plant || !sc.parts.law)
+    throw ScenarioError(file + ": model \"" + sc.model + "\" built no plant or no control law");
   model.finish();
   if (controller.has("mode")) sc.controller_mode = controller.string("mode", "");
   controller.finish();
 
-  const sim::SignalLayout& L = sc.system->layout();
+  sim::SignalLayout L;
+  L.state = sc.parts.plant->layout().state;
+  L.state_groups = sc.parts.plant->layout().state_groups;
+  L.input = sc.parts.plant->layout().input;
+  if (sc.parts.events) L.events = sc.parts.events->names();
   const auto n = static_cast<Eigen::Index>(L.state.size());
   const auto m = static_cast<int>(L.input.size());
   std::vector<std::string> group_names;

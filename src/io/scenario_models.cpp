@@ -1,8 +1,9 @@
 // Built-in model builders of the scenario registry (docs/scenarios.md §Models). Each builder
 // reads its own [model] table, lets [controller] override the model's recommended controller
-// (scenario_controller.hpp), and wraps the result for the closed loop.
+// (scenario_controller.hpp), and returns the closed loop's parts: the plant (the model's own
+// dynamics) and the controller as the control law.
 //
-// A new model: write `std::unique_ptr<sim::ControlledSystem> build_<name>(ModelContext&)`
+// A new model: write `sim::OwnedLoopParts build_<name>(ModelContext&)`
 // in its own src/io/scenario_<name>.cpp (as rocket6dof does) and add one register_model line
 // below (or call register_model() from the program before loading a scenario).
 #include <memory>
@@ -12,7 +13,8 @@
 #include "hoclbf/io/scenario_rocket6dof.hpp"
 #include "hoclbf/models/adaptive_cruise.hpp"
 #include "hoclbf/models/example1.hpp"
-#include "hoclbf/sim/controller_system.hpp"
+#include "hoclbf/sim/controller_law.hpp"
+#include "hoclbf/sim/plant.hpp"
 
 namespace hoclbf::io {
 
@@ -20,7 +22,7 @@ namespace {
 
 // The initial state when the file gives it (used as the controller's nominal state for its
 // relative-degree check); the generic parser reports a missing or malformed one later.
-Eigen::VectorXd nominal_state(TableReader& initial, const sim::SignalNames& names,
+Eigen::VectorXd nominal_state(TableReader& initial, const sim::PlantLayout& names,
                               const Eigen::VectorXd& fallback) {
   Eigen::VectorXd x = fallback;
   for (const auto& g : names.state_groups) {
@@ -34,7 +36,15 @@ Eigen::VectorXd nominal_state(TableReader& initial, const sim::SignalNames& name
   return x;
 }
 
-std::unique_ptr<sim::ControlledSystem> build_example1(ModelContext& ctx) {
+// The plant is the controller's own model (no mismatch): the same System for both.
+sim::OwnedLoopParts controller_parts(control::Controller ctrl, sim::PlantLayout names) {
+  sim::OwnedLoopParts parts;
+  parts.plant = std::make_unique<sim::SystemPlant>(ctrl.system(), std::move(names));
+  parts.law = std::make_unique<sim::ControllerLaw>(std::move(ctrl));
+  return parts;
+}
+
+sim::OwnedLoopParts build_example1(ModelContext& ctx) {
   namespace ex = models::example1;
   ex::Parameters p;
   p.growth = ctx.model.number("growth", p.growth, Check::Finite);
@@ -47,14 +57,14 @@ std::unique_ptr<sim::ControlledSystem> build_example1(ModelContext& ctx) {
   settings.mode = control::Mode::Base;  // the paper's Example 1: c = 20 fixed
   read_controller_table(ctx.controller, clfs, cbfs, settings, 2);
 
-  sim::SignalNames names{{"x1", "x2"}, {{"x", 0, 2}}, {"u1", "u2"}};
+  sim::PlantLayout names{{"x1", "x2"}, {{"x", 0, 2}}, {"u1", "u2"}, {}};
   const Eigen::VectorXd x_nom = nominal_state(ctx.initial, names, ex::initial_state());
   control::Controller ctrl(ex::make_system(p), std::move(clfs), std::move(cbfs), ex::make_limits(),
                            settings, x_nom);
-  return std::make_unique<sim::ControllerSystem>(std::move(ctrl), std::move(names));
+  return controller_parts(std::move(ctrl), std::move(names));
 }
 
-std::unique_ptr<sim::ControlledSystem> build_adaptive_cruise(ModelContext& ctx) {
+sim::OwnedLoopParts build_adaptive_cruise(ModelContext& ctx) {
   namespace acc = models::adaptive_cruise;
   acc::Parameters p;
   TableReader& t = ctx.model;
@@ -89,11 +99,11 @@ std::unique_ptr<sim::ControlledSystem> build_adaptive_cruise(ModelContext& ctx) 
   control::ControllerSettings settings = acc::recommended_settings(p);
   read_controller_table(ctx.controller, clfs, cbfs, settings, 1);
 
-  sim::SignalNames names{{"v", "z"}, {{"v", 0, 1}, {"z", 1, 1}}, {"u"}};
+  sim::PlantLayout names{{"v", "z"}, {{"v", 0, 1}, {"z", 1, 1}}, {"u"}, {}};
   const Eigen::VectorXd x_nom = nominal_state(ctx.initial, names, acc::x0());
   control::Controller ctrl(acc::make_system(p), std::move(clfs), std::move(cbfs),
                            acc::make_limits(p), settings, x_nom);
-  return std::make_unique<sim::ControllerSystem>(std::move(ctrl), std::move(names));
+  return controller_parts(std::move(ctrl), std::move(names));
 }
 
 }  // namespace

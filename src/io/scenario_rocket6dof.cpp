@@ -9,7 +9,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "hoclbf/sim/rocket_system.hpp"
+#include "hoclbf/models/rocket_landing.hpp"
+#include "hoclbf/sim/controller_law.hpp"
+#include "hoclbf/sim/plant.hpp"
 
 namespace hoclbf::io {
 
@@ -102,10 +104,10 @@ models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReade
   return s;
 }
 
-RocketLanding read_rocket_landing(TableReader& model) {
-  RocketLanding L;
+models::RocketLandingRule read_rocket_landing(TableReader& model) {
+  models::RocketLandingRule L;
   TableReader land = model.table("landing");
-  RocketLandingThresholds& th = L.thresholds;
+  models::RocketLandingRule& th = L;
   L.stop_epsilon = land.number("stop_epsilon", L.stop_epsilon, Check::Positive);
   th.pad_radius = land.number("pad_radius", th.pad_radius, Check::Positive);
   th.speed_max = land.number("speed_max", th.speed_max, Check::Positive);
@@ -151,63 +153,47 @@ void check_target(TableReader& target, const models::RocketHoclbfSettings& s) {
 
 }  // namespace
 
-RocketScenario parse_rocket_scenario(std::string_view text, const std::string& file) {
-  toml::table doc;
-  try {
-    doc = toml::parse(text, file);
-  } catch (const toml::parse_error& e) {
-    throw ScenarioError(file + ":" + std::to_string(e.source().begin.line) +
-                        ": TOML syntax error: " + std::string(e.description()));
-  }
-  TableReader root(&doc, "", file);
-  RocketScenario sc;
-  sc.file = file;
-  TableReader meta = root.table("scenario");
-  if (!meta.present()) throw ScenarioError(file + ": missing [scenario] table");
-  sc.name = meta.string("name");
-  const std::string model_name = meta.string("model");
-  meta.require(model_name == "rocket6dof", "model",
-               "must be \"rocket6dof\", got \"" + model_name + "\"");
-  sc.description = meta.string("description", "");
-  meta.finish();
-
-  TableReader model = root.table("model");
-  TableReader controller = root.table("controller");
-  sc.settings = read_rocket_settings(model, controller);
-  const RocketLanding landing = read_rocket_landing(model);
-  sc.stop_epsilon = landing.stop_epsilon;
-  sc.thresholds = landing.thresholds;
-  model.finish();
-  controller.finish();
-
-  TableReader init = root.table("initial");
-  if (!init.present()) throw ScenarioError(file + ": missing [initial] table");
-  sc.x0 = read_initial(init, sc.settings);
-  init.finish();
-  TableReader target = root.table("target");
-  check_target(target, sc.settings);
-  target.finish();
-
-  TableReader sim = root.table("simulation");
-  sc.dt = sim.number("dt", sc.dt, Check::Positive);
-  sc.t_max = sim.number("t_max", sc.t_max, Check::Positive);
-  sc.rk4_substeps = static_cast<int>(sim.integer("rk4_substeps", sc.rk4_substeps, 1));
-  sc.integrator = sim.choice("integrator", {"dopri5", "rk4"}, "dopri5");
-  // The generic closed loop's own settings (docs/scenarios.md): read there, not here.
-  for (const char* k :
-       {"rtol", "atol", "h_min", "max_substeps", "failure_policy", "fallback_input", "stop_events"})
-    sim.mark_used(k);
-  sim.finish();
-  TableReader out = root.table("output");
-  out.mark_used("dir");
-  out.finish();
-  root.finish();
-  return sc;
+sim::PlantLayout rocket_plant_layout() {
+  using R = models::Rocket6DoF;
+  sim::PlantLayout L;
+  L.state = {"m",   "r.x", "r.y", "r.z", "v.x",     "v.y",     "v.z",
+             "q.w", "q.x", "q.y", "q.z", "omega.x", "omega.y", "omega.z"};
+  L.state_groups = {{"m", R::kMass, 1},
+                    {"r", R::kPosition, 3},
+                    {"v", R::kVelocity, 3},
+                    {"q", R::kAttitude, 4},
+                    {"omega", R::kRate, 3}};
+  L.input = {"T.x", "T.y", "T.z"};
+  L.disturbance = {"F.x", "F.y", "F.z", "tau.x", "tau.y", "tau.z"};
+  return L;
 }
 
-std::unique_ptr<sim::ControlledSystem> build_rocket6dof(ModelContext& ctx) {
+std::unique_ptr<sim::EventRule> rocket_landing_event_rule(const models::RocketLandingRule& rule,
+                                                          const Eigen::Vector3d& r_f) {
+  models::validate(rule);
+  return std::make_unique<sim::FunctionEvents>(
+      std::vector<std::string>{"arrival", "ground"},
+      [rule, r_f](double, const Eigen::VectorXd& x, Eigen::VectorXd& g) {
+        models::rocket_landing_events(rule, r_f, x, g);
+      },
+      [rule, r_f](int index, double, const Eigen::VectorXd& x) {
+        const models::RocketTouchdown td = models::rocket_touchdown(x, r_f);
+        const std::string how =
+            index == models::kRocketEventArrival
+                ? "arrival within stop_epsilon = " + format_number(rule.stop_epsilon)
+                : std::string("ground contact");
+        if (td.within(rule))
+          return sim::EventVerdict{sim::Outcome::Landed,
+                                   "landed: " + how + "; " + td.describe(rule)};
+        return sim::EventVerdict{
+            sim::Outcome::Failed,
+            "crashed: " + how + " outside the landing thresholds; " + td.describe(rule)};
+      });
+}
+
+sim::OwnedLoopParts build_rocket6dof(ModelContext& ctx) {
   models::RocketHoclbfSettings s = read_rocket_settings(ctx.model, ctx.controller);
-  const RocketLanding landing = read_rocket_landing(ctx.model);
+  const models::RocketLandingRule landing = read_rocket_landing(ctx.model);
   check_target(ctx.target, s);
   // The initial state seeds the relative-degree check; a malformed one is reported by the
   // generic parser afterwards, so fall back to the hover-at-altitude nominal state here.
@@ -220,14 +206,14 @@ std::unique_ptr<sim::ControlledSystem> build_rocket6dof(ModelContext& ctx) {
     } catch (const ScenarioError&) {
     }
   }
-  models::RocketController ctrl(s, x_nom);
-  sim::RocketLandingRule rule;
-  rule.stop_epsilon = landing.stop_epsilon;
-  rule.pad_radius = landing.thresholds.pad_radius;
-  rule.speed_max = landing.thresholds.speed_max;
-  rule.tilt_max = landing.thresholds.tilt_max;
-  rule.rate_max = landing.thresholds.rate_max;
-  return std::make_unique<sim::RocketSystem>(std::move(ctrl), rule);
+  sim::OwnedLoopParts parts;
+  // The plant is the vehicle of [model]; the controller believes the same parameters.
+  parts.plant = std::make_unique<sim::ModelPlant<models::Rocket6DoF>>(
+      models::Rocket6DoF(s.vehicle), rocket_plant_layout(), models::Rocket6DoF::kStateDim,
+      models::Rocket6DoF::kInputDim);
+  parts.law = std::make_unique<sim::ControllerLaw>(models::make_rocket_controller(s, x_nom));
+  parts.events = rocket_landing_event_rule(landing, s.guidance.r_f);
+  return parts;
 }
 
 RocketRunMetrics rocket_run_metrics(const sim::SignalLayout& layout, const sim::RunLog& log,
@@ -273,14 +259,6 @@ void register_rocket6dof_model() {
   // find_model() (not register_model's storage) first: it makes the built-ins register, so a
   // later built-in "rocket6dof" cannot collide with this one.
   if (find_model("rocket6dof") == nullptr) register_model("rocket6dof", build_rocket6dof);
-}
-
-RocketScenario load_rocket_scenario(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw ScenarioError(file.string() + ": cannot open the scenario file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_rocket_scenario(text.str(), file.string());
 }
 
 }  // namespace hoclbf::io

@@ -177,7 +177,7 @@ std::vector<control::ClfSpec> rocket_clfs(const RocketHoclbfSettings& s) {
   return out;
 }
 
-std::vector<control::CbfSpec> rocket_cbfs(const RocketHoclbfSettings& s, bool glide_slope) {
+std::vector<control::CbfSpec> rocket_cbfs(const RocketHoclbfSettings& s) {
   auto spec = [](std::string name, int m, control::ScalarField h, const RocketCbfTuning& t) {
     control::CbfSpec c;
     c.name = std::move(name);
@@ -204,13 +204,17 @@ std::vector<control::CbfSpec> rocket_cbfs(const RocketHoclbfSettings& s, bool gl
                        return w2 - (wx * wx + wy * wy + wz * wz);
                      }),
                      s.rate_limit));
-  if (glide_slope)
+  // γ = 90° is "no constraint" (method.md §8.2): h = z² would still restrict the descent.
+  if (s.vehicle.glide_slope < std::numbers::pi / 2.0) {
     out.push_back(spec("glide_slope", 2, control::ScalarField([k](const auto& x) {
                          const auto rx = x(R::kPosition), ry = x(R::kPosition + 1),
                                     rz = x(R::kPosition + 2);
                          return rz * rz - k * (rx * rx + ry * ry);
                        }),
                        s.glide_slope));
+    // Off until the vehicle is inside the cone (RocketGuidanceSource, docs/rocket.md §1).
+    out.back().active = false;
+  }
   return out;
 }
 
@@ -226,30 +230,40 @@ control::InputLimits rocket_input_limits(const Rocket6DoFParameters& p) {
   return L;
 }
 
-RocketController::RocketController(const RocketHoclbfSettings& settings,
-                                   const Eigen::VectorXd& x_nominal)
-    : settings_(settings), model_((validate(settings), settings.vehicle)) {
+control::Controller make_rocket_controller(const RocketHoclbfSettings& settings,
+                                           const Eigen::VectorXd& x_nominal) {
+  validate(settings);
+  const Rocket6DoF model(settings.vehicle);
   control::ControllerSettings cs;
-  cs.mode = settings_.mode;
-  cs.H = settings_.thrust_weight * Eigen::Matrix3d::Identity();
-  if (settings_.tracking_weight > 0.0)
-    cs.W = settings_.tracking_weight * Eigen::Matrix3d::Identity();
+  cs.mode = settings.mode;
+  cs.H = settings.thrust_weight * Eigen::Matrix3d::Identity();
+  if (settings.tracking_weight > 0.0)
+    cs.W = settings.tracking_weight * Eigen::Matrix3d::Identity();
   if (x_nominal.size() != Rocket6DoF::kStateDim)
     throw SetupError("rocket controller: x_nominal has size " + std::to_string(x_nominal.size()) +
                      ", expected 14");
   // Before the first solved step (a failed first step), hold the hover thrust at x_nominal.
-  cs.fallback_input = model_.hover_thrust(x_nominal);
+  cs.fallback_input = model.hover_thrust(x_nominal);
   cs.u_ref = cs.fallback_input;
-  cs.solver = settings_.solver;
-  cs.theorem1_tolerance = settings_.theorem1_tolerance;
-  const control::System sys = rocket_system(model_);
-  const auto limits = rocket_input_limits(settings_.vehicle);
-  without_glide_ = std::make_unique<control::Controller>(
-      sys, rocket_clfs(settings_), rocket_cbfs(settings_, false), limits, cs, x_nominal);
-  // γ = 90° is "no constraint" (method.md §8.2): h = z² would still restrict the descent.
-  if (settings_.vehicle.glide_slope < std::numbers::pi / 2.0)
-    with_glide_ = std::make_unique<control::Controller>(
-        sys, rocket_clfs(settings_), rocket_cbfs(settings_, true), limits, cs, x_nominal);
+  cs.solver = settings.solver;
+  cs.theorem1_tolerance = settings.theorem1_tolerance;
+  control::Controller c(rocket_system(model), rocket_clfs(settings), rocket_cbfs(settings),
+                        rocket_input_limits(settings.vehicle), cs, x_nominal);
+  c.set_reference_source(std::make_unique<RocketGuidanceSource>(settings));
+  c.reset(x_nominal);
+  return c;
+}
+
+const RocketGuidanceSource* rocket_guidance_source(const control::Controller& c) noexcept {
+  return dynamic_cast<const RocketGuidanceSource*>(c.reference_source());
+}
+
+bool inside_glide_slope(const Eigen::Vector3d& r, double glide_slope) noexcept {
+  return r(2) > 0.0 && glide_slope_h(r, glide_slope) >= 0.0;
+}
+
+RocketGuidanceSource::RocketGuidanceSource(const RocketHoclbfSettings& settings)
+    : settings_(settings) {
   target3_ = Eigen::VectorXd::Zero(3);
   target4_ = Eigen::VectorXd::Zero(4);
   g_.v_d.setZero();
@@ -258,32 +272,40 @@ RocketController::RocketController(const RocketHoclbfSettings& settings,
   g_.q_d = Eigen::Vector4d(1.0, 0.0, 0.0, 0.0);
   g_.omega_d.setZero();
   g_.thrust_B.setZero();
-  reset(x_nominal);
 }
 
-RocketController::~RocketController() = default;
-RocketController::RocketController(RocketController&&) noexcept = default;
-RocketController& RocketController::operator=(RocketController&&) noexcept = default;
-
-const control::Controller& RocketController::active() const noexcept {
-  return glide_active_ ? *with_glide_ : *without_glide_;
+void RocketGuidanceSource::reset(const Eigen::VectorXd& x0, control::Controller& c) noexcept {
+  if (c.cbfs().size() <= static_cast<std::size_t>(kRocketCbfGlideSlope)) return;
+  const bool inside = x0.size() == Rocket6DoF::kStateDim &&
+                      inside_glide_slope(x0.segment<3>(Rocket6DoF::kPosition),
+                                         settings_.vehicle.glide_slope);
+  c.set_cbf_active(kRocketCbfGlideSlope, inside);
 }
 
-void RocketController::reset(const Eigen::VectorXd& x0) noexcept {
-  without_glide_->reset();
-  if (with_glide_) with_glide_->reset();
-  glide_active_ = false;
-  if (with_glide_ && x0.size() == Rocket6DoF::kStateDim) {
-    const Eigen::Vector3d r = x0.segment<3>(Rocket6DoF::kPosition);
-    glide_active_ = r(2) > 0.0 && glide_slope_h(r, settings_.vehicle.glide_slope) >= 0.0;
-  }
-}
-
-void RocketController::guidance(const Eigen::VectorXd& x,
-                                RocketGuidanceOutput& out) const noexcept {
+void RocketGuidanceSource::update(double, const Eigen::VectorXd& x,
+                                  control::Controller& c) noexcept {
   using R = Rocket6DoF;
-  const RocketGuidance& G = settings_.guidance;
-  const Rocket6DoFParameters& P = settings_.vehicle;
+  if (c.cbfs().size() > static_cast<std::size_t>(kRocketCbfGlideSlope) &&
+      !c.cbf_active(kRocketCbfGlideSlope) &&
+      inside_glide_slope(x.segment<3>(R::kPosition), settings_.vehicle.glide_slope))
+    c.set_cbf_active(kRocketCbfGlideSlope, true);
+  rocket_guidance(settings_, x, g_);
+  const Eigen::Matrix3d c_bi = math::dcm(x.segment<4>(R::kAttitude)).transpose();
+  target3_ = c_bi * g_.v_d;
+  c.set_target(kRocketClfVelocity, target3_);
+  target4_ = g_.q_d;
+  c.set_target(kRocketClfAttitude, target4_);
+  target3_ = g_.omega_d;
+  c.set_target(kRocketClfRate, target3_);
+  target3_ = g_.thrust_B;
+  c.set_reference_input(target3_);
+}
+
+void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
+                     RocketGuidanceOutput& out) noexcept {
+  using R = Rocket6DoF;
+  const RocketGuidance& G = s.guidance;
+  const Rocket6DoFParameters& P = s.vehicle;
   const double m = x(R::kMass);
   const Eigen::Vector3d r = x.segment<3>(R::kPosition);
   const Eigen::Vector4d q = x.segment<4>(R::kAttitude);
@@ -329,31 +351,6 @@ void RocketController::guidance(const Eigen::VectorXd& x,
   // gimbal is non-minimum-phase); tilting is the attitude/rate CLFs' job.
   const double along_z = (c_ib.transpose() * T)(2);
   out.thrust_B = Eigen::Vector3d(0.0, 0.0, std::clamp(along_z, P.T_min, P.T_max));
-}
-
-const control::StepResult& RocketController::step(double t, const Eigen::VectorXd& x) noexcept {
-  using R = Rocket6DoF;
-  if (x.size() == R::kStateDim && x.allFinite()) {
-    if (!glide_active_ && with_glide_) {
-      const Eigen::Vector3d r = x.segment<3>(R::kPosition);
-      glide_active_ = r(2) > 0.0 && glide_slope_h(r, settings_.vehicle.glide_slope) >= 0.0;
-    }
-    guidance(x, g_);
-    control::Controller& c = glide_active_ ? *with_glide_ : *without_glide_;
-    const Eigen::Matrix3d c_bi = math::dcm(x.segment<4>(R::kAttitude)).transpose();
-    target3_ = c_bi * g_.v_d;
-    c.set_target(kClfVelocity, target3_);
-    target4_ = g_.q_d;
-    c.set_target(kClfAttitude, target4_);
-    target3_ = g_.omega_d;
-    c.set_target(kClfRate, target3_);
-    target3_ = g_.thrust_B;
-    c.set_reference_input(target3_);
-    return c.step(t, x);
-  }
-  // Invalid state: the controller reports it (status InvalidState) without stepping guidance.
-  control::Controller& c = glide_active_ ? *with_glide_ : *without_glide_;
-  return c.step(t, x);
 }
 
 }  // namespace hoclbf::models

@@ -70,14 +70,17 @@ enum class EndKind : std::uint8_t {
 }  // namespace
 
 struct ClosedLoop::Impl {
-  ControlledSystem* sys = nullptr;
+  LoopParts parts;
+  Plant* plant = nullptr;
+  ControlLaw* law = nullptr;
+  SignalLayout layout;
   LoopSettings s;
   Eigen::Index n = 0, m = 0, nh = 0, ne = 0;
   Eigen::Index max_steps = 0;
   Eigen::Index k = 0;
   double t = 0.0;
 
-  Eigen::VectorXd x, u_cmd, u_applied, u_last, fallback, zero_input;
+  Eigen::VectorXd x, x_est, d_dist, no_dist, u_cmd, u_applied, u_last, fallback, zero_input;
   Eigen::VectorXd h, h_sub, g, g_prev, x_prev_sub, f_a, f_b, x_interp, target, weights;
   std::vector<char> event_active;
   bool have_last = false;
@@ -129,6 +132,16 @@ struct ClosedLoop::Impl {
     }
   }
 
+  // ẋ of the true plant, with the disturbance (if any) at (ts, xs).
+  void rhs(double ts, const Eigen::VectorXd& xs, Eigen::VectorXd& dx) noexcept {
+    if (parts.disturbance != nullptr) {
+      parts.disturbance->evaluate(ts, xs, d_dist);
+      plant->dynamics(ts, xs, u_applied, d_dist, dx);
+    } else {
+      plant->dynamics(ts, xs, u_applied, no_dist, dx);
+    }
+  }
+
   // Cubic Hermite interpolant of the sub-step [t_a, t_b] at fraction s (x_prev_sub, f_a at
   // t_a; xs, f_b at t_b) into x_interp: 4th-order accurate, enough to place an event inside
   // an accepted step of a 5th-order method.
@@ -143,8 +156,8 @@ struct ClosedLoop::Impl {
   // (modified regula falsi) method on the Hermite interpolant; leaves x = event state.
   void locate_event(Eigen::Index j, double ts, const Eigen::VectorXd& xs) noexcept {
     const double span = ts - t_prev_sub;
-    sys->dynamics(t_prev_sub, x_prev_sub, u_applied, f_a);
-    sys->dynamics(ts, xs, u_applied, f_b);
+    rhs(t_prev_sub, x_prev_sub, f_a);
+    rhs(ts, xs, f_b);
     double lo = 0.0, hi = 1.0, g_lo = g_prev(j), g_hi = g(j);
     int side = 0;
     double s_frac = 1.0;
@@ -152,7 +165,7 @@ struct ClosedLoop::Impl {
       s_frac = (g_hi - g_lo) != 0.0 ? lo + (hi - lo) * g_lo / (g_lo - g_hi) : 0.5 * (lo + hi);
       if (!(s_frac > lo && s_frac < hi)) s_frac = 0.5 * (lo + hi);
       hermite(xs, span, s_frac);
-      sys->events(t_prev_sub + s_frac * span, x_interp, g);
+      parts.events->evaluate(t_prev_sub + s_frac * span, x_interp, g);
       const double gv = g(j);
       if (gv > 0.0) {
         lo = s_frac;
@@ -177,13 +190,13 @@ struct ClosedLoop::Impl {
   bool on_substep(double ts, const Eigen::VectorXd& xs) noexcept {
     ++substeps;
     if (ne > 0) {
-      sys->events(ts, xs, g);
+      parts.events->evaluate(ts, xs, g);
       for (Eigen::Index j = 0; j < ne; ++j) {
         if (event_active[static_cast<std::size_t>(j)] && g_prev(j) > 0.0 && !(g(j) > 0.0)) {
           locate_event(j, ts, xs);
           event = static_cast<int>(j);
           event_fired = true;
-          sys->safety(t, x, h_sub);
+          law->safety(t, x, h_sub);
           for (Eigen::Index i = 0; i < nh; ++i)
             note(worst_sub[static_cast<std::size_t>(i)], h_sub(i), t);
           return false;
@@ -191,7 +204,7 @@ struct ClosedLoop::Impl {
       }
       g_prev = g;
     }
-    sys->safety(ts, xs, h_sub);
+    law->safety(ts, xs, h_sub);
     for (Eigen::Index i = 0; i < nh; ++i)
       note(worst_sub[static_cast<std::size_t>(i)], h_sub(i), ts);
     x_prev_sub = xs;
@@ -233,14 +246,19 @@ struct ClosedLoop::Impl {
     }
 
     // Safety functions at the control step (independent of the controller's success).
-    sys->safety(t, x, h);
+    law->safety(t, x, h);
     for (Eigen::Index i = 0; i < nh; ++i) note(worst_steps[static_cast<std::size_t>(i)], h(i), t);
 
     report.status = StepStatus::Ok;
     report.message = {};
     report.solver_iterations = 0;
     const auto t0 = std::chrono::steady_clock::now();
-    sys->control(t, x, u_cmd, report);
+    if (parts.sensing != nullptr) {
+      parts.sensing->measure(t, x, x_est);
+      law->control(t, x_est, u_cmd, report);
+    } else {
+      law->control(t, x, u_cmd, report);
+    }
     const auto t1 = std::chrono::steady_clock::now();
     const double us = std::chrono::duration<double, std::micro>(t1 - t0).count();
     if (is_ok(report.status) && !u_cmd.allFinite()) {
@@ -286,10 +304,10 @@ struct ClosedLoop::Impl {
     const double t_next = static_cast<double>(k + 1) * s.dt;
     x_prev_sub = x;
     t_prev_sub = t;
-    if (ne > 0) sys->events(t, x, g_prev);
+    if (ne > 0) parts.events->evaluate(t, x, g_prev);
     event_fired = false;
     auto rhs = [this](double ts, const Eigen::VectorXd& xs, Eigen::VectorXd& dx) {
-      sys->dynamics(ts, xs, u_applied, dx);
+      this->rhs(ts, xs, dx);
     };
     auto observer = [this](double ts, const Eigen::VectorXd& xs) { return on_substep(ts, xs); };
     math::IntegrationResult r;
@@ -310,7 +328,7 @@ struct ClosedLoop::Impl {
       return false;
     }
     t = t_next;
-    sys->project_state(x);
+    plant->project_state(x);
     return true;
   }
 };
@@ -333,10 +351,26 @@ std::string num(double v) {
 }
 }  // namespace
 
-void ClosedLoop::setup(ControlledSystem& system, const LoopSettings& settings,
+void ClosedLoop::setup(const LoopParts& parts, const LoopSettings& settings,
                        const Eigen::VectorXd& x0) {
   Impl& d = *impl_;
-  const SignalLayout& L = system.layout();
+  if (parts.plant == nullptr) bad("closed loop: no plant");
+  if (parts.law == nullptr) bad("closed loop: no control law");
+  SignalLayout L;
+  {
+    const PlantLayout& P = parts.plant->layout();
+    const LawLayout& C = parts.law->layout();
+    L.state = P.state;
+    L.state_groups = P.state_groups;
+    L.input = P.input;
+    L.disturbance = P.disturbance;
+    L.clf = C.clf;
+    L.delta = C.clf;
+    L.rate = C.clf;
+    L.cbf = C.cbf;
+    L.class_k = C.class_k;
+    if (parts.events != nullptr) L.events = parts.events->names();
+  }
   const auto n = static_cast<Eigen::Index>(L.state.size());
   const auto m = static_cast<Eigen::Index>(L.input.size());
   const auto nh = static_cast<Eigen::Index>(L.cbf.size());
@@ -351,6 +385,12 @@ void ClosedLoop::setup(ControlledSystem& system, const LoopSettings& settings,
   if (!(settings.dopri5.rtol > 0.0) || !(settings.dopri5.atol > 0.0))
     bad("simulation.rtol and simulation.atol must be > 0, got " + num(settings.dopri5.rtol) +
         " and " + num(settings.dopri5.atol));
+  if (parts.law->state_dim() >= 0 && parts.law->state_dim() != n)
+    bad("control law expects a state of " + std::to_string(parts.law->state_dim()) +
+        " entries, the plant has " + std::to_string(n));
+  if (parts.law->input_dim() >= 0 && parts.law->input_dim() != m)
+    bad("control law produces " + std::to_string(parts.law->input_dim()) +
+        " inputs, the plant takes " + std::to_string(m));
   if (x0.size() != n)
     bad("initial state has " + std::to_string(x0.size()) + " entries, the model has " +
         std::to_string(n));
@@ -383,7 +423,9 @@ void ClosedLoop::setup(ControlledSystem& system, const LoopSettings& settings,
     if (e < 0 || e >= ne) bad("stop event index " + std::to_string(e) + " is out of range");
 
   d = Impl{};
-  d.sys = &system;
+  d.parts = parts;
+  d.plant = parts.plant;
+  d.law = parts.law;
   d.s = settings;
   d.n = n;
   d.m = m;
@@ -395,6 +437,8 @@ void ClosedLoop::setup(ControlledSystem& system, const LoopSettings& settings,
   d.zero_input = Eigen::VectorXd::Zero(m);
   d.fallback = settings.fallback_input.size() ? settings.fallback_input : d.zero_input;
   d.x = x0;
+  d.x_est = x0;
+  d.d_dist = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(L.disturbance.size()));
   d.u_cmd = d.zero_input;
   d.u_applied = d.zero_input;
   d.u_last = d.zero_input;
@@ -435,19 +479,22 @@ void ClosedLoop::setup(ControlledSystem& system, const LoopSettings& settings,
   d.worst_steps.assign(static_cast<std::size_t>(nh), Extreme{});
   d.worst_sub.assign(static_cast<std::size_t>(nh), Extreme{});
 
-  system.reset();
+  d.layout = std::move(L);
+  d.law->reset(x0);
+  if (parts.disturbance != nullptr) parts.disturbance->reset();
+  if (parts.sensing != nullptr) parts.sensing->reset(x0);
   // The initial state counts as the first "sub-step" point of the continuous-time check.
-  system.safety(0.0, x0, d.h_sub);
+  d.law->safety(0.0, x0, d.h_sub);
   for (Eigen::Index i = 0; i < nh; ++i)
     Impl::note(d.worst_sub[static_cast<std::size_t>(i)], d.h_sub(i), 0.0);
 }
 
 bool ClosedLoop::step() noexcept {
-  return impl_->sys != nullptr && impl_->step();
+  return impl_->law != nullptr && impl_->step();
 }
 
 RunSummary ClosedLoop::run() {
-  if (impl_->sys == nullptr) throw std::logic_error("ClosedLoop::run() before setup()");
+  if (impl_->law == nullptr) throw std::logic_error("ClosedLoop::run() before setup()");
   while (step()) {
   }
   return summary();
@@ -469,13 +516,16 @@ const LoopSettings& ClosedLoop::settings() const noexcept {
   return impl_->s;
 }
 const SignalLayout& ClosedLoop::layout() const noexcept {
-  return impl_->sys->layout();
+  return impl_->layout;
+}
+const LoopParts& ClosedLoop::parts() const noexcept {
+  return impl_->parts;
 }
 
 RunSummary ClosedLoop::summary() const {
   const Impl& d = *impl_;
-  if (d.sys == nullptr) throw std::logic_error("ClosedLoop::summary() before setup()");
-  const SignalLayout& L = d.sys->layout();
+  if (d.law == nullptr) throw std::logic_error("ClosedLoop::summary() before setup()");
+  const SignalLayout& L = d.layout;
   RunSummary out;
   out.final_time = d.t;
   out.final_state = d.x;
@@ -523,7 +573,7 @@ RunSummary ClosedLoop::summary() const {
     case EndKind::Event: {
       out.event = d.event;
       out.event_name = L.events[static_cast<std::size_t>(d.event)];
-      EventVerdict v = d.sys->classify_event(d.event, d.t, d.x);
+      EventVerdict v = d.parts.events->classify(d.event, d.t, d.x);
       out.outcome = v.outcome;
       out.reason = v.reason + at;
       break;

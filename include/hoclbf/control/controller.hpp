@@ -83,6 +83,7 @@ struct CbfSpec {
   double p_max = 10.0;
   double p_fixed = 1.0;  ///< p̃ in Base mode
   std::vector<double> reward_k, p_min_k, p_max_k, p_fixed_k;
+  bool active = true;  ///< initial state of the row (Controller::set_cbf_active)
 };
 
 /// a u ≤ b; an `a` shorter than m_u is zero-padded.
@@ -162,6 +163,20 @@ struct ProgramLayout {
   std::vector<std::string> variable_names;
 };
 
+class Controller;
+
+/// A source of per-step references (docs/control.md §Per-step references): consulted at the
+/// start of every step whose state is valid, before any row is built. It may set CLF targets
+/// (Controller::set_target), the tracking reference u_ref (set_reference_input) and which CBF
+/// rows are enforced (set_cbf_active) — e.g. a guidance law. Must not allocate or throw.
+class ReferenceSource {
+ public:
+  virtual ~ReferenceSource() = default;
+  virtual void update(double t, const Eigen::VectorXd& x, Controller& controller) noexcept = 0;
+  /// Called by Controller::reset(x0) before a run (e.g. to decide a latch from x0).
+  virtual void reset(const Eigen::VectorXd& /*x0*/, Controller& /*controller*/) noexcept {}
+};
+
 class Controller {
  public:
   /// Validates everything, checks relative degrees at x_nominal and random states around it,
@@ -178,6 +193,16 @@ class Controller {
 
   /// Planner state (integrals, previous errors) back to the start.
   void reset() noexcept;
+  /// reset(), then the reference source's reset with the run's initial state.
+  void reset(const Eigen::VectorXd& x0) noexcept;
+  /// Installs the per-step reference source (replacing any earlier one; nullptr removes it).
+  void set_reference_source(std::unique_ptr<ReferenceSource> source) noexcept;
+  ReferenceSource* reference_source() const noexcept;
+  /// Switches CBF k's row on or off without changing the program's sparsity pattern: an
+  /// inactive row is 0 ≤ 1 (its p̃ cost 0, its p̃ and margin reported NaN). False when k is
+  /// out of range. Every CBF starts as CbfSpec::active says.
+  bool set_cbf_active(int cbf, bool active) noexcept;
+  bool cbf_active(int cbf) const noexcept;
   /// New final target s_f of CLF i; false (no change) when i or the size is wrong.
   bool set_target(int clf, const Eigen::VectorXd& s_f) noexcept;
   /// New tracking reference (size m_u); false when the size is wrong.

@@ -2,7 +2,8 @@
 // (schema and defaults: docs/scenarios.md).
 //
 // The [scenario] table names a model; the model REGISTRY maps that name to a builder which
-// reads its own [model] and [controller] tables and returns a sim::ControlledSystem. The
+// reads its own [model] and [controller] tables and returns the parts of a closed loop: the
+// plant, the control law and (optionally) the event rule. The
 // generic parser then reads [initial], [target], [simulation] and [output] against the
 // system's signal layout. New models plug in with register_model(), without touching the
 // parser.
@@ -10,13 +11,16 @@
 // Usage:
 //   hoclbf::io::Scenario sc = hoclbf::io::load_scenario("scenarios/example1.toml");
 //   hoclbf::sim::ClosedLoop loop;
-//   loop.setup(*sc.system, sc.loop, sc.x0);
+//   loop.setup(sc.parts.view(), sc.loop, sc.x0);
 //   hoclbf::sim::RunSummary sum = loop.run();
 //
 //   // a new model:
 //   hoclbf::io::register_model("my_model", [](hoclbf::io::ModelContext& ctx) {
 //     double k = ctx.model.number("gain", 1.0, hoclbf::io::Check::Positive);
-//     return std::make_unique<MySystem>(k);
+//     hoclbf::sim::OwnedLoopParts parts;
+//     parts.plant = std::make_unique<MyPlant>(k);
+//     parts.law = std::make_unique<MyLaw>();
+//     return parts;
 //   });
 #pragma once
 
@@ -29,7 +33,6 @@
 
 #include "hoclbf/io/scenario_reader.hpp"
 #include "hoclbf/sim/closed_loop.hpp"
-#include "hoclbf/sim/system.hpp"
 
 namespace hoclbf::io {
 
@@ -45,7 +48,8 @@ struct ModelContext {
   std::string scenario_name;
 };
 
-using ModelBuilder = std::function<std::unique_ptr<sim::ControlledSystem>(ModelContext&)>;
+/// Returns at least a plant and a control law (events, disturbance, sensing optional).
+using ModelBuilder = std::function<sim::OwnedLoopParts(ModelContext&)>;
 
 /// Adds a model; throws std::invalid_argument if the name is taken or the builder empty.
 void register_model(std::string name, ModelBuilder builder);
@@ -61,7 +65,7 @@ struct Scenario {
   std::string description;      ///< [scenario] description (may be empty)
   std::string model;            ///< [scenario] model
   std::string controller_mode;  ///< [controller] mode as read by the builder ("" if none)
-  std::unique_ptr<sim::ControlledSystem> system;
+  sim::OwnedLoopParts parts;  ///< plant, control law, event rule of the model
   Eigen::VectorXd x0;
   sim::LoopSettings loop;
   std::filesystem::path output_dir;  ///< [output] dir, default results/<name>

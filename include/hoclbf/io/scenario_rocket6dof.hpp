@@ -3,16 +3,16 @@
 // read from the file; a missing key falls back to the documented default of
 // models::RocketHoclbfSettings, an unknown key is an error naming file, line and key.
 //
-// The same file runs two ways: through the generic scenario parser and the sim layer's
-// closed loop (`hoclbf run`; model "rocket6dof", builder build_rocket6dof → sim::RocketSystem),
-// and through load_rocket_scenario() for the self-contained test harness.
+// The files run through the generic scenario parser and the sim layer's closed loop (model
+// "rocket6dof", builder build_rocket6dof): the vehicle is the plant, the rocket controller
+// (models::make_rocket_controller) the control law, the landing rule the event rule.
 //
 // Usage:
-//   hoclbf::io::register_rocket6dof_model();   // once, before io::load_scenario()
-//   hoclbf::io::Scenario run = hoclbf::io::load_scenario("scenarios/rocket_x.toml");
-//   hoclbf::io::RocketScenario sc = hoclbf::io::load_rocket_scenario("scenarios/rocket_x.toml");
-//   hoclbf::models::RocketController ctrl(sc.settings, sc.x0);
-//   // sc.dt, sc.t_max, sc.rk4_substeps, sc.stop_epsilon, sc.thresholds: the closed loop
+//   hoclbf::io::Scenario sc = hoclbf::io::load_scenario("scenarios/rocket_x.toml");
+//   hoclbf::sim::ClosedLoop loop;
+//   loop.setup(sc.parts.view(), sc.loop, sc.x0);
+//   auto metrics = hoclbf::io::rocket_run_metrics(loop.layout(), loop.log(), loop.run(),
+//                                                 loop.settings());
 #pragma once
 
 #include <Eigen/Core>
@@ -24,51 +24,30 @@
 #include "hoclbf/io/scenario_reader.hpp"
 #include "hoclbf/models/rocket_hoclbf.hpp"
 #include "hoclbf/sim/closed_loop.hpp"
-#include "hoclbf/sim/system.hpp"
+#include "hoclbf/models/rocket_landing.hpp"
 
 namespace hoclbf::io {
-
-/// Landing thresholds checked at touchdown (docs/rocket.md §5).
-struct RocketLandingThresholds {
-  double pad_radius = 0.5;
-  double speed_max = 0.3;
-  double tilt_max = 0.0872664626;  ///< 5° [rad]
-  double rate_max = 0.1;           ///< rad per time unit
-};
-
-/// [model.landing]: the stop radius and the landing thresholds (docs/rocket.md §5).
-struct RocketLanding {
-  double stop_epsilon = 0.1;  ///< ‖r − r_f‖ < ε ends the run (Algorithm 1, method.md §6)
-  RocketLandingThresholds thresholds;
-};
-
-struct RocketScenario {
-  std::string file, name, description;
-  models::RocketHoclbfSettings settings;
-  Eigen::VectorXd x0;  ///< (m, r_I, v_B, q, ω_B)
-  double dt = 0.02;
-  double t_max = 40.0;
-  int rk4_substeps = 4;
-  std::string integrator = "dopri5";  ///< [simulation] integrator ("dopri5" or "rk4")
-  double stop_epsilon = 0.1;          ///< [model.landing] stop_epsilon
-  RocketLandingThresholds thresholds;
-};
 
 /// Reads [model] and [controller] (with its sub-tables) into settings; marks every key read.
 /// [model.landing] is left to read_rocket_landing().
 models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReader& controller);
 
 /// Reads [model.landing] (stop_epsilon, pad_radius, speed_max, tilt_max_deg, rate_max).
-RocketLanding read_rocket_landing(TableReader& model);
+models::RocketLandingRule read_rocket_landing(TableReader& model);
 
-/// Reads a whole rocket scenario file; throws ScenarioError "file:line: key message".
-RocketScenario load_rocket_scenario(const std::filesystem::path& file);
-RocketScenario parse_rocket_scenario(std::string_view text, const std::string& file);
+/// The rocket plant's signal names: state m, r, v, q, omega; input T; disturbance
+/// F.{x,y,z} (inertial force) and tau.{x,y,z} (body torque).
+sim::PlantLayout rocket_plant_layout();
+/// The "arrival" and "ground" events of the landing rule and their verdicts (landed when the
+/// touchdown is within every threshold, docs/rocket.md §5).
+std::unique_ptr<sim::EventRule> rocket_landing_event_rule(const models::RocketLandingRule& rule,
+                                                          const Eigen::Vector3d& r_f);
 
 /// The scenario-registry builder of model "rocket6dof": reads [model] (with [model.landing])
 /// and [controller], checks that [target] r (if given) equals controller.guidance.r_f, and
-/// returns a sim::RocketSystem.
-std::unique_ptr<sim::ControlledSystem> build_rocket6dof(ModelContext& ctx);
+/// returns the vehicle as the plant, the rocket controller (make_rocket_controller) as the
+/// law and the landing rule as the events.
+sim::OwnedLoopParts build_rocket6dof(ModelContext& ctx);
 
 /// Registers "rocket6dof" with the scenario registry unless it is already there (the
 /// built-ins of src/io/scenario_models.cpp may list it one day). Safe to call repeatedly.

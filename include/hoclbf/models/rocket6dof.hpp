@@ -191,6 +191,24 @@ class Rocket6DoF {
     return x;
   }
 
+  /// External disturbance d = (F_I, τ_B) ∈ ℝ⁶ added to ẋ: a force in the inertial frame
+  /// (wind, gusts) and a torque in the body frame: v̇_B += C_BI F_I / m, ω̇ += J⁻¹ τ_B.
+  template <class DX, class DD, class DF>
+  void add_disturbance(const Eigen::MatrixBase<DX>& x, const Eigen::MatrixBase<DD>& d,
+                       Eigen::MatrixBase<DF>& x_dot_out) const {
+    auto& x_dot = x_dot_out.derived();
+    const Eigen::Matrix3d c_ib = math::dcm(Eigen::Vector4d(x.template segment<4>(kAttitude)));
+    const Eigen::Vector3d F_I = d.template head<3>();
+    const Eigen::Vector3d tau_B = d.template segment<3>(3);
+    x_dot.template segment<3>(kVelocity) += (c_ib.transpose() * F_I) / x(kMass);
+    x_dot.template segment<3>(kRate) += J_inv_ * tau_B;
+  }
+  /// The simulator's projection after each control period (renormalise_attitude).
+  template <class DX>
+  void project_state(Eigen::MatrixBase<DX>& x) const {
+    normalise_attitude(x);
+  }
+
   /// Renormalises the attitude block in place. q̇ = ½Ξω keeps ‖q‖ constant exactly
   /// (qᵀΞ = 0), but an integrator drifts off the unit sphere slowly; the simulator calls
   /// this after each propagation step. Returns |‖q‖ − 1| before the correction.

@@ -4,8 +4,9 @@
 // Built on control::Controller with AUTOMATIC Lie derivatives (no hand derivation):
 //   CLFs  position (m=2, group r_I), velocity (m=1, group v_B), attitude (m=2, group q,
 //         quaternion), angular rate (m=1, group ω_B) — all relaxed;
-//   CBFs  dry mass h = m − m_dry (m=1, atom ‖T‖ → SOC), glide slope h = rᵀMr (m=2, only once
-//         the vehicle is inside the cone), angular rate h = ω_max² − ‖ω‖² (m=1);
+//   CBFs  dry mass h = m − m_dry (m=1, atom ‖T‖ → SOC), glide slope h = rᵀMr (m=2, a row
+//         switched on once the vehicle is inside the cone), angular rate h = ω_max² − ‖ω‖²
+//         (m=1);
 //   limits ‖T‖ ≤ T_max (SOC), cos δ_max ‖T‖ ≤ T_z (SOC), T_z ≥ T_min.
 // Each step a guidance law (docs/rocket.md §3) turns the position/velocity errors into a
 // desired inertial acceleration; from it come the velocity target v_d (rotated into the body
@@ -16,7 +17,8 @@
 // Usage:
 //   hoclbf::models::RocketHoclbfSettings s;              // defaults: docs/rocket.md
 //   s.vehicle.glide_slope = 60.0 * std::numbers::pi / 180.0;
-//   hoclbf::models::RocketController ctrl(s, x0);        // builds (and validates) everything
+//   control::Controller ctrl = hoclbf::models::make_rocket_controller(s, x0);
+//   ctrl.reset(x0);                                      // latch from the initial state
 //   const auto& r = ctrl.step(t, x);                     // allocation-free, noexcept
 //   apply(r.u);                                          // body-frame thrust T_B
 #pragma once
@@ -103,56 +105,50 @@ struct RocketGuidanceOutput {
   Eigen::Vector3d thrust_B;  ///< thrust reference in the body frame
 };
 
-class RocketController {
+/// The guidance quantities at state x (docs/rocket.md §3). Allocation-free.
+void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
+                     RocketGuidanceOutput& out) noexcept;
+
+/// True when r is inside the glide-slope cone above the pad (r_z > 0, h(r) ≥ 0).
+bool inside_glide_slope(const Eigen::Vector3d& r, double glide_slope) noexcept;
+
+/// The rocket's guidance as the controller's per-step reference source (docs/rocket.md §3):
+/// before every step it sets the velocity, attitude and rate targets and the thrust
+/// reference, and switches the glide-slope HOCBF on once the vehicle is inside the cone (it
+/// stays on: the latch of docs/rocket.md §1). reset(x0) decides the latch from x0.
+class RocketGuidanceSource final : public control::ReferenceSource {
  public:
-  /// Builds the controller(s); x_nominal seeds the relative-degree check. Throws
-  /// control::SetupError (validate()) or std::invalid_argument (vehicle parameters).
-  RocketController(const RocketHoclbfSettings& settings, const Eigen::VectorXd& x_nominal);
-  ~RocketController();
-  RocketController(RocketController&&) noexcept;
-  RocketController& operator=(RocketController&&) noexcept;
-
-  /// One control step: guidance, targets, then the per-step program. Allocation-free,
-  /// never throws. Latches the glide-slope CBF on once h(r) ≥ 0 with r_z > 0.
-  const control::StepResult& step(double t, const Eigen::VectorXd& x) noexcept;
-  /// Guidance at (t, x) without stepping (allocation-free).
-  void guidance(const Eigen::VectorXd& x, RocketGuidanceOutput& out) const noexcept;
-
-  /// Planner reset and glide-slope latch back to the initial (outside/inside) decision.
-  void reset(const Eigen::VectorXd& x0) noexcept;
-
-  /// True once the glide-slope CBF is in the program (always false for γ = 90°).
-  bool glide_slope_active() const noexcept { return glide_active_; }
-  /// True if the scenario has a glide-slope constraint at all (γ < 90°).
-  bool has_glide_slope() const noexcept { return static_cast<bool>(with_glide_); }
-
-  const RocketHoclbfSettings& settings() const noexcept { return settings_; }
-  const Rocket6DoF& model() const noexcept { return model_; }
-  /// The controller in use now (with the glide-slope CBF once it is active).
-  const control::Controller& active() const noexcept;
-  const control::Controller& without_glide_slope() const noexcept { return *without_glide_; }
-  /// Null when γ = 90°.
-  const control::Controller* with_glide_slope() const noexcept { return with_glide_.get(); }
-  const RocketGuidanceOutput& last_guidance() const noexcept { return g_; }
-
-  // Fixed order of the CLFs and CBFs in both controllers (log columns).
-  static constexpr int kClfPosition = 0, kClfVelocity = 1, kClfAttitude = 2, kClfRate = 3;
-  static constexpr int kCbfDryMass = 0, kCbfRate = 1, kCbfGlideSlope = 2;
+  explicit RocketGuidanceSource(const RocketHoclbfSettings& settings);
+  void update(double t, const Eigen::VectorXd& x, control::Controller& c) noexcept override;
+  void reset(const Eigen::VectorXd& x0, control::Controller& c) noexcept override;
+  const RocketGuidanceOutput& last() const noexcept { return g_; }
 
  private:
   RocketHoclbfSettings settings_;
-  Rocket6DoF model_;
-  std::unique_ptr<control::Controller> without_glide_, with_glide_;
-  bool glide_active_ = false;
   RocketGuidanceOutput g_;
   Eigen::VectorXd target3_, target4_;
 };
+
+// Fixed order of the rocket controller's CLFs and CBFs (log columns).
+inline constexpr int kRocketClfPosition = 0, kRocketClfVelocity = 1, kRocketClfAttitude = 2,
+                     kRocketClfRate = 3;
+inline constexpr int kRocketCbfDryMass = 0, kRocketCbfRate = 1, kRocketCbfGlideSlope = 2;
+
+/// The rocket's HOCLBF (or base CLF-CBF) controller: one control::Controller with the
+/// glide-slope HOCBF row (γ < 90°; off until the vehicle is inside the cone) and a
+/// RocketGuidanceSource as its reference source. x_nominal seeds the relative-degree check
+/// and the fallback (hover) thrust. Throws control::SetupError naming the field.
+control::Controller make_rocket_controller(const RocketHoclbfSettings& settings,
+                                           const Eigen::VectorXd& x_nominal);
+/// The guidance source of a controller made by make_rocket_controller (nullptr otherwise).
+const RocketGuidanceSource* rocket_guidance_source(const control::Controller& c) noexcept;
 
 /// The control::System of the rocket (w = (T_B, ‖T_B‖), atom "thrust_norm").
 control::System rocket_system(const Rocket6DoF& model);
 /// CLF/CBF specs and input limits, as the controller builds them (for tests and dumps).
 std::vector<control::ClfSpec> rocket_clfs(const RocketHoclbfSettings& s);
-std::vector<control::CbfSpec> rocket_cbfs(const RocketHoclbfSettings& s, bool glide_slope);
+/// dry_mass, rate_limit and (γ < 90°) glide_slope, the last with active = false.
+std::vector<control::CbfSpec> rocket_cbfs(const RocketHoclbfSettings& s);
 control::InputLimits rocket_input_limits(const Rocket6DoFParameters& p);
 
 }  // namespace hoclbf::models

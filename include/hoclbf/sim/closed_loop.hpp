@@ -1,6 +1,11 @@
 // hoclbf::sim — the closed loop of docs/method.md §6 (Algorithm 1)
 //
-// Every control period dt: check the stop rules at (t, x); call the system's control step;
+// The loop composes a Plant (the true dynamics, plant.hpp), a ControlLaw (control_law.hpp)
+// and optionally an EventRule (events.hpp), a Disturbance acting on the plant and a Sensing
+// step between the true state and the law's estimate (uncertainty.hpp).
+//
+// Every control period dt: check the stop rules at (t, x); call the law's control step on
+// the state estimate;
 // on a failed step apply the failure policy; hold u constant (zero-order hold) and propagate
 // with adaptive Dormand–Prince (default) or fixed-step RK4, evaluating every safety function
 // and event function at each ACCEPTED integrator sub-step, so a violation between control
@@ -9,7 +14,7 @@
 // Usage:
 //   hoclbf::sim::LoopSettings s;  s.dt = 0.01;  s.t_max = 1.0;
 //   hoclbf::sim::ClosedLoop loop;
-//   loop.setup(system, s, x0);            // validates, allocates the log (throws on bad input)
+//   loop.setup(plant, law, s, x0);        // validates, allocates the log (throws on bad input)
 //   while (loop.step()) {}                // allocation-free, never throws
 //   hoclbf::sim::RunSummary sum = loop.summary();   // outcome, worst margins, step times
 //   const hoclbf::sim::RunLog& log = loop.log();    // one row per control step
@@ -27,7 +32,11 @@
 #include <vector>
 
 #include "hoclbf/math/integrators.hpp"
-#include "hoclbf/sim/system.hpp"
+#include "hoclbf/sim/control_law.hpp"
+#include "hoclbf/sim/events.hpp"
+#include "hoclbf/sim/plant.hpp"
+#include "hoclbf/sim/signals.hpp"
+#include "hoclbf/sim/uncertainty.hpp"
 
 namespace hoclbf::sim {
 
@@ -66,7 +75,7 @@ struct LoopSettings {
   FailurePolicy failure_policy = FailurePolicy::HoldLastInput;
   Eigen::VectorXd fallback_input;  ///< size m, finite (empty = zero)
 
-  /// true: every event of layout().events ends the run; false: only those in stop_events.
+  /// true: every event of the event rule ends the run; false: only those in stop_events.
   bool stop_on_all_events = true;
   std::vector<int> stop_events;  ///< indices into layout().events
 };
@@ -118,6 +127,28 @@ struct RunSummary {
 /// Median, 99th percentile (nearest rank) and maximum of the first `rows` step times.
 StepTimeStats step_time_stats(const Eigen::VectorXd& step_us, Eigen::Index rows);
 
+/// The parts of one closed loop (not owned; each must outlive the loop). plant and law are
+/// required; events, disturbance and sensing are optional.
+struct LoopParts {
+  Plant* plant = nullptr;
+  ControlLaw* law = nullptr;
+  EventRule* events = nullptr;
+  Disturbance* disturbance = nullptr;  ///< d(t, x) on the plant's disturbance channels
+  Sensing* sensing = nullptr;          ///< state estimate for the law (default: true state)
+};
+
+/// The same parts, owned (what a scenario file builds).
+struct OwnedLoopParts {
+  std::unique_ptr<Plant> plant;
+  std::unique_ptr<ControlLaw> law;
+  std::unique_ptr<EventRule> events;
+  std::unique_ptr<Disturbance> disturbance;
+  std::unique_ptr<Sensing> sensing;
+  LoopParts view() const noexcept {
+    return {plant.get(), law.get(), events.get(), disturbance.get(), sensing.get()};
+  }
+};
+
 class ClosedLoop {
  public:
   ClosedLoop();
@@ -125,10 +156,15 @@ class ClosedLoop {
   ClosedLoop(ClosedLoop&&) noexcept;
   ClosedLoop& operator=(ClosedLoop&&) noexcept;
 
-  /// Validates settings against the system's layout (std::invalid_argument naming the field
-  /// and value), sizes every buffer and the log for ceil(t_max/dt) control steps, resets
-  /// the system. The system must outlive the loop.
-  void setup(ControlledSystem& system, const LoopSettings& settings, const Eigen::VectorXd& x0);
+  /// Validates the parts and settings against each other (std::invalid_argument naming the
+  /// field and value), sizes every buffer and the log for ceil(t_max/dt) control steps,
+  /// resets the law (with x0), the disturbance and the sensing. The parts must outlive the
+  /// loop.
+  void setup(const LoopParts& parts, const LoopSettings& settings, const Eigen::VectorXd& x0);
+  void setup(Plant& plant, ControlLaw& law, const LoopSettings& settings,
+             const Eigen::VectorXd& x0, EventRule* events = nullptr) {
+    setup(LoopParts{&plant, &law, events, nullptr, nullptr}, settings, x0);
+  }
 
   /// One control period. Returns false once the run has ended (then does nothing).
   /// Allocation-free and noexcept.
@@ -142,7 +178,9 @@ class ClosedLoop {
   const Eigen::VectorXd& state() const noexcept;
   const RunLog& log() const noexcept;
   const LoopSettings& settings() const noexcept;
+  /// Every signal's name: the plant's, the law's and the event rule's.
   const SignalLayout& layout() const noexcept;
+  const LoopParts& parts() const noexcept;
 
   /// The outcome so far (call after the run; allocates).
   RunSummary summary() const;

@@ -1,4 +1,5 @@
-#include "hoclbf/sim/system.hpp"
+// Names of the closed loop's signals and outcomes (docs/simulation.md).
+#include "hoclbf/sim/signals.hpp"
 
 #include <limits>
 
@@ -52,15 +53,6 @@ void StepReport::resize(const SignalLayout& layout) {
   delta = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(layout.delta.size()), nan);
   rate = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(layout.rate.size()), nan);
   class_k = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(layout.class_k.size()), nan);
-}
-
-EventVerdict ControlledSystem::classify_event(int index, double /*t*/,
-                                              const Eigen::VectorXd& /*x*/) const {
-  const auto& names = layout().events;
-  const std::string name = index >= 0 && static_cast<std::size_t>(index) < names.size()
-                               ? names[static_cast<std::size_t>(index)]
-                               : std::string("event");
-  return {Outcome::Stopped, "event " + name};
 }
 
 }  // namespace hoclbf::sim

@@ -1,0 +1,54 @@
+// hoclbf::sim::ControllerLaw — a control::Controller (the HOCLBF / base CLF-CBF program,
+// docs/method.md §4–§5) as the closed loop's control law.
+//
+// Columns: V, δ and c of every CLF, h of every CBF (checked at sub-steps on the true state),
+// p̃ of every CBF (named <cbf>_1 … <cbf>_m for m ≥ 2). A CBF switched off in the controller
+// (Controller::set_cbf_active) is not a constraint yet: its h counts as a safety margin only
+// where it already holds (+inf elsewhere) and its p̃ columns are NaN.
+//
+// Usage:
+//   control::Controller ctrl(sys, clfs, cbfs, limits, settings, x0);
+//   sim::ControllerLaw law(std::move(ctrl));
+//   sim::SystemPlant plant(sys, {.state = {"p", "v"}, .input = {"u"}});
+//   sim::ClosedLoop loop;  loop.setup(plant, law, loop_settings, x0);  loop.run();
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+
+#include "hoclbf/sim/control_law.hpp"
+
+namespace hoclbf::control {
+class Controller;
+}  // namespace hoclbf::control
+
+namespace hoclbf::sim {
+
+class ControllerLaw : public ControlLaw, public ProgramSource {
+ public:
+  explicit ControllerLaw(control::Controller controller);
+  ~ControllerLaw() override;
+  ControllerLaw(ControllerLaw&&) noexcept;
+  ControllerLaw& operator=(ControllerLaw&&) noexcept;
+
+  const LawLayout& layout() const noexcept override { return layout_; }
+  void control(double t, const Eigen::VectorXd& x, Eigen::VectorXd& u,
+               StepReport& report) noexcept override;
+  void safety(double t, const Eigen::VectorXd& x, Eigen::VectorXd& h) noexcept override;
+  void reset(const Eigen::VectorXd& x0) override;
+  int state_dim() const noexcept override;
+  int input_dim() const noexcept override;
+  std::string_view latest_message() const noexcept override;
+
+  const conic::Problem& latest_program() const noexcept override;
+  const conic::Settings& latest_program_settings() const noexcept override;
+
+  control::Controller& controller() noexcept { return *controller_; }
+  const control::Controller& controller() const noexcept { return *controller_; }
+
+ private:
+  std::unique_ptr<control::Controller> controller_;
+  LawLayout layout_;
+};
+
+}  // namespace hoclbf::sim
