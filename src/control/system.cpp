@@ -1,20 +1,19 @@
+// The system description and its atoms (docs/method.md §1).
 #include "hoclbf/control/system.hpp"
 
 #include <cmath>
 #include <string>
 
+#include "atom_table.hpp"
+
 namespace hoclbf::control {
 
 std::string_view to_string(AtomKind k) {
-  switch (k) {
-    case AtomKind::Norm:
-      return "norm";
-    case AtomKind::Sqrt:
-      return "sqrt";
-    case AtomKind::Square:
-      return "square";
-  }
-  return "unknown";
+  return detail::atom_rule(k).name;
+}
+
+bool is_convex(AtomKind k) {
+  return detail::atom_rule(k).convex;
 }
 
 void System::validate() const {
@@ -27,7 +26,7 @@ void System::validate() const {
     const std::string where = "system: atoms[" + std::to_string(j) + "] '" + a.name + "'";
     if (a.name.empty()) throw SetupError(where + ": name is empty");
     if (a.inputs.empty()) throw SetupError(where + ": inputs is empty");
-    if (a.kind != AtomKind::Norm && a.inputs.size() != 1)
+    if (detail::atom_rule(a.kind).single_input && a.inputs.size() != 1)
       throw SetupError(where + ": a " + std::string(to_string(a.kind)) +
                        " atom takes exactly one input index, got " +
                        std::to_string(a.inputs.size()));
@@ -44,19 +43,7 @@ void System::augmented_input(const Eigen::VectorXd& u, Eigen::VectorXd& w) const
   w.head(m_u_) = u;
   for (int j = 0; j < atom_count(); ++j) {
     const Atom& a = atoms_[static_cast<std::size_t>(j)];
-    double value = 0.0;
-    switch (a.kind) {
-      case AtomKind::Norm:
-        for (int i : a.inputs) value += u(i) * u(i);
-        value = std::sqrt(value);
-        break;
-      case AtomKind::Sqrt:
-        value = std::sqrt(u(a.inputs[0]));
-        break;
-      case AtomKind::Square:
-        value = u(a.inputs[0]) * u(a.inputs[0]);
-        break;
-    }
+    const double value = detail::atom_rule(a.kind).value(a, u);
     w(m_u_ + j) = value;
   }
 }

@@ -129,17 +129,16 @@ class VectorField {
   detail::PerScalar<detail::VectorFn> fns_;
 };
 
-/// Atom kinds (docs/method.md §1): each has a second-order-cone representation.
+/// Atom kinds (docs/method.md §1): each has a second-order-cone representation, given by its
+/// entry in the atom table (src/control/atom_table.cpp).
 enum class AtomKind {
   Norm,    ///< ‖u_S‖₂ over an index set S — convex, epigraph t ≥ ‖u_S‖
   Sqrt,    ///< √u_i (u_i ≥ 0) — concave, hypograph t ≤ √u_i
   Square,  ///< u_i² — convex, epigraph t ≥ u_i²
 };
 
-/// True for Norm and Square; Sqrt is concave.
-constexpr bool is_convex(AtomKind k) {
-  return k != AtomKind::Sqrt;
-}
+/// True for Norm and Square; Sqrt is concave (the atom table's convexity).
+bool is_convex(AtomKind k);
 std::string_view to_string(AtomKind k);
 
 /// One nonlinear function of the input that appears linearly in the dynamics.

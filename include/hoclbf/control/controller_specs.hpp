@@ -1,0 +1,151 @@
+// hoclbf::control — the specs of a controller (docs/control.md): CLFs/HOCLFs, CBFs/HOCBFs,
+// input limits, settings, and what a step reports (StepResult, ProgramLayout). Plain values;
+// Program::build validates them.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "hoclbf/conic/solver.hpp"
+#include "hoclbf/control/planner.hpp"
+#include "hoclbf/control/system.hpp"
+
+namespace hoclbf::control {
+
+/// HOCLBF: rates c and class-K coefficients p are decision variables in [min, max].
+/// Base: the paper's baseline CLF-CBF, c and p fixed to their *_fixed values (they are not
+/// variables at all; their terms move to the constant side of each row).
+enum class Mode { Hoclbf, Base };
+std::string_view to_string(Mode m);
+
+enum class StepStatus {
+  Solved,           ///< solver converged to full accuracy
+  ReducedAccuracy,  ///< solver accepted its reduced tolerances (conic AlmostSolved)
+  Infeasible,       ///< primal infeasibility certificate; message names the conflict
+  Nonconvex,        ///< Theorem 1 fails at this state; message names row and atom; not solved
+  SolverFailed,     ///< iteration/time limit, numerical error, unboundedness
+  InvalidState,     ///< wrong size or non-finite state, or non-finite derivatives
+};
+std::string_view to_string(StepStatus s);
+/// Solved or ReducedAccuracy: u is the program's solution.
+constexpr bool is_solved(StepStatus s) {
+  return s == StepStatus::Solved || s == StepStatus::ReducedAccuracy;
+}
+
+/// One CLF on a state group s(x) ∈ ℝ^group_dim: V = scale·‖s(x) − s_d‖² (method.md §2 uses
+/// scale ½), with s_d from the PID planner toward `target` each step. Row (relative degree m):
+///   V⁽ᵐ⁾ + V⁽ᵐ⁻¹⁾ + … + V̇ + c V ≤ δ     (all derivative coefficients 1; m = 1: V̇ + cV ≤ δ)
+struct ClfSpec {
+  std::string name;
+  int relative_degree = 1;
+  int group_dim = 0;
+  VectorField group;          ///< s(x), written into a presized VecX<S> of group_dim
+  Eigen::VectorXd target;     ///< s_f (group_dim); empty → zero
+  double scale = 0.5;         ///< V = scale‖s − s_d‖²
+  bool quaternion = false;    ///< planner renormalises s_d and picks s_dᵀs ≥ 0
+  PidGains gains;             ///< planner gains (default s_d = s_f)
+  bool relaxed = true;        ///< false: hard row, δ ≡ 0 (no δ variable)
+  double delta_weight = 1.0;  ///< Q_i in δᵀQδ
+  double rate_reward = 1.0;   ///< R_i in −Rᵀc (HOCLBF mode)
+  double rate_min = 0.01;     ///< c bounds (HOCLBF mode)
+  double rate_max = 10.0;
+  double rate_fixed = 1.0;  ///< c in Base mode
+};
+
+/// One CBF h(x) ≥ 0 of relative degree m. With the re-parametrised class-K coefficients
+/// p̃ = (p̃₁ … p̃ₘ) (elementary symmetric polynomials of the paper's p₁ … pₘ, method.md §3):
+///   h⁽ᵐ⁾ + p̃₁ h⁽ᵐ⁻¹⁾ + … + p̃ₘ h ≥ 0       (m = 1: ḣ + p̃₁h; m = 2: ḧ + p̃₁ḣ + p̃₂h)
+/// The scalar settings apply to every coefficient; the *_k vectors (size m) override them.
+struct CbfSpec {
+  std::string name;
+  int relative_degree = 1;
+  ScalarField h;
+  double reward = 1.0;  ///< P_k in −Pᵀp̃ (HOCLBF mode)
+  double p_min = 0.1;   ///< p̃ bounds (HOCLBF mode); p_max is the safety knob (docs/control.md)
+  double p_max = 10.0;
+  double p_fixed = 1.0;  ///< p̃ in Base mode
+  std::vector<double> reward_k, p_min_k, p_max_k, p_fixed_k;
+  bool active = true;  ///< initial state of the row (Controller::set_cbf_active)
+};
+
+/// a u ≤ b; an `a` shorter than m_u is zero-padded.
+struct LinearInputLimit {
+  std::string name;
+  Eigen::RowVectorXd a;
+  double b = 0.0;
+};
+/// ‖G u + g‖ ≤ c u + d (a second-order cone on affine functions of u).
+struct ConeInputLimit {
+  std::string name;
+  Eigen::MatrixXd G;
+  Eigen::VectorXd g;
+  Eigen::RowVectorXd c;
+  double d = 0.0;
+};
+struct InputLimits {
+  std::vector<LinearInputLimit> linear;
+  std::vector<ConeInputLimit> cones;
+  /// lo ≤ u_i ≤ hi as rows "<name>_min"/"<name>_max" (name default "u<i>"); ±inf skipped.
+  InputLimits& box(int i, double lo, double hi, std::string name = {});
+};
+
+struct ControllerSettings {
+  Mode mode = Mode::Hoclbf;
+  Eigen::MatrixXd H;      ///< uᵀHu weight (m_u × m_u, symmetric PSD); empty → identity
+  Eigen::MatrixXd W;      ///< tracking ‖u − u_ref‖²_W; empty → no tracking term
+  Eigen::VectorXd u_ref;  ///< initial u_ref (set_reference_input changes it); empty → 0
+  Eigen::VectorXd fallback_input;  ///< u when a step fails before any success; empty → 0
+  conic::Settings solver;
+  /// Theorem 1: an atom coefficient of the wrong sign larger than
+  /// theorem1_tolerance·(1 + max|a|) is `nonconvex`; smaller ones are treated as 0.
+  double theorem1_tolerance = 1e-9;
+  /// Relative-degree check: |Bᵀ∇ψ_k| ≤ tol·‖∇ψ_k‖‖B_j‖ below the declared degree.
+  double relative_degree_tolerance = 1e-8;
+  int relative_degree_samples = 4;      ///< random states besides x_nominal
+  double relative_degree_spread = 0.1;  ///< x_i ± spread·(1 + |x_i|), uniform
+  unsigned relative_degree_seed = 1;
+  /// Rows whose certificate weight |z_i| exceeds this fraction of max|z| are named in an
+  /// infeasibility message.
+  double certificate_threshold = 1e-3;
+};
+
+/// Written by every step (preallocated; vectors keep their sizes).
+struct StepResult {
+  StepStatus status = StepStatus::SolverFailed;
+  conic::Status solver_status = conic::Status::Unsolved;
+  Eigen::VectorXd u;           ///< applied input: the solution, or the last solved u on failure
+  Eigen::VectorXd atoms;       ///< epigraph/hypograph variables t (solution)
+  Eigen::VectorXd delta;       ///< per CLF (0 for hard CLFs)
+  Eigen::VectorXd c;           ///< per CLF (the fixed values in Base mode)
+  Eigen::VectorXd p;           ///< all CBFs' p̃, concatenated in CBF order (cbf_p_offset)
+  Eigen::VectorXd clf_value;   ///< V_i(x)
+  Eigen::VectorXd clf_margin;  ///< slack of the CLF row: δ − (V⁽ᵐ⁾ + … + cV) ≥ 0
+  Eigen::VectorXd cbf_value;   ///< h_k(x)
+  Eigen::VectorXd cbf_margin;  ///< slack of the CBF row: ψ_m ≥ 0
+  Eigen::VectorXd desired;     ///< planner s_d of all CLFs, concatenated (clf_desired_offset)
+  /// Per CBF: 1 when s^m + p̃₁s^{m−1} + … + p̃ₘ has only real negative roots (the invariance
+  /// argument of method.md §3 needs it; the program does not enforce it).
+  std::vector<std::uint8_t> cbf_real_negative_roots;
+  int iterations = 0;
+  double solve_time_s = 0.0;  ///< solver time
+  double objective = 0.0;
+  std::string_view message;  ///< e.g. "infeasible: wall HOCBF vs u0_min"; empty on success
+};
+
+/// Where each decision variable and row lives in the conic Problem (for dumps / logs).
+struct ProgramLayout {
+  int u_offset = 0, atom_offset = 0, delta_offset = 0, c_offset = 0, p_offset = 0;
+  int variable_count = 0;
+  std::vector<int> delta_index;         ///< per CLF: variable index of δ, −1 for a hard CLF
+  std::vector<int> c_index;             ///< per CLF: variable index of c, −1 in Base mode
+  std::vector<int> cbf_p_offset;        ///< per CBF: first index in StepResult::p
+  std::vector<int> clf_desired_offset;  ///< per CLF: first index in StepResult::desired
+  std::vector<int> clf_row, cbf_row;    ///< row of each CLF/CBF in A
+  std::vector<std::string> row_names;   ///< per row of A
+  std::vector<std::string> variable_names;
+};
+
+}  // namespace hoclbf::control
