@@ -13,6 +13,10 @@ endif()
 if(TARGET hoclbf_control AND TARGET hoclbf_conic)
   hoclbf_add_test(control_controller_test SOURCES test_controller.cpp DEPENDS hoclbf::control)
   hoclbf_add_test(control_planner_test SOURCES test_planner.cpp DEPENDS hoclbf::control)
+  # Program/workspace split (two threads), reference sources, switchable rows, atom table.
+  hoclbf_add_test(control_program_test SOURCES test_program.cpp DEPENDS hoclbf::control)
+  find_package(Threads REQUIRED)
+  target_link_libraries(control_program_test PRIVATE Threads::Threads)
 endif()
 if(TARGET hoclbf_control AND TARGET hoclbf_conic)
   hoclbf_add_test(control_adaptive_cruise_test SOURCES test_adaptive_cruise.cpp
