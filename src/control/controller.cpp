@@ -80,7 +80,7 @@ void Controller::Impl::step(double t, const Eigen::VectorXd& x) {
     if (opt)
       A_values(clf_c_slot[i]) = d.psi(0);
     else
-      rhs -= clfs[i].rate_fixed * d.psi(0);
+      rhs -= clfs[i].base.rate_fixed * d.psi(0);
     b(L.clf_row[i]) = rhs;
   }
   // CBF row: h⁽ᵐ⁾ + Σ_j p̃_j h⁽ᵐ⁻ʲ⁾ ≥ 0  ⇔  −aᵀw − Σ_j h⁽ᵐ⁻ʲ⁾ p̃_j ≤ a₀ (+ Σ p̃ h terms, Base).

@@ -109,7 +109,7 @@ void Controller::Impl::fill_solution(const conic::Result& r) {
   result.atoms = r.x.segment(L.atom_offset, n_atoms);
   for (std::size_t i = 0; i < clfs.size(); ++i) {
     result.delta(i) = L.delta_index[i] >= 0 ? r.x(L.delta_index[i]) : 0.0;
-    result.c(i) = opt ? r.x(L.c_index[i]) : clfs[i].rate_fixed;
+    result.c(i) = opt ? r.x(L.c_index[i]) : clfs[i].base.rate_fixed;
     result.clf_margin(i) = r.s(L.clf_row[i]);
   }
   for (std::size_t k = 0; k < cbfs.size(); ++k) {

@@ -76,11 +76,11 @@ void Program::Data::validate_specs() {
       throw SetupError(where + ": gains must be finite");
     if (!(c.delta_weight >= 0.0) || !finite(c.delta_weight))
       throw SetupError(where + ": delta_weight = " + num(c.delta_weight) + " must be ≥ 0");
-    if (!finite(c.rate_reward)) throw SetupError(where + ": rate_reward is not finite");
-    if (!finite(c.rate_fixed)) throw SetupError(where + ": rate_fixed is not finite");
-    if (!finite(c.rate_min) || !finite(c.rate_max) || c.rate_min > c.rate_max)
-      throw SetupError(where + ": rate_min = " + num(c.rate_min) + ", rate_max = " +
-                       num(c.rate_max) + " must be finite with rate_min ≤ rate_max");
+    if (!finite(c.hoclbf.rate_reward)) throw SetupError(where + ": rate_reward is not finite");
+    if (!finite(c.base.rate_fixed)) throw SetupError(where + ": rate_fixed is not finite");
+    if (!finite(c.hoclbf.rate_min) || !finite(c.hoclbf.rate_max) || c.hoclbf.rate_min > c.hoclbf.rate_max)
+      throw SetupError(where + ": rate_min = " + num(c.hoclbf.rate_min) + ", rate_max = " +
+                       num(c.hoclbf.rate_max) + " must be finite with rate_min ≤ rate_max");
   }
   for (std::size_t k = 0; k < cbfs.size(); ++k) {
     const CbfSpec& c = cbfs[k];
@@ -104,10 +104,10 @@ void Program::Data::validate_specs() {
                            " is not finite");
       return out;
     };
-    p_reward.push_back(expand(c.reward, c.reward_k, "reward_k"));
-    p_min.push_back(expand(c.p_min, c.p_min_k, "p_min_k"));
-    p_max.push_back(expand(c.p_max, c.p_max_k, "p_max_k"));
-    p_fixed.push_back(expand(c.p_fixed, c.p_fixed_k, "p_fixed_k"));
+    p_reward.push_back(expand(c.hoclbf.reward, c.hoclbf.reward_k, "reward_k"));
+    p_min.push_back(expand(c.hoclbf.p_min, c.hoclbf.p_min_k, "p_min_k"));
+    p_max.push_back(expand(c.hoclbf.p_max, c.hoclbf.p_max_k, "p_max_k"));
+    p_fixed.push_back(expand(c.base.p_fixed, c.base.p_fixed_k, "p_fixed_k"));
     for (int j = 0; j < m; ++j)
       if (p_min.back()(j) > p_max.back()(j))
         throw SetupError(where + ": p_min[" + std::to_string(j) + "] = " + num(p_min.back()(j)) +
@@ -293,9 +293,9 @@ void Program::Data::build_program() {
   if (opt) {
     for (std::size_t i = 0; i < clfs.size(); ++i) {
       const int id = new_constraint("c_bounds[" + clfs[i].name + "]");
-      int r = new_row(constraint_names[id], id, clfs[i].rate_max);
+      int r = new_row(constraint_names[id], id, clfs[i].hoclbf.rate_max);
       entries.push_back({r, L.c_index[i], 1.0});
-      r = new_row(constraint_names[id], id, -clfs[i].rate_min);
+      r = new_row(constraint_names[id], id, -clfs[i].hoclbf.rate_min);
       entries.push_back({r, L.c_index[i], -1.0});
     }
     for (std::size_t k = 0; k < cbfs.size(); ++k) {
@@ -399,7 +399,7 @@ void Program::Data::build_program() {
   Eigen::VectorXd q = Eigen::VectorXd::Zero(nv);
   if (settings.W.size() != 0) q.head(m_u) = -2.0 * settings.W * u_ref;
   if (opt) {
-    for (std::size_t i = 0; i < clfs.size(); ++i) q(L.c_index[i]) = -clfs[i].rate_reward;
+    for (std::size_t i = 0; i < clfs.size(); ++i) q(L.c_index[i]) = -clfs[i].hoclbf.rate_reward;
     for (std::size_t k = 0; k < cbfs.size(); ++k)
       for (int j = 0; j < cbfs[k].relative_degree; ++j)
         q(L.p_offset + L.cbf_p_offset[k] + j) = -p_reward[k](j);

@@ -60,18 +60,18 @@ void read_controller_table(TableReader& c, std::vector<control::ClfSpec>& clfs,
     control::ClfSpec& spec = *it;
     spec.relaxed = t.boolean("relaxed", spec.relaxed);
     spec.delta_weight = t.number("delta_weight", spec.delta_weight, Check::Positive);
-    spec.rate_reward = t.number("rate_reward", spec.rate_reward, Check::NonNegative);
-    spec.rate_min = t.number("rate_min", spec.rate_min, Check::NonNegative);
-    spec.rate_max = t.number("rate_max", spec.rate_max, Check::Positive);
-    spec.rate_fixed = t.number("rate_fixed", spec.rate_fixed, Check::NonNegative);
+    spec.hoclbf.rate_reward = t.number("rate_reward", spec.hoclbf.rate_reward, Check::NonNegative);
+    spec.hoclbf.rate_min = t.number("rate_min", spec.hoclbf.rate_min, Check::NonNegative);
+    spec.hoclbf.rate_max = t.number("rate_max", spec.hoclbf.rate_max, Check::Positive);
+    spec.base.rate_fixed = t.number("rate_fixed", spec.base.rate_fixed, Check::NonNegative);
     spec.scale = t.number("scale", spec.scale, Check::Positive);
     spec.gains.kp = t.number("kp", spec.gains.kp, Check::NonNegative);
     spec.gains.ki = t.number("ki", spec.gains.ki, Check::NonNegative);
     spec.gains.kd = t.number("kd", spec.gains.kd, Check::NonNegative);
-    if (spec.rate_min > spec.rate_max)
+    if (spec.hoclbf.rate_min > spec.hoclbf.rate_max)
       t.fail(t.has("rate_min") ? "rate_min" : "rate_max",
-             "must satisfy rate_min <= rate_max, got " + format_number(spec.rate_min) + " > " +
-                 format_number(spec.rate_max));
+             "must satisfy rate_min <= rate_max, got " + format_number(spec.hoclbf.rate_min) + " > " +
+                 format_number(spec.hoclbf.rate_max));
     t.finish();
   }
 
@@ -83,14 +83,14 @@ void read_controller_table(TableReader& c, std::vector<control::ClfSpec>& clfs,
     TableReader t = cbf_tables.table(key);
     control::CbfSpec& spec = *it;
     const int m = spec.relative_degree;
-    read_coefficients(t, "reward", m, spec.reward, spec.reward_k, Check::NonNegative);
-    read_coefficients(t, "p_min", m, spec.p_min, spec.p_min_k, Check::NonNegative);
-    read_coefficients(t, "p_max", m, spec.p_max, spec.p_max_k, Check::Positive);
-    read_coefficients(t, "p_fixed", m, spec.p_fixed, spec.p_fixed_k, Check::NonNegative);
+    read_coefficients(t, "reward", m, spec.hoclbf.reward, spec.hoclbf.reward_k, Check::NonNegative);
+    read_coefficients(t, "p_min", m, spec.hoclbf.p_min, spec.hoclbf.p_min_k, Check::NonNegative);
+    read_coefficients(t, "p_max", m, spec.hoclbf.p_max, spec.hoclbf.p_max_k, Check::Positive);
+    read_coefficients(t, "p_fixed", m, spec.base.p_fixed, spec.base.p_fixed_k, Check::NonNegative);
     for (int k = 0; k < m; ++k) {
       const auto uk = static_cast<std::size_t>(k);
-      const double lo = spec.p_min_k.empty() ? spec.p_min : spec.p_min_k[uk];
-      const double hi = spec.p_max_k.empty() ? spec.p_max : spec.p_max_k[uk];
+      const double lo = spec.hoclbf.p_min_k.empty() ? spec.hoclbf.p_min : spec.hoclbf.p_min_k[uk];
+      const double hi = spec.hoclbf.p_max_k.empty() ? spec.hoclbf.p_max : spec.hoclbf.p_max_k[uk];
       if (lo > hi)
         t.fail(t.has("p_min") ? "p_min" : "p_max",
                "must satisfy p_min <= p_max (coefficient " + std::to_string(k + 1) + "), got " +

@@ -50,13 +50,13 @@ TEST(AdaptiveCruise, RelativeDegreeTwoGapBarrierHoldsInHoclbfMode) {
   ControllerSettings s = acc::recommended_settings(p);
   s.mode = Mode::Hoclbf;
   ClfSpec clf = acc::make_clf(p);
-  clf.rate_min = clf.rate_max = p.clf_rate;  // keep the speed CLF as in the paper
+  clf.hoclbf.rate_min = clf.hoclbf.rate_max = p.clf_rate;  // keep the speed CLF as in the paper
   // p̃₁ ∈ [1, 2], p̃₂ ∈ [0.01, 0.25] keeps p̃₁² ≥ 4p̃₂: real negative roots of s² + p̃₁s + p̃₂,
   // which the invariance argument needs (method.md §3); the program maximises p̃ within.
   CbfSpec gap = acc::gap_cbf(p);
-  gap.p_min_k = {1.0, 0.01};
-  gap.p_max_k = {2.0, 0.25};
-  gap.reward = 1e-3;
+  gap.hoclbf.p_min_k = {1.0, 0.01};
+  gap.hoclbf.p_max_k = {2.0, 0.25};
+  gap.hoclbf.reward = 1e-3;
   Controller ctrl(acc::make_system(p), {clf}, {gap}, acc::make_limits(p), s, acc::x0());
   double v_end = 0.0;
   const double h_min = run(ctrl, acc::make_system(p), gap.h, v_end);

@@ -37,7 +37,7 @@ ClfSpec position_clf(double p_d, double Q, double c) {
   clf.group = VectorField([](const auto& x, auto& s) { s(0) = x(0); });
   clf.target = vec({p_d});
   clf.delta_weight = Q;
-  clf.rate_fixed = c;
+  clf.base.rate_fixed = c;
   return clf;
 }
 
@@ -46,7 +46,7 @@ CbfSpec wall_cbf(double p_max, double p1, double p2) {
   cbf.name = std::string("wall");
   cbf.relative_degree = 2;
   cbf.h = ScalarField([p_max](const auto& x) { return p_max - x(0); });
-  cbf.p_fixed_k = {p1, p2};
+  cbf.base.p_fixed_k = {p1, p2};
   return cbf;
 }
 
@@ -102,7 +102,7 @@ TEST(Controller, HoclbfDrivesSlackBarrierCoefficientsToPMax) {
   // Moving away from the wall (v < 0): ḧ + p̃₁ḣ + p̃₂h = −u + 0.2p̃₁ + 0.5p̃₂ ≥ 0 holds for
   // every p̃ ≥ 0 at u = 0, so −Pᵀp̃ pushes both to p_max (method.md §3 observation).
   CbfSpec cbf = wall_cbf(1.0, 1.0, 1.0);
-  cbf.p_max_k = {6.0, 5.0};
+  cbf.hoclbf.p_max_k = {6.0, 5.0};
   Controller ctrl(double_integrator(), {}, {cbf}, {}, {}, vec({0.5, -0.2}));
   const StepResult& r = ctrl.step(0.0, vec({0.5, -0.2}));
   ASSERT_EQ(r.status, StepStatus::Solved) << r.message;
@@ -114,10 +114,10 @@ TEST(Controller, HoclbfDrivesSlackBarrierCoefficientsToPMax) {
 
 TEST(Controller, ReportsComplexClassKRootsWhenCoefficientsAllowThem) {
   CbfSpec cbf = wall_cbf(1.0, 1.0, 1.0);
-  cbf.p_fixed_k = {1.0, 1.0};  // s² + s + 1: complex roots
+  cbf.base.p_fixed_k = {1.0, 1.0};  // s² + s + 1: complex roots
   Controller bad(double_integrator(), {}, {cbf}, {}, base_mode(), vec({0.0, 0.0}));
   EXPECT_EQ(bad.step(0.0, vec({0.0, 0.0})).cbf_real_negative_roots[0], 0);
-  cbf.p_fixed_k = {3.0, 2.0};  // (s + 1)(s + 2)
+  cbf.base.p_fixed_k = {3.0, 2.0};  // (s + 1)(s + 2)
   Controller good(double_integrator(), {}, {cbf}, {}, base_mode(), vec({0.0, 0.0}));
   EXPECT_EQ(good.step(0.0, vec({0.0, 0.0})).cbf_real_negative_roots[0], 1);
 }
@@ -145,7 +145,7 @@ ClfSpec track_clf(double x_d) {
   clf.group_dim = 1;
   clf.group = VectorField([](const auto& x, auto& s) { s(0) = x(0); });
   clf.target = vec({x_d});
-  clf.rate_fixed = 1.0;
+  clf.base.rate_fixed = 1.0;
   return clf;
 }
 
@@ -224,7 +224,7 @@ TEST(Controller, NormAtomEpigraphLimitsThrustMagnitude) {
   CbfSpec cbf;
   cbf.name = std::string("fuel");
   cbf.h = ScalarField([](const auto& x) { return x(2) - 0.9; });
-  cbf.p_fixed = 1.0;
+  cbf.base.p_fixed = 1.0;
   Controller ctrl(sys, {clf}, {cbf}, {}, base_mode(), vec({0.0, 0.0, 1.0}));
   const StepResult& r = ctrl.step(0.0, vec({0.0, 0.0, 1.0}));
   ASSERT_TRUE(is_solved(r.status)) << r.message;
@@ -285,7 +285,7 @@ TEST(Controller, WrongSizeStateIsInvalidState) {
 TEST(Controller, TooHighRelativeDegreeIsASetupErrorNamingTheBarrier) {
   CbfSpec cbf = wall_cbf(1.0, 1.0, 1.0);
   cbf.relative_degree = 3;
-  cbf.p_fixed_k.clear();
+  cbf.base.p_fixed_k.clear();
   try {
     Controller ctrl(double_integrator(), {}, {cbf}, {}, {}, vec({0.0, 0.0}));
     FAIL() << "expected SetupError";
@@ -304,7 +304,7 @@ TEST(Controller, TooHighRelativeDegreeOfAClfIsASetupError) {
 
 TEST(Controller, BadSettingIsASetupErrorNamingTheField) {
   CbfSpec cbf = wall_cbf(1.0, 1.0, 1.0);
-  cbf.p_min_k = {0.1};  // relative degree 2 needs two
+  cbf.hoclbf.p_min_k = {0.1};  // relative degree 2 needs two
   try {
     Controller ctrl(double_integrator(), {}, {cbf}, {}, {}, vec({0.0, 0.0}));
     FAIL() << "expected SetupError";

@@ -49,25 +49,40 @@ struct ClfSpec {
   PidGains gains;             ///< planner gains (default s_d = s_f)
   bool relaxed = true;        ///< false: hard row, δ ≡ 0 (no δ variable)
   double delta_weight = 1.0;  ///< Q_i in δᵀQδ
-  double rate_reward = 1.0;   ///< R_i in −Rᵀc (HOCLBF mode)
-  double rate_min = 0.01;     ///< c bounds (HOCLBF mode)
-  double rate_max = 10.0;
-  double rate_fixed = 1.0;  ///< c in Base mode
+  /// HOCLBF mode: the rate c is a decision variable in [rate_min, rate_max] with the reward
+  /// −R c in the objective.
+  struct Hoclbf {
+    double rate_reward = 1.0;  ///< R_i
+    double rate_min = 0.01;
+    double rate_max = 10.0;
+  } hoclbf;
+  /// Base mode (the paper's baseline CLF-CBF): c is fixed.
+  struct Base {
+    double rate_fixed = 1.0;
+  } base;
 };
 
 /// One CBF h(x) ≥ 0 of relative degree m. With the re-parametrised class-K coefficients
 /// p̃ = (p̃₁ … p̃ₘ) (elementary symmetric polynomials of the paper's p₁ … pₘ, method.md §3):
 ///   h⁽ᵐ⁾ + p̃₁ h⁽ᵐ⁻¹⁾ + … + p̃ₘ h ≥ 0       (m = 1: ḣ + p̃₁h; m = 2: ḧ + p̃₁ḣ + p̃₂h)
-/// The scalar settings apply to every coefficient; the *_k vectors (size m) override them.
 struct CbfSpec {
   std::string name;
   int relative_degree = 1;
   ScalarField h;
-  double reward = 1.0;  ///< P_k in −Pᵀp̃ (HOCLBF mode)
-  double p_min = 0.1;   ///< p̃ bounds (HOCLBF mode); p_max is the safety knob (docs/control.md)
-  double p_max = 10.0;
-  double p_fixed = 1.0;  ///< p̃ in Base mode
-  std::vector<double> reward_k, p_min_k, p_max_k, p_fixed_k;
+  /// HOCLBF mode: p̃ are decision variables in [p_min, p_max] with the reward −Pᵀp̃; p_max
+  /// is the safety knob (docs/control.md). The scalars apply to every coefficient, the *_k
+  /// vectors (size m) override them.
+  struct Hoclbf {
+    double reward = 1.0;  ///< P_k
+    double p_min = 0.1;
+    double p_max = 10.0;
+    std::vector<double> reward_k, p_min_k, p_max_k;
+  } hoclbf;
+  /// Base mode: p̃ fixed.
+  struct Base {
+    double p_fixed = 1.0;
+    std::vector<double> p_fixed_k;
+  } base;
   bool active = true;  ///< initial state of the row (Controller::set_cbf_active)
 };
 

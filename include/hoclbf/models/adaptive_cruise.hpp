@@ -67,7 +67,7 @@ inline control::ClfSpec make_clf(const Parameters& p = {}) {
   clf.target = Eigen::VectorXd::Constant(1, p.vd);
   clf.scale = 1.0;
   clf.delta_weight = p.delta_weight;
-  clf.rate_fixed = p.clf_rate;
+  clf.base.rate_fixed = p.clf_rate;
   return clf;
 }
 
@@ -77,7 +77,7 @@ inline control::CbfSpec headway_cbf(const Parameters& p = {}) {
   cbf.name = std::string("headway");
   cbf.relative_degree = 1;
   cbf.h = control::ScalarField([T = p.T_h](const auto& x) { return x(1) - T * x(0); });
-  cbf.p_fixed = p.cbf_rate;
+  cbf.base.p_fixed = p.cbf_rate;
   return cbf;
 }
 

@@ -49,7 +49,7 @@ inline control::ClfSpec make_clf(const Parameters& p = {}) {
   clf.target = Eigen::Vector2d::Zero();
   clf.scale = 1.0;
   clf.relaxed = false;
-  clf.rate_fixed = p.rate;
+  clf.base.rate_fixed = p.rate;
   return clf;
 }
 
