@@ -29,25 +29,20 @@
 // LU with partial pivoting (backward stable on the augmented system, whatever the spread of H)
 // and answers this and the remaining solves of the iteration with it. At control-step sizes it
 // runs in a few of the last iterations of some instances (the constant solve [−q; b]).
+//
+// Sources: kkt_dense.cpp (setup, values, scaling, the reduced factorisation), kkt_dense_solve.cpp
+// (reduction, recovery, refinement against K₀), kkt_dense_full.cpp (the full-K̃ fallback) and
+// kkt_dense_ldl.{hpp,cpp} (the dense LDLᵀ kernels).
 #pragma once
 
 #include <Eigen/Core>
 #include <vector>
 
 #include "kkt.hpp"
+#include "kkt_dense_ldl.hpp"
 #include "row_buckets.hpp"
 
 namespace hoclbf::conic::detail {
-
-/// Pivot rules of the dense LDLᵀ (see DenseKkt::factor).
-struct LdlParams {
-  int nx;  ///< pivots 0..nx−1 expected positive, the rest negative
-  bool dyn;
-  double dyn_eps, dyn_delta;
-};
-
-/// Largest reduced size with a fully unrolled factor/solve kernel.
-inline constexpr int kFixedMax = 16;
 
 class DenseKkt final : public KktSolver {
  public:
@@ -63,12 +58,6 @@ class DenseKkt final : public KktSolver {
                    std::span<const double> rhs2_z, std::span<double> dx2,
                    std::span<double> dz2) noexcept override;
   Backend kind() const noexcept override { return Backend::Dense; }
-
-  using FactorFn = bool (*)(int, double*, double*, double*, double*, double*, double*,
-                            const LdlParams&) noexcept;
-  using SolveFn = void (*)(int, const double*, const double*, const double*, double*) noexcept;
-  using Solve2Fn = void (*)(int, const double*, const double*, const double*, double*,
-                            double*) noexcept;
 
  private:
   // y = [r_x + Σ A_kᵀ H_k⁻¹ r_z,k; r_z,eq] (reduced right-hand side).
@@ -170,12 +159,12 @@ class DenseKkt final : public KktSolver {
   double eps_ = 0.0;
   bool full_ready_ = false;
   bool reduced_ok_ = true;
-  double est_rel_error_ = 0.0;    // a-priori relative error estimate of a reduced solve
-  bool skip_refine_ = false;      // see factor(): the a-priori error estimate is below tolerance
-  bool has_pert_ = true;          // the factor is of M₀ + diag(pert) with pert ≠ 0
-  FactorFn factor_fn_ = nullptr;  // LDLᵀ kernel for N_ (unrolled when N_ ≤ kFixedMax)
-  SolveFn solve_fn_ = nullptr;
-  Solve2Fn solve2_fn_ = nullptr;
+  double est_rel_error_ = 0.0;       // a-priori relative error estimate of a reduced solve
+  bool skip_refine_ = false;         // see factor(): the a-priori error estimate is below tolerance
+  bool has_pert_ = true;             // the factor is of M₀ + diag(pert) with pert ≠ 0
+  LdlFactorFn factor_fn_ = nullptr;  // LDLᵀ kernels for N_ (unrolled when N_ ≤ kFixedMax)
+  LdlSolveFn solve_fn_ = nullptr;
+  LdlSolve2Fn solve2_fn_ = nullptr;
   Eigen::VectorXd y2_, tmp_m2_, t_eq2_;  // second right-hand side of reduced_solve2
   bool factored_ = false;
 };
