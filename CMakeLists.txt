@@ -52,17 +52,19 @@ function(hoclbf_add_layer name)
   # The library never reads errno: without this, every std::sqrt carries a call path for
   # negative arguments and no loop containing one is vectorised (conic solver, docs/conic.md).
   target_compile_options(hoclbf_${name} PRIVATE -fno-math-errno)
-  if(HOCLBF_AVX2)
-    # Eigen objects cross between AVX2 and baseline translation units (Problem, Result, the KKT
-    # workspaces), so all units must agree on their alignment: at most 16 bytes everywhere
-    # (AVX2 code then uses unaligned loads), and heap blocks from plain malloc in the AVX2 units
-    # too — by default Eigen over-aligns them to 32 there with a header that a baseline unit's
-    # free() does not know (a double free in the first test run).
-    target_compile_definitions(hoclbf_${name} PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
-    if(name STREQUAL "conic")
-      target_compile_options(hoclbf_${name} PRIVATE -mavx2)
-      target_compile_definitions(hoclbf_${name} PRIVATE EIGEN_MALLOC_ALREADY_ALIGNED=1)
-    endif()
+  if(HOCLBF_AVX2 AND name STREQUAL "conic")
+    # Only the conic units get -mavx2. Eigen's configuration must still agree across all units of
+    # a program (Problem, Result and the KKT workspaces cross between them, and the linker keeps
+    # one copy of each inline Eigen function), so these units are pinned to the defaults of a
+    # plain x86-64 compile: EIGEN_MAX_ALIGN_BYTES=16 (the AVX2 code then uses unaligned loads;
+    # it also caps EIGEN_MAX_STATIC_ALIGN_BYTES, so fixed-size members keep their layout) and heap
+    # blocks from plain malloc (EIGEN_MALLOC_ALREADY_ALIGNED=1; otherwise Eigen gives AVX units
+    # 32-byte blocks behind a header that std::free in the other units does not know). PRIVATE:
+    # consumers keep Eigen's defaults and their ABI (one compiled with -mavx or wider has 32-byte
+    # defaults and must define EIGEN_MAX_ALIGN_BYTES=16 itself, as with any plain x86-64 build).
+    target_compile_options(hoclbf_${name} PRIVATE -mavx2)
+    target_compile_definitions(hoclbf_${name} PRIVATE EIGEN_MAX_ALIGN_BYTES=16
+      EIGEN_MALLOC_ALREADY_ALIGNED=1)
   endif()
   set_target_properties(hoclbf_${name} PROPERTIES EXPORT_NAME ${name})
   install(TARGETS hoclbf_${name} EXPORT hoclbfTargets
