@@ -75,7 +75,7 @@ inline void soc_jordan_div(int d, const double* lb, const double* vb, double* ob
 
 // min(alpha, min over dv_i < 0 of v_i / (−dv_i)) on an orthant block, v strictly positive.
 // Branch-free: rows with dv_i ≥ 0 divide the (strictly positive) v_i by +0 and give +∞ (a
-// data-dependent branch mispredicted on about half of the rows). The divisions, the loop's cost,
+// data-dependent branch mispredicts on about half of the rows). The divisions, the loop's cost,
 // run as their own loop so that it vectorises; the minimum is then taken over four lanes (a
 // minimum does not depend on the order it is taken in, and four chains of comparisons are a
 // quarter as long as one).
@@ -129,9 +129,9 @@ double orthant_step2(const double* __restrict v, const double* __restrict dv,
 }
 
 // NT scaling of an orthant block: W = √(s/z), λ = W z = √(sz); two divisions per row. Its own
-// function with every pointer restrict: inlined into update_scaling's cone loop, GCC 12 did
-// not vectorise it ("no vectype" for the loads) and the scalar divisions and square roots were
-// half of update_scaling's time.
+// function with every pointer restrict, so that it vectorises: inlined into update_scaling's
+// cone loop, GCC 12 does not vectorise it ("no vectype" for the loads), and as scalar code its
+// divisions and square roots dominate update_scaling.
 void orthant_scaling(int d, const double* __restrict s, const double* __restrict z,
                      double* __restrict hh, double* __restrict ww, double* __restrict li_inv,
                      double* __restrict wi_inv) noexcept {
@@ -507,8 +507,8 @@ double step_length_pair(const ConeLayout& L, const double* s, const double* ds, 
 // Clarabel's _shift_to_cone_interior (docs/conic.md §Initial point): one common shift of every
 // block by a multiple of e, large enough that the worst block gets margin
 // target = max(1, 0.1·Σ positive margins / ν); a vector already inside with that margin is left
-// alone. Shifting every block by +1 regardless (the earlier per-block rule) moved well-placed
-// blocks off the least-squares point and cost 0.5 iterations on average on the control step.
+// alone. One common shift, rather than a shift of every block by +1 regardless, keeps
+// well-placed blocks at the least-squares point, which saves iterations.
 void shift_to_cone(const ConeLayout& L, double* v, bool zero_rows_to_zero) noexcept {
   double min_margin = kInf, pos_margin = 0.0;
   for (std::size_t c = 0; c < L.cones.size(); ++c) {

@@ -10,8 +10,8 @@ namespace hoclbf::conic::detail {
 namespace {
 // A norm below min_scaling means an (almost) empty row/column: leave it unscaled rather than
 // blow it up; above max_scaling clip. Written as selects, like clamp_to, so that the Ruiz loops
-// below have no branch per element and vectorise (their square roots and divisions were most of
-// the equilibration's time as scalar code).
+// below have no branch per element and vectorise (as scalar code their square roots and
+// divisions dominate the equilibration).
 double limit(double v, double lo, double hi) noexcept {
   const double c = hi < v ? hi : v;
   return v < lo ? 1.0 : c;
@@ -149,8 +149,8 @@ void Equilibration::compute(const Problem& problem, const ConeLayout& layout,
     ++passes;
     // Converged: this pass moved no scale by a factor outside [1 − tol, 1 + tol]. The clips and
     // the SOC block means keep Ruiz from reaching all-unit norms, so without this test every
-    // solve ran all equilibrate_max_iter passes; after the first few they barely change the
-    // conditioning (docs/conic.md §Equilibration has the measurements).
+    // solve would run all equilibrate_max_iter passes, though after the first few they barely
+    // change the conditioning (docs/conic.md §Equilibration).
     double change = 0.0;
     for (int j = 0; j < n; ++j) change = std::max(change, std::abs(dwork_[j] - 1.0));
     for (int i = 0; i < m; ++i) change = std::max(change, std::abs(ework_[i] - 1.0));

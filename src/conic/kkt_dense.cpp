@@ -13,8 +13,10 @@ namespace hoclbf::conic::detail {
 namespace {
 
 // See DenseKkt::factor: a reduced solve whose estimated relative error is below this skips the
-// K₀ residual check (the check costs as much as the solve itself). Measured with 1e-10 instead:
-// one of the 10,000 control steps ended almost_solved.
+// K₀ residual check (the check costs as much as the solve itself). The estimate can undershoot
+// (the pivot spread is only a lower bound of the condition number), so the threshold is no
+// looser than the default refinement tolerance (abstol 1e-12): a looser one lets too inaccurate
+// directions through in the last iterations.
 constexpr double kSkipRefine = 1e-12;
 
 }  // namespace
@@ -75,7 +77,7 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
 
   // Nonnegative rows' contributions Σ h_i⁻¹ a_i a_iᵀ to the lower triangle of M, grouped by
   // target entry so that factor() accumulates each entry in a register and stores it once
-  // (scattering row by row stalled on store-to-load forwarding: consecutive rows hit the same
+  // (scattering row by row stalls on store-to-load forwarding: consecutive rows hit the same
   // entries).
   {
     struct Pair {
@@ -90,7 +92,7 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
                      [](const Pair& a, const Pair& b) { return a.target < b.target; });
     // Groups of one product first, then the rest (each group keeps its products in row order,
     // so every entry of M receives the same additions in the same order). Single-product groups
-    // are most of them in control programs (44 of 61 on the control step, 57 of 75 on the rocket).
+    // are most of them in control programs, whose inequality rows rarely share a pair of columns.
     {
       std::vector<std::vector<Pair>> groups;
       for (std::size_t e = 0; e < pairs.size(); ++e) {
@@ -343,8 +345,9 @@ KktStatus DenseKkt::factor() noexcept {
   // Static regularisation −ε on the equality block only: the x block P + Σ A_kᵀH_k⁻¹A_k is
   // positive semidefinite by construction, and a (near-)singular pivot there is replaced by
   // dynamic regularisation. Without ε on the x block the factor is usually of M₀ itself and a
-  // solve needs no perturbation-removal step (10,000 control steps: same iterations, all
-  // solved, given refinement that continues while it halves the residual).
+  // solve needs no perturbation-removal step; the slower convergence of the constant solve's
+  // refinement that comes with it is why refinement continues while it halves the residual
+  // (kDenseStopRatio, kkt_dense_solve.cpp).
   for (int e = 0; e < neq_; ++e) M[(n_ + e) * N + n_ + e] = -eps;
 
   LdlParams lp{n_, settings_.dynamic_regularization, settings_.dynamic_regularization_eps,

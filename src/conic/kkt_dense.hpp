@@ -20,7 +20,7 @@
 // u·max|D|/min|D| + (‖pert‖/min|D|)² is below kSkipRefine. Refining
 // only the reduced system (against its own unregularised matrix) is not enough: forming
 // P + Σ A_kᵀH_k⁻¹A_k in floating point loses the small eigen-directions when H⁻¹ is large
-// near the end of a solve (tried: 4.7 % of control-step instances then stall short of 1e-8).
+// near the end of a solve, and the IPM then stalls short of 1e-8.
 //
 // Even that refinement stalls when the reduced matrix is too ill-conditioned to be a useful
 // preconditioner (LPs in their last iterations: H⁻¹ spans 1e-8 … 1e8 over the rows, so

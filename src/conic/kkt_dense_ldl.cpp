@@ -36,15 +36,15 @@ constexpr int kPaddedLd = (FixedN + 3) / 4 * 4;
 // end) with dynamic regularisation: expected pivot sign + on the first nx pivots (x block), −
 // after. Left-looking: column j of the Schur complement is M(j:, j) − Σ_{k<j} L(j:, k)·U(j, k),
 // U(j, k) = L(j, k)·d_k the unscaled entry. Each entry receives the same subtractions in the same
-// order (k ascending) as in the right-looking form, whose trailing updates loaded and stored the
+// order (k ascending) as in the right-looking form, whose trailing updates load and store the
 // remaining triangle once per column.
 // Blocked (kBlockedLdl): column j is accumulated in registers as the aligned blocks of four rows
 // that cover [j, N) (rows above j in the first block, and the padding rows, compute values
 // nobody reads) and stored as the same blocks, L into Lt[0, ld²) and U into Lt[ld², 2ld²),
 // ld = kPaddedLd: every later load of a column is then one whole earlier store, which the CPU
-// forwards (with rows of N = 15 the blocks straddled the scalar stores of the column before, a
-// forwarding stall on the critical path of every column). Otherwise U goes into M's upper
-// triangle at (k, j), L into M's lower one and row by row into Lt. All perform the same
+// forwards (blocks that straddle scalar stores of the column before, as unpadded rows of N = 15
+// would, stall the forwarding on the critical path of every column). Otherwise U goes into M's
+// upper triangle at (k, j), L into M's lower one and row by row into Lt. All perform the same
 // operations in the same order.
 template <int FixedN>
 HOCLBF_CONIC_MULTIVERSION bool ldl_factor(int n_rt, double* M, double* D, double* Dinv, double* Lt,
@@ -118,8 +118,8 @@ HOCLBF_CONIC_MULTIVERSION bool ldl_factor(int n_rt, double* M, double* D, double
 
 // v ← L⁻ᵀ D⁻¹ L⁻¹ v (L unit lower in M's strict lower triangle, Lt its rows), for v of doubles
 // or of two-lane vectors (two right-hand sides, below). Both sweeps are axpys on contiguous
-// memory (a dot-product back substitution on M's columns measured slower: one serial
-// dependency chain). L(i, j) lives in the padded L block of Lt (blocked kernel), else in M's
+// memory (a dot-product back substitution on M's columns would be one serial dependency
+// chain). L(i, j) lives in the padded L block of Lt (blocked kernel), else in M's
 // lower triangle (forward) and in Lt row by row (back substitution).
 template <int FixedN, class T>
 [[gnu::always_inline]] inline void ldl_sweeps(int n_rt, const double* __restrict M,

@@ -36,7 +36,7 @@ double inf_norm(const double* __restrict v, int len) noexcept {
 }
 
 // Σ 0·v_i is 0 when every v_i is finite and NaN otherwise (0·±∞ = NaN), in four lanes: one
-// chain of dependent additions was latency-bound (three calls per IPM iteration).
+// chain of dependent additions is latency-bound (three calls per IPM iteration).
 bool all_finite(const double* __restrict v, int len) noexcept {
   double acc[4] = {0.0, 0.0, 0.0, 0.0};
   int i = 0;
@@ -48,18 +48,17 @@ bool all_finite(const double* __restrict v, int len) noexcept {
 
 // A reduced answer whose K₀ residual is below this (relative to 1 + ‖rhs‖∞) is kept even when
 // refinement stopped short of its tolerance: the IPM absorbs such errors, and switching factors
-// for some solves of an iteration but not others perturbs the path. Measured on the 10,000
-// control-step instances and the CVXOPT dense suite, with ε on the x block: any switch point in
-// [1e-8, 1e-4] solved all of them, 1e-9 and tighter stalled 1–2 control steps, never switching
-// stalled 3 LPs. Without ε on the x block (factor()), 1e-6 left 2 of the 10,000 almost_solved
-// (the constant solve [−q; b] of the last iterations refines only to ~1e-7); 1e-8 solves all.
+// for some solves of an iteration but not others perturbs the path. Without ε on the x block
+// (factor()) the constant solve [−q; b] of the last iterations refines only to about 1e-7, so
+// the switch point must lie below that to catch it; much tighter (1e-9) and the switching itself
+// stalls solves, while never switching stalls LPs whose reduced matrix is too ill-conditioned.
 constexpr double kFullFallbackResidual = 1e-8;
 
 // The dense backend keeps refining while a step at least halves the K₀ residual, even when
 // Settings asks to stop earlier (default 5): without ε on the reduced x block, the constant
-// solve [−q; b] of the last iterations converges slowly, and stopping at 5 left 1 of 10,000
-// control steps almost_solved. (The sparse backend keeps the setting: at 2 one CVXOPT sparse
-// SOCP ended almost_solved.)
+// solve [−q; b] of the last iterations converges slowly, by less than a factor 5 per step, and
+// stopping there leaves it short of its tolerance. (The sparse backend keeps the setting: its x
+// block carries ε, and this override is for the dense backend's unregularised one.)
 constexpr double kDenseStopRatio = 2.0;
 
 // refined_full_solve's reduced_norm when there is no reduced answer to compare with.

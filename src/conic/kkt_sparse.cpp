@@ -14,9 +14,10 @@ double inf_norm(const Eigen::VectorXd& v) noexcept {
   return v.size() == 0 ? 0.0 : v.lpNorm<Eigen::Infinity>();
 }
 
-// Cap of the x block's static regularisation relative to max P_jj. Measured window: 1e-6 …
-// 1e-4 solve the SCvx-sized SOCP (29, 26, 33 iterations) and keep all 91 sparse CVXOPT
-// problems; 1e-3 leaves the SCvx-sized SOCP almost_solved, 1e-7 a CVXOPT problem.
+// Cap of the x block's static regularisation relative to max P_jj (see factor()): larger caps
+// change the Hessian by more than refinement recovers on problems with a small P, smaller ones
+// leave nearly singular x pivots of other problems unregularised. The window that solves both
+// the SCvx-sized SOCP and the sparse CVXOPT suite is 1e-6 … 1e-4; change it only against both.
 constexpr double kXRegularizationOfP = 1e-5;
 
 // Where a value slot of the assembled upper triangle of K gets its number from.
@@ -348,11 +349,10 @@ KktStatus SparseKkt::factor() noexcept {
              : 0.0;
 
   // The x block's ε at most kXRegularizationOfP · max P_jj (docs/conic.md §KKT backends): an
-  // ε comparable to P changes the Hessian the refinement has to recover. On the SCvx-sized
-  // SOCP (equilibrated P_jj = 1e-6, 0 on most variables) ε = 1e-8 on x stalled the constant
-  // solve [−q; b] of the last iterations at ‖r‖ = 0.2 and the solve ended almost_solved after
-  // 69 iterations; capped, it solves in 26 (the dense backend's count). With P = 0 (an LP)
-  // there is no scale to follow and ε stays.
+  // ε comparable to P changes the Hessian the refinement has to recover. With equilibrated
+  // P_jj as small as 1e-6 (the SCvx-sized SOCP, 0 on most variables), ε = 1e-8 on x is a 1 %
+  // change of the Hessian, and the refinement of the constant solve [−q; b] stalls in the last
+  // iterations. With P = 0 (an LP) there is no scale to follow and ε stays.
   eps_x_ = max_p_diag > 0.0 ? std::min(eps_, kXRegularizationOfP * max_p_diag) : eps_;
 
   // [P + εI  Aᵀ; A  −(H + εI)] written through the slot maps fixed at setup.

@@ -16,10 +16,12 @@ using detail::ConeLayout;
 using detail::KktStatus;
 
 // Automatic values of Settings::equilibrate_tolerance and iterative_refinement_mu_fraction on
-// the dense backend (docs/conic.md §Measured figures: on the control step they cut the Ruiz
-// passes from 10 to 4.5 and the K₀ refinement steps by three quarters, all 10,000 instances
-// still solved). The sparse backend keeps 0 for both: its solves dominate its time, and with
-// either set, 1 to 3 of the 91 sparse CVXOPT problems ended almost_solved.
+// the dense backend, where Ruiz passes and K₀ refinement steps are a large share of a solve and
+// both can stop early at no cost in accuracy: once a pass moves no scale by more than 10 % the
+// further passes barely change the conditioning, and a Newton direction needs an error well
+// below μ, not 1e-12 (docs/conic.md §Measured figures). The sparse backend keeps 0 for both: its
+// factorisations dominate its time, so there is little to save, and ill-conditioned sparse
+// problems need the full equilibration and refinement to reach full accuracy.
 constexpr double kDenseEquilibrateTolerance = 0.1;
 constexpr double kDenseRefinementMuFraction = 1e-2;
 

@@ -17,9 +17,10 @@ using detail::KktStatus;
 using Eigen::VectorXd;
 
 // The constant solve's looser floor (run(), docs/conic.md §KKT backends): floor·τ/(10·|Δτ|) from
-// the last iteration's Δτ, at most 10³·floor. Control step: safety 1 / 3 / 10 / 30 re-solved in
-// 18,472 / 7,808 / 2,402 / 777 of its 92,270 iterations; 10 saves the most (2.6 % of the
-// instructions), a cap of 10² saves 1.6 %, 10⁴ 2.9 %. Every variant solved all 10,000.
+// the last iteration's Δτ, at most 10³·floor. This iteration's Δτ is only guessed: a smaller
+// safety factor loosens more but is caught out by a larger Δτ more often, and each miss costs a
+// second constant solve; 10 balances the two. The cap bounds the loosening after a tiny Δτ, where
+// the check against this iteration's Δτ is the only safeguard and looser floors save little more.
 constexpr double kConstantFloorSafety = 10.0;
 constexpr double kMaxConstantFloorScale = 1e3;
 
@@ -48,7 +49,7 @@ void sym_mul(const detail::Equilibration& eq, const double* x, double* y) noexce
   }
 }
 
-// y = A x row by row (a register sum per row; scattering over the columns stalled on
+// y = A x row by row (a register sum per row; scattering over the columns stalls on
 // store-to-load forwarding, since consecutive columns hit the same rows) and w = Aᵀ z column by
 // column, both through the length-grouped rows of row_buckets.hpp. The additions per entry are
 // in the same order as a column sweep's.
@@ -260,7 +261,7 @@ const Result& Solver::Impl::run() noexcept {
     compute_residuals();
     compute_costs();
     // test_solved needs the gap within tolerance and the infeasibility tests need κ/τ > 1:
-    // otherwise no test can pass and the norms wait (they are ~4 % of a control step).
+    // otherwise no test can pass and the norms (a pass over the iterate and residuals) wait.
     norms_current = st.verbose || !(met.ktratio <= 1.0) || !(met.gap_abs > st.tol_gap_abs) ||
                     !(met.gap_rel > st.tol_gap_rel);
     if (norms_current) compute_norms();
@@ -281,8 +282,8 @@ const Result& Solver::Impl::run() noexcept {
       stop = Stop::MaxIter;
       break;
     }
-    // No clock read per iteration without a limit (the default): one costs about 1 % of a
-    // control-step solve.
+    // No clock read per iteration without a limit (the default): nothing would use it, and a
+    // clock read is not free against an iteration of a few microseconds.
     if (std::isfinite(st.time_limit_s) &&
         std::chrono::duration<double>(clock::now() - t0).count() > st.time_limit_s) {
       stop = Stop::Time;
@@ -329,8 +330,8 @@ const Result& Solver::Impl::run() noexcept {
                std::max(0.0, detail::quad_H(layout, cw, z1.data())) + kappa / tau);
     };
     double den = tau_pivot();
-    // A Δτ larger than the guess: the constant solve again at the plain floor, and the
-    // direction finished with it (control step: in 2,402 of 92,270 iterations).
+    // A Δτ larger than the guess (rare: the guess carries kConstantFloorSafety): the constant
+    // solve again at the plain floor, and the direction finished with it.
     const auto constant_solve_too_loose = [&](double dt) {
       return const_scale > 1.0 && const_scale * std::abs(dt) > tau;
     };
@@ -353,10 +354,10 @@ const Result& Solver::Impl::run() noexcept {
       break;
     }
     const double alpha_aff = std::min(1.0, step_length(dtau_a, dkappa_a));
-    // Near the end the predictor step alone usually lands inside every tolerance (control step:
-    // 7,388 of 10,000 solves end there, 97 % of the trials pass): when it would bring the gap
-    // within tolerance — the gap shrinks about like 1 − step — the stopping tests run at that
-    // point, and a pass ends the solve without the corrector, a third of an iteration.
+    // Near the end the predictor step alone usually lands inside every tolerance, so a trial
+    // there rarely costs its residual pass in vain: when the step would bring the gap within
+    // tolerance — the gap shrinks about like 1 − step — the stopping tests run at that point,
+    // and a pass ends the solve without the corrector, a third of an iteration.
     const double step_aff = st.max_step_fraction * alpha_aff;
     if (((1.0 - step_aff) * met.gap_abs <= st.tol_gap_abs ||
          (1.0 - step_aff) * met.gap_rel <= st.tol_gap_rel) &&

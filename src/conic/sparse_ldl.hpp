@@ -31,10 +31,10 @@ namespace hoclbf::conic::detail {
 /// difference; replacing it by a fixed 2e−7 when the terms are 1e12 makes L(:,k) ~ 1e19 and the
 /// rest of the factor overflows (CVXOPT suite LPs p0178, p0372). relative_delta sits a few
 /// orders above the rounding level (≈ 1e−14·scale): the pivot stays well below the terms it
-/// replaces (refinement against K₀ corrects the perturbation), and L stays bounded. Measured
-/// (CVXOPT suite + tests/conic_sparse): 1e−11 passes all; 1e−12 loses SOCP p0502, 3e−11 loses
-/// a staircase SOCP of ConicSparse.ManyConsecutiveUpdatedSolvesMatchFreshSolves — a narrow
-/// window, so change it only against both.
+/// replaces (refinement against K₀ corrects the perturbation), and L stays bounded. The window
+/// is narrow — smaller values bring the replacements of badly scaled SOCPs back towards the
+/// rounding level, larger ones perturb some staircase SOCPs more than refinement recovers — so
+/// change it only against both the CVXOPT suite and tests/conic_sparse.
 struct DynamicRegularization {
   bool enabled = true;
   double eps = 1e-13;
