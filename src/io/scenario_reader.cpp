@@ -2,18 +2,9 @@
 #include "hoclbf/io/scenario_reader.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 
 namespace hoclbf::io {
-
-std::string format_number(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
 
 namespace {
 // Concatenation by appends: GCC 12 reports a false -Wrestrict for `"lit" + std::string&&`.

@@ -24,6 +24,8 @@
 #include <string_view>
 #include <vector>
 
+#include "hoclbf/math/format.hpp"
+
 namespace hoclbf::io {
 
 /// A bad scenario file; what() is "FILE:LINE: KEY message".
@@ -35,8 +37,9 @@ class ScenarioError : public std::runtime_error {
 /// Range checks for numbers; the message says which one failed ("must be > 0").
 enum class Check { Finite, Positive, NonNegative };
 
-/// Shortest round-trip text of a double ("-0.01", "1e-08", "inf").
-std::string format_number(double v);
+/// Numbers in messages ("-0.01", "1e-08", "inf"): math::format_number, under the name the io
+/// layer has always used.
+using math::format_number;
 
 class TableReader {
  public:
