@@ -1,101 +1,27 @@
-// Reader and writer of conic problem files (docs/conic-json.md).
-#include "hoclbf/io/conic_json.hpp"
-
-#include <unistd.h>
+// Reading and validating conic problem files (docs/conic-json.md).
 #include <algorithm>
-#include <array>
-#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <tuple>
 #include <vector>
 
+#include "conic_json_detail.hpp"
+#include "hoclbf/io/conic_json.hpp"
+
 namespace hoclbf::io {
 namespace {
 
+using namespace conic_json_detail;
 using conic::Backend;
 using conic::Cone;
 using conic::ConeType;
-using conic::Settings;
 using conic::SparseMatrix;
-
-constexpr std::string_view kFormat = "hoclbf.conic/1";
-
-// Every Settings member a file may override, by the key used in files. Keeping one table
-// for reading and writing means the two can never disagree about a name.
-struct DoubleSetting {
-  const char* key;
-  double Settings::*member;
-};
-struct IntSetting {
-  const char* key;
-  int Settings::*member;
-  int min_value;
-};
-struct BoolSetting {
-  const char* key;
-  bool Settings::*member;
-};
-
-constexpr std::array kDoubleSettings{
-    DoubleSetting{"time_limit_s", &Settings::time_limit_s},
-    DoubleSetting{"tol_gap_abs", &Settings::tol_gap_abs},
-    DoubleSetting{"tol_gap_rel", &Settings::tol_gap_rel},
-    DoubleSetting{"tol_feas", &Settings::tol_feas},
-    DoubleSetting{"tol_infeas_abs", &Settings::tol_infeas_abs},
-    DoubleSetting{"tol_infeas_rel", &Settings::tol_infeas_rel},
-    DoubleSetting{"tol_ktratio", &Settings::tol_ktratio},
-    DoubleSetting{"reduced_tol_gap_abs", &Settings::reduced_tol_gap_abs},
-    DoubleSetting{"reduced_tol_gap_rel", &Settings::reduced_tol_gap_rel},
-    DoubleSetting{"reduced_tol_feas", &Settings::reduced_tol_feas},
-    DoubleSetting{"reduced_tol_infeas_abs", &Settings::reduced_tol_infeas_abs},
-    DoubleSetting{"reduced_tol_infeas_rel", &Settings::reduced_tol_infeas_rel},
-    DoubleSetting{"reduced_tol_ktratio", &Settings::reduced_tol_ktratio},
-    DoubleSetting{"max_step_fraction", &Settings::max_step_fraction},
-    DoubleSetting{"min_terminate_step_length", &Settings::min_terminate_step_length},
-    DoubleSetting{"equilibrate_min_scaling", &Settings::equilibrate_min_scaling},
-    DoubleSetting{"equilibrate_max_scaling", &Settings::equilibrate_max_scaling},
-    DoubleSetting{"static_regularization_constant", &Settings::static_regularization_constant},
-    DoubleSetting{"static_regularization_proportional",
-                  &Settings::static_regularization_proportional},
-    DoubleSetting{"dynamic_regularization_eps", &Settings::dynamic_regularization_eps},
-    DoubleSetting{"dynamic_regularization_delta", &Settings::dynamic_regularization_delta},
-    DoubleSetting{"iterative_refinement_reltol", &Settings::iterative_refinement_reltol},
-    DoubleSetting{"iterative_refinement_abstol", &Settings::iterative_refinement_abstol},
-    DoubleSetting{"iterative_refinement_stop_ratio", &Settings::iterative_refinement_stop_ratio},
-    DoubleSetting{"iterative_refinement_mu_fraction", &Settings::iterative_refinement_mu_fraction},
-    DoubleSetting{"equilibrate_tolerance", &Settings::equilibrate_tolerance},
-};
-constexpr std::array kIntSettings{
-    IntSetting{"max_iter", &Settings::max_iter, 0},
-    IntSetting{"verbose", &Settings::verbose, 0},
-    IntSetting{"equilibrate_max_iter", &Settings::equilibrate_max_iter, 0},
-    IntSetting{"iterative_refinement_max_iter", &Settings::iterative_refinement_max_iter, 0},
-    IntSetting{"dense_max_size", &Settings::dense_max_size, 0},
-};
-constexpr std::array kBoolSettings{
-    BoolSetting{"equilibrate", &Settings::equilibrate},
-    BoolSetting{"static_regularization", &Settings::static_regularization},
-    BoolSetting{"dynamic_regularization", &Settings::dynamic_regularization},
-    BoolSetting{"iterative_refinement", &Settings::iterative_refinement},
-};
-
-std::string_view cone_type_name(ConeType type) {
-  switch (type) {
-    case ConeType::Zero:
-      return "zero";
-    case ConeType::Nonnegative:
-      return "nonnegative";
-    case ConeType::SecondOrder:
-      return "soc";
-  }
-  return "?";
-}
 
 std::string lowercase(std::string_view s) {
   std::string out(s);
@@ -112,10 +38,6 @@ std::string describe(const nlohmann::json& v) {
   if (text.size() > 40) text = text.substr(0, 37) + "...";
   if (v.is_string()) return "string " + text;
   return text;
-}
-
-std::string indexed(std::string_view field, std::size_t i) {
-  return std::string(field) + "[" + std::to_string(i) + "]";
 }
 
 // Collects the file name once so every message starts with it.
@@ -389,121 +311,7 @@ std::string optional_string(const Reader& rd, const nlohmann::json& root, std::s
   return it->get<std::string>();
 }
 
-// ---- writing ----------------------------------------------------------------------------
-
-class Writer {
- public:
-  explicit Writer(std::string_view source) : source_(source) {}
-
-  [[noreturn]] void fail(const std::string& message) const {
-    throw ConicFileError(source_ + ": " + message);
-  }
-
-  double finite(double v, const std::string& field) const {
-    if (std::isnan(v)) fail("cannot write " + field + ": it is NaN");
-    if (std::isinf(v)) fail("cannot write " + field + ": it is infinite");
-    return v;
-  }
-
-  Json vector(const Eigen::VectorXd& v, const std::string& field) const {
-    Json out = Json::array();
-    for (Eigen::Index i = 0; i < v.size(); ++i) {
-      out.push_back(finite(v[i], indexed(field, static_cast<std::size_t>(i))));
-    }
-    return out;
-  }
-
-  /// Triplets in CSC order (column by column, rows ascending), every stored entry including
-  /// explicit zeros, so that reading the file back gives the same pattern.
-  Json matrix(const SparseMatrix& M, const std::string& field, bool upper_triangle) const {
-    Json rows = Json::array(), cols = Json::array(), vals = Json::array();
-    std::size_t k = 0;
-    for (int j = 0; j < M.outerSize(); ++j) {
-      for (SparseMatrix::InnerIterator it(M, j); it; ++it, ++k) {
-        if (upper_triangle && it.row() > it.col()) {
-          fail("cannot write " + field + ": entry (" + std::to_string(it.row()) + ", " +
-               std::to_string(it.col()) + ") is below the diagonal; P holds the upper triangle");
-        }
-        rows.push_back(it.row());
-        cols.push_back(it.col());
-        vals.push_back(finite(it.value(), indexed(field + ".vals", k)));
-      }
-    }
-    Json out = Json::object();
-    out["rows"] = std::move(rows);
-    out["cols"] = std::move(cols);
-    out["vals"] = std::move(vals);
-    return out;
-  }
-
- private:
-  std::string source_;
-};
-
-Json settings_overrides(const Writer& wr, const Settings& s) {
-  const Settings defaults;
-  Json out = Json::object();
-  if (s.backend != defaults.backend) out["backend"] = std::string(backend_name(s.backend));
-  for (const auto& d : kDoubleSettings) {
-    const double v = s.*d.member;
-    // Compare bit patterns' meaning, not just values, so NaN is caught rather than skipped.
-    if (!(v == defaults.*d.member)) out[d.key] = wr.finite(v, std::string("settings.") + d.key);
-  }
-  for (const auto& d : kIntSettings) {
-    if (s.*d.member != defaults.*d.member) out[d.key] = s.*d.member;
-  }
-  for (const auto& d : kBoolSettings) {
-    if (s.*d.member != defaults.*d.member) out[d.key] = s.*d.member;
-  }
-  return out;
-}
-
-/// Top level and its object members one key per line, arrays on one line: readable in an
-/// editor and in diffs without spreading a 2,000-entry vector over 2,000 lines.
-void pretty(std::string& out, const Json& v, int depth) {
-  if (v.is_object() && depth < 2 && !v.empty()) {
-    const std::string indent(static_cast<std::size_t>(2 * (depth + 1)), ' ');
-    out += "{\n";
-    bool first = true;
-    for (const auto& [key, value] : v.items()) {
-      if (!first) out += ",\n";
-      first = false;
-      out += indent;
-      out += Json(key).dump();
-      out += ": ";
-      pretty(out, value, depth + 1);
-    }
-    out += "\n";
-    out += std::string(static_cast<std::size_t>(2 * depth), ' ');
-    out += "}";
-    return;
-  }
-  out += v.dump();
-}
-
-Json finite_or_null(double v) {
-  return std::isfinite(v) ? Json(v) : Json(nullptr);
-}
-
-Json vector_or_nulls(const Eigen::VectorXd& v) {
-  Json out = Json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(finite_or_null(v[i]));
-  return out;
-}
-
 }  // namespace
-
-std::string_view backend_name(Backend backend) {
-  switch (backend) {
-    case Backend::Automatic:
-      return "automatic";
-    case Backend::Dense:
-      return "dense";
-    case Backend::Sparse:
-      return "sparse";
-  }
-  return "?";
-}
 
 ConicProblemFile parse_conic_problem(std::string_view text, std::string_view source) {
   const Reader rd(source);
@@ -580,138 +388,6 @@ ConicProblemFile read_conic_problem(const std::filesystem::path& path) {
   buffer << in.rdbuf();
   if (in.bad()) throw ConicFileError(source + ": read error");
   return parse_conic_problem(buffer.str(), source);
-}
-
-std::string format_json(const Json& value) {
-  std::string out;
-  pretty(out, value, 0);
-  out += "\n";
-  return out;
-}
-
-std::string format_conic_problem(const ConicProblemFile& file, std::string_view source) {
-  const Writer wr(source);
-  const auto& prob = file.problem;
-  const Eigen::Index n = prob.q.size();
-  const Eigen::Index m = prob.b.size();
-  if (n < 1) wr.fail("cannot write: q is empty (n must be ≥ 1)");
-  if (prob.P.rows() != n || prob.P.cols() != n) {
-    wr.fail("cannot write: P is " + std::to_string(prob.P.rows()) + "×" +
-            std::to_string(prob.P.cols()) + ", expected n×n with n = " + std::to_string(n));
-  }
-  if (prob.A.rows() != m || prob.A.cols() != n) {
-    wr.fail("cannot write: A is " + std::to_string(prob.A.rows()) + "×" +
-            std::to_string(prob.A.cols()) + ", expected m×n = " + std::to_string(m) + "×" +
-            std::to_string(n));
-  }
-  long long total = 0;
-  Json cones = Json::array();
-  for (std::size_t k = 0; k < prob.cones.size(); ++k) {
-    const Cone& c = prob.cones[k];
-    if (c.dim < 1) {
-      wr.fail("cannot write: cones[" + std::to_string(k) + "].dim must be ≥ 1, got " +
-              std::to_string(c.dim));
-    }
-    total += c.dim;
-    Json cone = Json::object();
-    cone["type"] = std::string(cone_type_name(c.type));
-    cone["dim"] = c.dim;
-    cones.push_back(std::move(cone));
-  }
-  if (total != m) {
-    wr.fail("cannot write: cones dimensions add up to " + std::to_string(total) +
-            ", expected m = " + std::to_string(m));
-  }
-
-  Json root = Json::object();
-  root["format"] = std::string(kFormat);
-  if (!file.name.empty()) root["name"] = file.name;
-  if (!file.description.empty()) root["description"] = file.description;
-  root["n"] = n;
-  root["m"] = m;
-  root["P"] = wr.matrix(prob.P, "P", /*upper_triangle=*/true);
-  root["q"] = wr.vector(prob.q, "q");
-  root["A"] = wr.matrix(prob.A, "A", /*upper_triangle=*/false);
-  root["b"] = wr.vector(prob.b, "b");
-  root["cones"] = std::move(cones);
-  if (Json s = settings_overrides(wr, file.settings); !s.empty()) root["settings"] = std::move(s);
-  if (file.reference) {
-    const auto& ref = *file.reference;
-    if (ref.x.size() != n) wr.fail("cannot write: reference.x must have n entries");
-    if (ref.s.size() != 0 && ref.s.size() != m)
-      wr.fail("cannot write: reference.s must have m entries");
-    if (ref.z.size() != 0 && ref.z.size() != m)
-      wr.fail("cannot write: reference.z must have m entries");
-    Json r = Json::object();
-    if (!ref.solver.empty()) r["solver"] = ref.solver;
-    r["objective"] = wr.finite(ref.objective, "reference.objective");
-    r["x"] = wr.vector(ref.x, "reference.x");
-    if (ref.s.size() != 0) r["s"] = wr.vector(ref.s, "reference.s");
-    if (ref.z.size() != 0) r["z"] = wr.vector(ref.z, "reference.z");
-    root["reference"] = std::move(r);
-  }
-  return format_json(root);
-}
-
-void write_text_file_atomically(const std::filesystem::path& path, std::string_view text) {
-  static std::atomic<unsigned> counter{0};
-  const std::string source = path.string();
-  std::filesystem::path tmp = path;
-  tmp += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      throw ConicFileError(source + ": cannot create " + tmp.string() + " (" +
-                           std::strerror(errno) + ")");
-    }
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.close();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(tmp, ignored);
-      throw ConicFileError(source + ": write error");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw ConicFileError(source + ": cannot rename temporary file into place (" + ec.message() +
-                         ")");
-  }
-}
-
-void write_conic_problem(const std::filesystem::path& path, const ConicProblemFile& file) {
-  // Format completely before touching the file system: a data error leaves nothing behind.
-  write_text_file_atomically(path, format_conic_problem(file, path.string()));
-}
-
-void write_conic_problem(const std::filesystem::path& path, const conic::Problem& problem,
-                         const conic::Settings& settings, std::string_view name) {
-  ConicProblemFile file;
-  file.name = std::string(name);
-  file.problem = problem;
-  file.settings = settings;
-  write_conic_problem(path, file);
-}
-
-Json result_to_json(const conic::Result& result) {
-  Json out = Json::object();
-  out["status"] = std::string(conic::to_string(result.status));
-  out["objective"] = finite_or_null(result.objective);
-  out["dual_objective"] = finite_or_null(result.dual_objective);
-  out["iterations"] = result.iterations;
-  out["solve_time_s"] = finite_or_null(result.solve_time_s);
-  out["primal_residual"] = finite_or_null(result.primal_residual);
-  out["dual_residual"] = finite_or_null(result.dual_residual);
-  out["gap"] = finite_or_null(result.gap);
-  out["backend"] = std::string(backend_name(result.backend_used));
-  out["message"] = std::string(result.message);
-  out["x"] = vector_or_nulls(result.x);
-  out["s"] = vector_or_nulls(result.s);
-  out["z"] = vector_or_nulls(result.z);
-  return out;
 }
 
 }  // namespace hoclbf::io
