@@ -1,15 +1,10 @@
 // Writing conic problem files and solver results (docs/conic-json.md).
-#include <unistd.h>
-#include <atomic>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
-#include <fstream>
 #include <stdexcept>
 #include <string>
-#include <system_error>
 
 #include "conic_json_detail.hpp"
+#include "hoclbf/io/atomic_file.hpp"
 #include "hoclbf/io/conic_json.hpp"
 
 namespace hoclbf::io {
@@ -206,31 +201,10 @@ std::string format_conic_problem(const ConicProblemFile& file, std::string_view 
 }
 
 void write_text_file_atomically(const std::filesystem::path& path, std::string_view text) {
-  static std::atomic<unsigned> counter{0};
-  const std::string source = path.string();
-  std::filesystem::path tmp = path;
-  tmp += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      throw ConicFileError(source + ": cannot create " + tmp.string() + " (" +
-                           std::strerror(errno) + ")");
-    }
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.close();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(tmp, ignored);
-      throw ConicFileError(source + ": write error");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw ConicFileError(source + ": cannot rename temporary file into place (" + ec.message() +
-                         ")");
+  try {
+    write_file_atomically(path, text);
+  } catch (const std::runtime_error& e) {
+    throw ConicFileError(e.what());  // already "<path>: what failed: why"
   }
 }
 

@@ -1,23 +1,16 @@
-// Run outputs (docs/simulation.md §Outputs): CSV log, JSON summary, atomic writes.
+// Run outputs (docs/simulation.md §Outputs): CSV log, JSON summary, written atomically.
 #include "hoclbf/io/run_output.hpp"
 
-#include <unistd.h>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <stdexcept>
 #include <system_error>
+
+#include "hoclbf/io/atomic_file.hpp"
 
 namespace hoclbf::io {
 
 namespace {
-// Concatenation by appends: GCC 12 reports a false -Wrestrict for `"lit" + std::string&&`.
-std::string cat(std::initializer_list<std::string_view> parts) {
-  std::string out;
-  for (auto p : parts) out += p;
-  return out;
-}
-
 void append_number(std::string& out, double v) {
   if (std::isnan(v)) {
     out += "nan";
@@ -41,32 +34,6 @@ nlohmann::json extreme(const sim::Extreme& e) {
   return {{"min", num(e.value)}, {"time", num(e.time)}};
 }
 
-std::filesystem::path temp_path(const std::filesystem::path& path) {
-  return path.parent_path() /
-         cat({".", path.filename().string(), ".tmp.", std::to_string(::getpid())});
-}
-
-void write_temp(const std::filesystem::path& tmp, std::string_view content) {
-  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error(tmp.string() + ": cannot open for writing");
-  out.write(content.data(), static_cast<std::streamsize>(content.size()));
-  out.flush();
-  if (!out) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw std::runtime_error(tmp.string() + ": write failed");
-  }
-}
-
-void commit(const std::filesystem::path& tmp, const std::filesystem::path& path) {
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw std::runtime_error(path.string() +
-                             ": cannot rename the temporary into place: " + ec.message());
-  }
-}
 }  // namespace
 
 std::vector<std::string> run_csv_columns(const sim::SignalLayout& L) {
@@ -183,12 +150,6 @@ nlohmann::json run_summary_json(const RunInfo& info, const sim::SignalLayout& L,
   return j;
 }
 
-void write_file_atomically(const std::filesystem::path& path, std::string_view content) {
-  const auto tmp = temp_path(path);
-  write_temp(tmp, content);
-  commit(tmp, path);
-}
-
 RunOutputPaths write_run_outputs(const std::filesystem::path& dir, const RunInfo& info,
                                  const sim::SignalLayout& layout, const sim::RunLog& log,
                                  const sim::RunSummary& summary,
@@ -201,22 +162,11 @@ RunOutputPaths write_run_outputs(const std::filesystem::path& dir, const RunInfo
   // rename: an error at any point leaves no new file.
   const std::string csv = run_csv(layout, log);
   const std::string json = run_summary_json(info, layout, summary, settings).dump(2) + "\n";
-  const auto tmp_csv = temp_path(p.csv), tmp_json = temp_path(p.summary);
-  write_temp(tmp_csv, csv);
+  StagedFile csv_file(p.csv, csv);
+  StagedFile json_file(p.summary, json);
+  csv_file.commit();
   try {
-    write_temp(tmp_json, json);
-  } catch (...) {
-    std::filesystem::remove(tmp_csv, ec);
-    throw;
-  }
-  try {
-    commit(tmp_csv, p.csv);
-  } catch (...) {
-    std::filesystem::remove(tmp_json, ec);
-    throw;
-  }
-  try {
-    commit(tmp_json, p.summary);
+    json_file.commit();
   } catch (...) {
     // Both or neither: a CSV without its summary would pass for a complete run.
     std::filesystem::remove(p.csv, ec);

@@ -1,6 +1,8 @@
 # Conic problem files: round trips and error messages (test_conic_json.cpp), and the
 # `hoclbf solve` command run as a user would (run_cli.cmake).
 hoclbf_add_test(test_io_conic_json SOURCES test_conic_json.cpp DEPENDS hoclbf::io GTest::gmock)
+# Whole-file writes through a temporary and a rename (atomic_file.hpp).
+hoclbf_add_test(test_io_atomic_file SOURCES test_atomic_file.cpp DEPENDS hoclbf::io)
 
 if(TARGET hoclbf_cli)
   find_package(nlohmann_json 3 REQUIRED)

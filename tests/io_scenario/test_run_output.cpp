@@ -1,5 +1,5 @@
 // Run outputs (docs/simulation.md §Outputs): CSV columns and values, JSON summary content,
-// atomic writes.
+// both files or neither.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -170,17 +170,6 @@ TEST(WriteRunOutputs, FailureLeavesNoFileBehind) {
     names.push_back(e.path().filename().string());
   EXPECT_EQ(names, std::vector<std::string>{"summary.json"});
   std::filesystem::remove_all(base);
-}
-
-TEST(WriteFileAtomically, ReplacesAnExistingFileWhole) {
-  const auto dir = fresh_dir("atomic");
-  std::filesystem::create_directories(dir);
-  write_file_atomically(dir / "a.txt", "first version, longer");
-  write_file_atomically(dir / "a.txt", "second");
-  std::ifstream in(dir / "a.txt");
-  std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  EXPECT_EQ(s, "second");
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

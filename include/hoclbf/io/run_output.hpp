@@ -22,6 +22,7 @@
 #include <string>
 #include <string_view>
 
+#include "hoclbf/io/atomic_file.hpp"  // write_file_atomically, used with these outputs
 #include "hoclbf/sim/closed_loop.hpp"
 
 namespace hoclbf::io {
@@ -45,9 +46,6 @@ std::vector<std::string> run_csv_columns(const sim::SignalLayout& layout);
 /// The summary.json document.
 nlohmann::json run_summary_json(const RunInfo& info, const sim::SignalLayout& layout,
                                 const sim::RunSummary& summary, const sim::LoopSettings& settings);
-
-/// Writes `content` to `path` through a temporary in the same folder and a rename.
-void write_file_atomically(const std::filesystem::path& path, std::string_view content);
 
 /// Creates `dir` and writes run.csv and summary.json (both or neither). Throws
 /// std::runtime_error naming the path on an I/O error.
