@@ -1,0 +1,220 @@
+// The SCvx iteration (docs/scvx.md §3, §3.1): solve the SOCP about the reference, measure
+// the step, and accept it (Penalty: always) or shrink the trust region (Adaptive,
+// AdaptiveRadius: the ρ test of the predicted against the actual decrease).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "solver_impl.hpp"
+
+namespace hoclbf::scvx {
+
+using detail::Clock;
+using detail::seconds_since;
+
+// The original objective of the SOCP without penalties (docs/scvx.md §3).
+double Solver::Impl::objective(const Eigen::MatrixXd& X, double sigma) const {
+  return settings.objective == Objective::MinimumTime
+             ? settings.w_time * sigma
+             : -settings.w_fuel * X(models::Rocket6DoF::kMass, K - 1);
+}
+
+// Σ_k ‖S⁻¹(x_{k+1} − F(x_k, u_k, u_{k+1}, σ))‖₁: the nonlinear counterpart of the scaled
+// ‖ν‖₁ (Mao, Szmuk & Açıkmeşe 2016: the virtual control is the linearised defect). The other
+// constraints need no penalty: the convex ones hold exactly, and ûᵀT ≥ T_min implies
+// ‖T‖ ≥ T_min. +∞ on a non-finite value. Allocation-free.
+double Solver::Impl::nonlinear_penalty(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U,
+                                       double sigma, double& defect_inf) noexcept {
+  double sum = 0.0;
+  defect_inf = 0.0;
+  for (int k = 0; k + 1 < K; ++k) {
+    const StateVector d = X.col(k + 1) - disc->propagate(X.col(k), U.col(k), U.col(k + 1), sigma);
+    sum += d.cwiseAbs().dot(inv_scale.head<kNx>());
+    defect_inf = std::max(defect_inf, d.lpNorm<Eigen::Infinity>());
+  }
+  if (!std::isfinite(sum)) defect_inf = sum = std::numeric_limits<double>::infinity();
+  return sum;
+}
+
+void Solver::Impl::extract(const Eigen::VectorXd& z, double& nu1, double& trust,
+                           double& sigma_new) {
+  trust = 0.0;
+  for (int k = 0; k < K; ++k) {
+    X_new.col(k) = z.segment<kNx>(ix(k));
+    U_new.col(k) = z.segment<kNu>(iu(k));
+    trust += (X_new.col(k) - X_ref.col(k)).cwiseAbs2().dot(inv_scale2.head<kNx>()) +
+             (U_new.col(k) - U_ref.col(k)).cwiseAbs2().dot(inv_scale2.tail<kNu>());
+  }
+  sigma_new = z(isigma());
+  nu1 = 0.0;
+  for (int k = 0; k + 1 < K; ++k)
+    for (int i = 0; i < kNx; ++i) {
+      const double nu = z(inup(k) + i) - z(inum(k) + i);
+      result.nu(i, k) = nu;
+      nu1 += std::abs(nu) * inv_scale(i);
+    }
+}
+
+const Result& Solver::Impl::run(const Eigen::MatrixXd& X0, const Eigen::MatrixXd& U0,
+                                double sigma0) noexcept {
+  Result& r = result;
+  const auto t_start = Clock::now();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  r.status = Status::Unsolved;
+  r.iterations = 0;
+  r.rejected_steps = 0;
+  r.history.clear();
+  r.discretisation_time_s = 0.0;
+  r.socp_time_s = 0.0;
+  r.nu_norm1 = r.trust_sum = r.defect = nan;  // no iterate yet
+  r.last_socp_status = conic::Status::Unsolved;
+  if (X0.rows() != kNx || X0.cols() != K || U0.rows() != kNu || U0.cols() != K || !X0.allFinite() ||
+      !U0.allFinite() || !(sigma0 > 0.0)) {
+    r.status = Status::DiscretisationFailed;
+    r.total_time_s = seconds_since(t_start);
+    return r;
+  }
+  if (&X0 != &X_ref) X_ref = X0;
+  if (&U0 != &U_ref) U_ref = U0;
+  sigma_ref = sigma0;
+  radius = settings.tr_radius0;
+  const double m0 = problem.x_initial(models::Rocket6DoF::kMass);
+  const auto physical_cost = [&](const Eigen::MatrixXd& X, double sigma) {
+    return settings.objective == Objective::MinimumTime ? sigma : m0 - X(0, K - 1);
+  };
+  // The reference's discretisation stays valid after a rejected step (Adaptive): the same
+  // reference is re-solved with a smaller radius, without integrating it again.
+  bool discretised = false;
+  double J_ref = 0.0;  // penalised nonlinear cost of the reference (Adaptive)
+  // The ρ rule starts once an iterate is dynamically feasible (‖ν‖₁ < nu_tol): before, the
+  // merit is dominated by w_virtual × the defect of the straight-line guess and the rule
+  // shrinks the region until progress stalls (docs/scvx.md §3.1), so those steps are all
+  // taken with the initial radius, as Penalty does.
+  bool rho_rule = false;
+  for (int it = 1; it <= settings.max_iterations; ++it) {
+    IterationInfo info;
+    info.iteration = it;
+    auto t0 = Clock::now();
+    if (!discretised) {
+      const double ref_defect = disc->compute(X_ref, U_ref, sigma_ref);
+      if (!std::isfinite(ref_defect)) {
+        info.discretisation_time_s = seconds_since(t0);
+        r.discretisation_time_s += info.discretisation_time_s;
+        r.status = Status::DiscretisationFailed;
+        break;
+      }
+      write_iteration_data();
+      socp_solver.update_A(A_values);
+      if (adaptive) {
+        // J(x̄) from the propagation compute() has just done (same RK4 grid as propagate).
+        double pen = 0.0;
+        for (int k = 0; k + 1 < K; ++k)
+          pen += (X_ref.col(k + 1) - disc->propagated(k)).cwiseAbs().dot(inv_scale.head<kNx>());
+        J_ref = objective(X_ref, sigma_ref) + settings.w_virtual * pen;
+      }
+      discretised = adaptive;  // Penalty: every iteration moves the reference
+    }
+    write_trust_region();
+    if (adaptive) info.trust_radius = radius;
+    if (adaptive && !hard) socp_solver.update_P(P_values);
+    info.discretisation_time_s = seconds_since(t0);
+    r.discretisation_time_s += info.discretisation_time_s;
+    socp_solver.update_b(b_values);
+    socp_solver.update_q(q_values);
+    t0 = Clock::now();
+    const conic::Result& sr = socp_solver.solve();
+    info.socp_time_s = seconds_since(t0);
+    r.socp_time_s += info.socp_time_s;
+    info.socp_status = sr.status;
+    info.socp_iterations = sr.iterations;
+    r.last_socp_status = sr.status;
+    r.iterations = it;
+    if (!conic::is_solved(sr.status)) {
+      // No new iterate: its numbers are undefined (null in JSON); the previous one is kept.
+      info.cost = info.socp_objective = info.nu_norm1 = info.trust_sum = nan;
+      info.sigma = info.delta_sigma = info.defect = nan;
+      info.accepted = false;
+      r.status = Status::SocpFailed;
+      r.history.push_back(info);
+      if (callback) callback(info);
+      break;
+    }
+    double nu1 = 0.0, trust = 0.0, sigma_new = 0.0;
+    extract(sr.x, nu1, trust, sigma_new);
+    info.nu_norm1 = nu1;
+    info.trust_sum = trust;
+    info.sigma = sigma_new;
+    info.delta_sigma = sigma_new - sigma_ref;
+    info.socp_objective = sr.objective;
+    info.cost = physical_cost(X_new, sigma_new);
+    t0 = Clock::now();
+    bool converged = false;
+    if (!adaptive) {
+      X_ref.swap(X_new);
+      U_ref.swap(U_new);
+      sigma_ref = sigma_new;
+      info.defect = disc->defect(X_ref, U_ref, sigma_ref);
+      converged = nu1 < settings.nu_tol && trust < settings.delta_tol;
+    } else {
+      // SCvx trust-region update (docs/scvx.md §3.1): ρ = ΔJ/ΔL with ΔL = J(x̄) − L(x) the
+      // decrease the convex model predicts and ΔJ = J(x̄) − J(x) the one the nonlinear
+      // dynamics deliver.
+      double defect_inf = 0.0;
+      const double pen = nonlinear_penalty(X_new, U_new, sigma_new, defect_inf);
+      const double phi = objective(X_new, sigma_new);
+      const double dL = J_ref - (phi + settings.w_virtual * nu1);
+      const double dJ = J_ref - (phi + settings.w_virtual * pen);
+      info.defect = defect_inf;
+      info.predicted_decrease = dL;
+      info.actual_decrease = dJ;
+      // ΔL ≤ 0: the model sees no descent (only possible at a stationary reference or from
+      // round-off); the step is not trusted.
+      const double rho = dL > 0.0 ? dJ / dL : -std::numeric_limits<double>::infinity();
+      info.rho = rho;
+      // Stop on a small predicted decrease (SCpp's change_threshold) or a small step (the
+      // Penalty criterion; SCPToolbox's ε_abs) — the first alone waits for w_virtual × the
+      // remaining defect to fall below cost_tol.
+      converged = rho_rule && nu1 < settings.nu_tol && std::isfinite(pen) &&
+                  (dL < settings.cost_tol || trust < settings.delta_tol);
+      info.accepted = !rho_rule || converged || (std::isfinite(dJ) && rho >= settings.rho0);
+      if (!rho_rule) {
+        rho_rule = nu1 < settings.nu_tol;
+      } else if (!converged) {
+        if (!info.accepted || rho < settings.rho1)
+          radius = std::max(settings.tr_radius_min, radius / settings.tr_shrink);
+        else if (rho >= settings.rho2)
+          radius = std::min(settings.tr_radius_max, radius * settings.tr_grow);
+      }
+      if (info.accepted) {
+        X_ref.swap(X_new);
+        U_ref.swap(U_new);
+        sigma_ref = sigma_new;
+        discretised = false;
+      } else {
+        ++r.rejected_steps;
+      }
+    }
+    const double t_def = seconds_since(t0);
+    info.discretisation_time_s += t_def;
+    r.discretisation_time_s += t_def;
+    if (info.accepted) {
+      r.nu_norm1 = nu1;
+      r.trust_sum = trust;
+      r.defect = info.defect;
+    }
+    r.history.push_back(info);
+    if (callback) callback(info);
+    if (converged) {
+      r.status = Status::Converged;
+      break;
+    }
+  }
+  if (r.status == Status::Unsolved) r.status = Status::MaxIterations;
+  for (int k = 0; k < K; ++k) r.X.col(k) = from_frame(settings.velocity_frame, X_ref.col(k));
+  r.U = U_ref;
+  r.sigma = sigma_ref;
+  r.total_time_s = seconds_since(t_start);
+  return r;
+}
+
+}  // namespace hoclbf::scvx

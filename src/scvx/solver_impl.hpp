@@ -1,0 +1,86 @@
+// Private to the SCvx layer: the solver's state (Solver::Impl) shared by the files that
+// build the SOCP (subproblem.cpp), iterate (iteration.cpp) and own the public Solver
+// (solver.cpp), and the small helpers they share.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "hoclbf/scvx/scvx.hpp"
+
+namespace hoclbf::scvx::detail {
+
+using Clock = std::chrono::steady_clock;
+
+inline double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// Throws std::invalid_argument "field = value: why" (the validation messages).
+[[noreturn]] inline void fail(const std::string& field, const std::string& value,
+                              const std::string& why) {
+  throw std::invalid_argument(field + " = " + value + ": " + why);
+}
+
+}  // namespace hoclbf::scvx::detail
+
+namespace hoclbf::scvx {
+
+struct Solver::Impl {
+  LandingProblem problem;
+  Settings settings;
+  models::Rocket6DoF model;
+  std::unique_ptr<Discretization> disc;
+  conic::Solver socp_solver;
+  conic::Problem socp;  // pattern + the values of the last update (for dumps)
+  std::function<void(const IterationInfo&)> callback;
+  Result result;
+
+  int K = 0, n = 0, m = 0;
+  // Variable offsets.
+  int ix(int k) const { return 17 * k; }
+  int iu(int k) const { return 17 * k + kNx; }
+  int isigma() const { return 17 * K; }
+  int inup(int k) const { return 17 * K + 1 + kNx * k; }
+  int inum(int k) const { return 17 * K + 1 + kNx * (K - 1) + kNx * k; }
+
+  // Positions in A's valuePtr of the entries rewritten every iteration.
+  std::vector<int> pos_A, pos_Bm, pos_Bp, pos_S;  // per interval, column-major blocks
+  std::vector<int> pos_tmin;                      // per node, 3 entries
+  int row_dyn = 0;                                // first dynamics row (b = z_k)
+  // Adaptive trust region: the two σ rows and the first row of the per-node SOC(18)s; the
+  // radius enters b only, so the pattern never changes.
+  bool adaptive = false;  // ρ test on (Adaptive, AdaptiveRadius)
+  bool hard = false;      // radius as cones (AdaptiveRadius), else as the penalty weight
+  std::vector<double> P_values;
+  int row_tr_sigma = -1, row_tr = -1;
+  double radius = 0.0, sigma_scale = 1.0;
+  std::vector<double> A_values, b_values, q_values;
+  Eigen::VectorXd q_base;  // the constant part of q
+  StateVector x0_f, xf_f;  // boundary values in the convexification coordinates
+  // 1/s and 1/s² of the (x, u) entries: trust region and ν are measured in scaled units.
+  Eigen::Matrix<double, kNx + kNu, 1> inv_scale, inv_scale2;
+
+  // Reference (previous iterate) and the current iterate.
+  Eigen::MatrixXd X_ref, U_ref, X_new, U_new;
+  double sigma_ref = 0.0;
+
+  Impl() : model() {}
+
+  // subproblem.cpp: the SOCP pattern (setup) and the values of each iteration.
+  void build();
+  void write_iteration_data();
+  void write_trust_region();
+  // iteration.cpp: the SCvx loop and what it measures.
+  double objective(const Eigen::MatrixXd& X, double sigma) const;
+  double nonlinear_penalty(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U, double sigma,
+                           double& defect_inf) noexcept;
+  void extract(const Eigen::VectorXd& z, double& nu1, double& trust, double& sigma_new);
+  const Result& run(const Eigen::MatrixXd& X0, const Eigen::MatrixXd& U0, double sigma0) noexcept;
+};
+
+}  // namespace hoclbf::scvx
