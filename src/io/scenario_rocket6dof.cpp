@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "hoclbf/io/rocket_vehicle.hpp"
 #include "hoclbf/sim/rocket_system.hpp"
 
 namespace hoclbf::io {
@@ -51,19 +52,7 @@ void read_cbf(TableReader parent, std::string_view key, models::RocketCbfTuning&
 
 models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReader& controller) {
   models::RocketHoclbfSettings s;
-  models::Rocket6DoFParameters& P = s.vehicle;
-  P.g_I = model.vector("g_I", 3, P.g_I);
-  P.alpha = model.number("alpha", P.alpha, Check::NonNegative);
-  P.m_dry = model.number("m_dry", P.m_dry, Check::Positive);
-  P.m_wet = model.number("m_wet", P.m_wet, Check::Positive);
-  const Eigen::Vector3d J = model.vector("J_diag", 3, P.J.diagonal(), Check::Positive);
-  P.J = J.asDiagonal();
-  P.r_T = model.vector("r_T", 3, P.r_T);
-  P.T_min = model.number("T_min", P.T_min, Check::NonNegative);
-  P.T_max = model.number("T_max", P.T_max, Check::Positive);
-  P.gimbal_max = kDeg * model.number_in("gimbal_max_deg", P.gimbal_max / kDeg, 0.0, 90.0);
-  P.omega_max = kDeg * model.number("omega_max_deg", P.omega_max / kDeg, Check::Positive);
-  P.glide_slope = kDeg * model.number_in("glide_slope_deg", P.glide_slope / kDeg, 0.0, 90.0);
+  s.vehicle = read_rocket_vehicle(model, s.vehicle);
 
   const std::string mode = controller.choice("mode", {"hoclbf", "base"}, "hoclbf");
   s.mode = mode == "base" ? control::Mode::Base : control::Mode::Hoclbf;

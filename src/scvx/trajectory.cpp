@@ -1,13 +1,12 @@
 // Post-processing of an SCvx result (docs/scvx.md §5): dense single-shooting re-integration,
-// constraint margins on the dense trajectory, CSV and JSON outputs.
-#include <unistd.h>
+// constraint margins on the dense trajectory, the CSV and JSON texts (written to files by
+// io::write_scvx_outputs).
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
+#include <cstdio>
 #include <stdexcept>
-#include <system_error>
+#include <string>
 
 #include "hoclbf/math/integrators.hpp"
 #include "hoclbf/scvx/scvx.hpp"
@@ -94,33 +93,6 @@ void update(ConstraintMargin& m, double value, double t) {
   if (value < m.value) {
     m.value = value;
     m.time = t;
-  }
-}
-
-void write_atomically(const std::filesystem::path& path, const std::string& content) {
-  // Built by appends: gcc 12 warns (-Wrestrict, a known false positive) on "." + string.
-  std::string name = ".";
-  name += path.filename().string();
-  name += ".tmp.";
-  name += std::to_string(::getpid());
-  const std::filesystem::path tmp = path.parent_path() / name;
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot open for writing");
-    out.write(content.data(), static_cast<std::streamsize>(content.size()));
-    out.flush();
-    if (!out) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw std::runtime_error(tmp.string() + ": write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw std::runtime_error(path.string() +
-                             ": cannot rename the temporary into place: " + ec.message());
   }
 }
 
@@ -405,20 +377,6 @@ std::string summary_json(const LandingProblem& p, const Settings& s, const Resul
   o += "  }\n";
   o += "}\n";
   return o;
-}
-
-void write_outputs(const std::string& dir, const LandingProblem& problem, const Settings& settings,
-                   const Result& result, const Trajectory& dense) {
-  const std::filesystem::path d(dir);
-  std::error_code ec;
-  std::filesystem::create_directories(d, ec);
-  if (ec) throw std::runtime_error(dir + ": cannot create the output folder: " + ec.message());
-  const std::string nodes = trajectory_csv(node_trajectory(result), problem);
-  const std::string traj = trajectory_csv(dense, problem);
-  const std::string summary = summary_json(problem, settings, result, dense);
-  write_atomically(d / "nodes.csv", nodes);
-  write_atomically(d / "trajectory.csv", traj);
-  write_atomically(d / "summary.json", summary);
 }
 
 }  // namespace hoclbf::scvx

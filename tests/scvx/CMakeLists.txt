@@ -5,7 +5,12 @@ hoclbf_add_test(scvx_failure_test SOURCES failure_test.cpp DEPENDS hoclbf::scvx)
 # The summary is checked by parsing it with nlohmann::json (an independent JSON reader).
 find_package(nlohmann_json 3 REQUIRED)
 hoclbf_add_test(scvx_output_test SOURCES output_test.cpp
-  DEPENDS hoclbf::scvx nlohmann_json::nlohmann_json)
+  DEPENDS hoclbf::scvx hoclbf::io nlohmann_json::nlohmann_json)
+# The SCvx scenario schema (io::parse_scvx_scenario) and its vehicle ranges against the rocket
+# scenario reader's, on copies of the shipped scenario files.
+hoclbf_add_test(scvx_scenario_test SOURCES scenario_test.cpp DEPENDS hoclbf::io)
+target_compile_definitions(scvx_scenario_test PRIVATE
+  HOCLBF_SCENARIOS="${PROJECT_SOURCE_DIR}/scenarios")
 # The hoclbf executable on a small scenario file and on bad copies of it (needs the CLI).
 if(TARGET hoclbf_cli)
   hoclbf_add_test(scvx_cli_test SOURCES cli_test.cpp

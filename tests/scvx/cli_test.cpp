@@ -165,6 +165,13 @@ TEST(ScvxCli, OutOfRangeValueIsRejectedNamingFileAndField) {
   expect_rejected(dir, scenario_with(dir, "T_max = 5.0", "T_max = -5.0"), "vehicle.T_max");
 }
 
+TEST(ScvxCli, OutOfRangeGimbalIsRejectedNamingFileAndField) {
+  // The rocket vehicle's range (0, 90) degrees, shared with the rocket scenarios' reader.
+  const fs::path dir = scratch_dir();
+  expect_rejected(dir, scenario_with(dir, "gimbal_max_deg = 20.0", "gimbal_max_deg = 90.0"),
+                  "vehicle.gimbal_max_deg must be in (0, 90), got 90");
+}
+
 TEST(ScvxCli, UnknownKeyIsRejectedNamingFileAndKey) {
   const fs::path dir = scratch_dir();
   expect_rejected(dir, scenario_with(dir, "max_iterations = 15", "max_iteration = 15"),

@@ -1,8 +1,9 @@
 // SCvx outputs (docs/scvx.md §5): the CSV has the closed-loop run layout and reads back to
 // the trajectory; the summary is valid JSON (parsed by nlohmann::json) with the required
-// fields; write_outputs leaves the three files.
+// fields; io::write_scvx_outputs leaves the three files.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "hoclbf/io/scvx_output.hpp"
 #include "hoclbf/scvx/scvx.hpp"
 
 namespace {
@@ -107,16 +109,19 @@ TEST(ScvxOutput, DenseTrajectoryHasEveryNodeAsASample) {
   EXPECT_EQ(dense.node(1), -1);
 }
 
-TEST(ScvxOutput, WriteOutputsLeavesTheThreeFiles) {
+TEST(ScvxOutput, WriteScvxOutputsLeavesTheThreeFilesAndNoTemporary) {
   const LandingProblem p = szmuk_case();
   Settings s;
   s.K = 5;
   const Result r = guess_result(p, s);
   const auto dir = std::filesystem::temp_directory_path() / "hoclbf_scvx_output_test";
   std::filesystem::remove_all(dir);
-  write_outputs(dir.string(), p, s, r, reintegrate(p, r, 2));
-  for (const char* f : {"nodes.csv", "trajectory.csv", "summary.json"})
-    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  hoclbf::io::write_scvx_outputs(dir, p, s, r, reintegrate(p, r, 2));
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"nodes.csv", "summary.json", "trajectory.csv"}));
   std::filesystem::remove_all(dir);
 }
 

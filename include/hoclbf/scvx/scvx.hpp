@@ -274,11 +274,8 @@ std::string trajectory_csv(const Trajectory& trajectory, const LandingProblem& p
 std::vector<std::string> trajectory_csv_columns();
 /// The summary.json document (status, iterations, t_f, fuel, final mass, defect, terminal
 /// error of the re-integration, constraint margins, compute-time split, settings).
+/// io::write_scvx_outputs (hoclbf/io/scvx_output.hpp) writes these texts to their files.
 std::string summary_json(const LandingProblem& problem, const Settings& settings,
                          const Result& result, const Trajectory& dense);
-/// Writes <dir>/nodes.csv, <dir>/trajectory.csv (dense) and <dir>/summary.json through
-/// temporaries renamed into place. Throws std::runtime_error naming the path.
-void write_outputs(const std::string& dir, const LandingProblem& problem, const Settings& settings,
-                   const Result& result, const Trajectory& dense);
 
 }  // namespace hoclbf::scvx

@@ -1,0 +1,149 @@
+// SCvx scenario files (include/hoclbf/io/scvx_scenario.hpp; schema: docs/scvx.md §8).
+#include "hoclbf/io/scvx_scenario.hpp"
+
+#include <toml++/toml.h>
+#include <array>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "hoclbf/io/rocket_vehicle.hpp"
+
+namespace hoclbf::io {
+
+namespace {
+
+using models::Rocket6DoF;
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+void read_state(TableReader& t, scvx::StateVector& x, std::array<bool, scvx::kNx>* fixed,
+                bool with_mass) {
+  auto group = [&](const char* key, int offset, int size) {
+    if (!t.has(key)) return;
+    x.segment(offset, size) = t.vector(key, size);
+    if (fixed)
+      for (int i = offset; i < offset + size; ++i) (*fixed)[static_cast<std::size_t>(i)] = true;
+  };
+  if (with_mass) group("mass", Rocket6DoF::kMass, 1);
+  group("position", Rocket6DoF::kPosition, 3);
+  group("velocity", Rocket6DoF::kVelocity, 3);  // body frame, as the model's state
+  group("attitude", Rocket6DoF::kAttitude, 4);
+  group("rate", Rocket6DoF::kRate, 3);
+  t.finish();
+}
+
+void read_settings(TableReader& t, scvx::Settings& s, scvx::LandingProblem& p, int& samples) {
+  s.K = static_cast<int>(t.integer("K", s.K, 3));
+  const std::string obj = t.choice("objective", {"time", "fuel"},
+                                   s.objective == scvx::Objective::MinimumTime ? "time" : "fuel");
+  s.objective = obj == "time" ? scvx::Objective::MinimumTime : scvx::Objective::MinimumFuel;
+  p.t_f_guess = t.number("t_f_guess", p.t_f_guess, Check::Positive);
+  s.w_time = t.number("w_time", s.w_time, Check::NonNegative);
+  s.w_fuel = t.number("w_fuel", s.w_fuel, Check::NonNegative);
+  s.w_virtual = t.number("w_virtual", s.w_virtual, Check::Positive);
+  s.w_trust = t.number("w_trust", s.w_trust, Check::Positive);
+  s.w_trust_sigma = t.number("w_trust_sigma", s.w_trust_sigma, Check::Positive);
+  s.nu_tol = t.number("nu_tol", s.nu_tol, Check::Positive);
+  s.delta_tol = t.number("delta_tol", s.delta_tol, Check::Positive);
+  constexpr scvx::TrustRegion kRules[] = {scvx::TrustRegion::Penalty, scvx::TrustRegion::Adaptive,
+                                          scvx::TrustRegion::AdaptiveRadius};
+  const std::string tr =
+      t.choice("trust_region",
+               {scvx::to_string(kRules[0]), scvx::to_string(kRules[1]), scvx::to_string(kRules[2])},
+               std::string(scvx::to_string(s.trust_region)));
+  for (const scvx::TrustRegion rule : kRules)
+    if (tr == scvx::to_string(rule)) s.trust_region = rule;
+  s.rho0 = t.number("rho0", s.rho0);
+  s.rho1 = t.number("rho1", s.rho1);
+  s.rho2 = t.number("rho2", s.rho2);
+  s.tr_shrink = t.number("tr_shrink", s.tr_shrink, Check::Positive);
+  s.tr_grow = t.number("tr_grow", s.tr_grow, Check::Positive);
+  s.tr_radius0 = t.number("tr_radius0", s.tr_radius0, Check::Positive);
+  s.tr_radius_min = t.number("tr_radius_min", s.tr_radius_min, Check::Positive);
+  s.tr_radius_max = t.number("tr_radius_max", s.tr_radius_max, Check::Positive);
+  s.cost_tol = t.number("cost_tol", s.cost_tol, Check::Positive);
+  s.max_iterations = static_cast<int>(t.integer("max_iterations", s.max_iterations, 1));
+  s.rk4_substeps = static_cast<int>(t.integer("rk4_substeps", s.rk4_substeps, 1));
+  s.sigma_min = t.number("sigma_min", s.sigma_min, Check::Positive);
+  s.sigma_max = t.number("sigma_max", s.sigma_max, Check::Positive);
+  s.scale_trust_region = t.boolean("scale_trust_region", s.scale_trust_region);
+  s.velocity_frame = t.choice("velocity_frame", {"inertial", "body"}, "inertial") == "inertial"
+                         ? scvx::VelocityFrame::Inertial
+                         : scvx::VelocityFrame::Body;
+  samples = static_cast<int>(t.integer("samples_per_interval", samples, 1));
+  t.finish();
+}
+
+}  // namespace
+
+ScvxScenario builtin_scvx_scenario(std::string_view case_name) {
+  ScvxScenario sc;
+  if (case_name == "szmuk")
+    sc.problem = scvx::szmuk_case();
+  else if (case_name == "paper60")
+    sc.problem = scvx::paper60_case();
+  else
+    throw std::invalid_argument("the SCvx case must be \"szmuk\" or \"paper60\", got \"" +
+                                std::string(case_name) + "\"");
+  sc.base_case = std::string(case_name);
+  sc.out_dir = "results/scvx_" + sc.problem.name;
+  return sc;
+}
+
+ScvxScenario parse_scvx_scenario(std::string_view text, const std::string& file) {
+  toml::table doc;
+  try {
+    doc = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    throw ScenarioError(file + ":" + std::to_string(e.source().begin.line) +
+                        ": TOML syntax error: " + std::string(e.description()));
+  }
+  TableReader root(&doc, "", file);
+  TableReader meta = root.table("scenario");
+  ScvxScenario sc = builtin_scvx_scenario(meta.choice("case", {"szmuk", "paper60"}, "szmuk"));
+  sc.file = file;
+  scvx::LandingProblem& p = sc.problem;
+  p.name = meta.string("name", sc.base_case);
+  sc.description = meta.string("description", "");
+  meta.finish();
+
+  TableReader vehicle = root.table("vehicle");
+  p.vehicle = read_rocket_vehicle(vehicle, p.vehicle);
+  p.tilt_max = kDeg * vehicle.number_in("tilt_max_deg", p.tilt_max / kDeg, 1e-6, 180.0);
+  vehicle.finish();
+
+  p.x_initial(Rocket6DoF::kMass) = p.vehicle.m_wet;
+  TableReader initial = root.table("initial");
+  read_state(initial, p.x_initial, nullptr, true);
+  TableReader target = root.table("target");
+  if (target.present()) {
+    // A [target] table lists exactly the imposed final entries.
+    p.final_fixed.fill(false);
+    read_state(target, p.x_final, &p.final_fixed, false);
+  }
+  TableReader settings = root.table("scvx");
+  read_settings(settings, sc.settings, p, sc.samples_per_interval);
+  TableReader out = root.table("output");
+  sc.out_dir = out.string("dir", "results/scvx_" + p.name);
+  out.finish();
+  root.finish();
+  try {
+    scvx::validate(p);
+    scvx::validate(sc.settings);
+  } catch (const std::invalid_argument& e) {
+    throw ScenarioError(file + ": " + e.what());
+  }
+  return sc;
+}
+
+ScvxScenario load_scvx_scenario(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ScenarioError(file.string() + ": cannot open the scenario file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_scvx_scenario(text.str(), file.string());
+}
+
+}  // namespace hoclbf::io
