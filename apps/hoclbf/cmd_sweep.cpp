@@ -1,16 +1,15 @@
 // `hoclbf sweep [--out DIR] [--p1 a:b:n] [--p2 a:b:n] [SCENARIO]`: the feasibility map of the
 // base CLF-CBF rocket controller over a grid of FIXED glide-slope class-K coefficients
-// (p̃₁, p̃₂) (docs/method.md §3; docs/rocket.md §7). Each cell is the scenario file with
-// controller.mode = "base" and controller.glide_slope.p_fixed = [p̃₁, p̃₂], run through the
-// same closed loop as `hoclbf run`; per cell: feasible at every control step? landed?
+// (p̃₁, p̃₂) (docs/method.md §3; docs/rocket.md §7). Each cell is the scenario file's
+// settings (read once: io::RocketModelSettings) with the base controller and the glide
+// slope's fixed p̃ = (p̃₁, p̃₂), rebuilt (io::rebuild) and run through the same closed loop as
+// `hoclbf run`; per cell: feasible at every control step? landed?
 // → DIR/feasibility_map.csv (plotted by tools/plot/plot_rocket.py).
-#include <toml++/toml.h>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <sstream>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -61,26 +60,16 @@ int sweep(const std::string& file, const std::string& out_dir, const std::string
   using namespace hoclbf;
   io::register_rocket6dof_model();
   const Grid g1 = parse_grid(p1s, "p1"), g2 = parse_grid(p2s, "p2");
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw std::runtime_error(file + ": cannot open the scenario file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  toml::table doc;
-  try {
-    doc = toml::parse(text.str(), file);
-  } catch (const toml::parse_error& e) {
-    throw std::runtime_error(file + ": TOML syntax error: " + std::string(e.description()));
-  }
-  const std::string model = doc["scenario"]["model"].value_or(std::string());
-  if (model != "rocket6dof")
-    throw std::runtime_error(file + ": scenario.model must be \"rocket6dof\", got \"" + model +
-                             "\"");
-  if (doc["model"]["glide_slope_deg"].value_or(90.0) >= 90.0)
+  // Read the file once; each cell changes the settings struct and rebuilds the parts.
+  io::Scenario sc = io::load_scenario(file);
+  auto* settings = std::any_cast<io::RocketModelSettings>(&sc.model_settings);
+  if (sc.model != "rocket6dof" || settings == nullptr)
+    throw std::runtime_error(file + ": scenario.model must be \"rocket6dof\", got \"" +
+                             sc.model + "\"");
+  if (!(settings->controller.vehicle.glide_slope < std::numbers::pi / 2.0))
     throw std::runtime_error(file +
                              ": model.glide_slope_deg must be < 90 (no glide slope to "
                              "sweep)");
-  if (doc["controller"].as_table() == nullptr) doc.insert_or_assign("controller", toml::table{});
-  toml::table* ctrl = doc["controller"].as_table();
   std::string csv =
       "p1,p2,feasible,landed,outcome,final_time,infeasible_steps,failed_steps,"
       "first_failure_time,min_glide_margin,landing_error,touchdown_speed\n";
@@ -88,18 +77,12 @@ int sweep(const std::string& file, const std::string& out_dir, const std::string
   for (int i = 0; i < g1.n; ++i) {
     for (int j = 0; j < g2.n; ++j) {
       const double p1 = g1.at(i), p2 = g2.at(j);
-      ctrl->insert_or_assign("mode", "base");
-      toml::table* gs = (*ctrl)["glide_slope"].as_table();
-      if (gs == nullptr) {
-        ctrl->insert_or_assign("glide_slope", toml::table{});
-        gs = (*ctrl)["glide_slope"].as_table();
-      }
       // Base mode uses p_fixed as given (no [p_min, p_max] check): the grid may leave the
       // HOCLBF's real-root box on purpose.
-      gs->insert_or_assign("p_fixed", toml::array{p1, p2});
-      std::ostringstream cell;
-      cell << doc;
-      io::Scenario sc = io::parse_scenario(cell.str(), file);
+      settings->controller.mode = control::Mode::Base;
+      settings->controller.glide_slope.p_fixed = {p1, p2};
+      sc.controller_mode = "base";
+      io::rebuild(sc);
       sim::ClosedLoop loop;
       loop.setup(sc.parts.view(), sc.loop, sc.x0);
       const sim::RunSummary sum = loop.run();

@@ -19,12 +19,12 @@ std::string cat(std::initializer_list<std::string_view> parts) {
   return out;
 }
 
-std::map<std::string, ModelBuilder, std::less<>>& registry_storage() {
-  static std::map<std::string, ModelBuilder, std::less<>> r;
+std::map<std::string, ModelDefinition, std::less<>>& registry_storage() {
+  static std::map<std::string, ModelDefinition, std::less<>> r;
   return r;
 }
 
-std::map<std::string, ModelBuilder, std::less<>>& registry() {
+std::map<std::string, ModelDefinition, std::less<>>& registry() {
   static const bool init = [] {
     register_builtin_models();
     return true;
@@ -50,16 +50,34 @@ std::string join(const std::vector<std::string>& v) {
 }
 }  // namespace
 
-void register_model(std::string name, ModelBuilder builder) {
-  if (!builder) throw std::invalid_argument("register_model: empty builder for " + name);
+void register_model(std::string name, ModelReader read, ModelFactory build) {
+  if (!read || !build) throw std::invalid_argument("register_model: empty function for " + name);
   // Built-ins register through registry_storage() directly (registry() would recurse).
   auto& r = registry_storage();
   if (r.count(name) != 0)
     throw std::invalid_argument("register_model: model \"" + name + "\" is already registered");
-  r.emplace(std::move(name), std::move(builder));
+  r.emplace(std::move(name), ModelDefinition{std::move(read), std::move(build)});
 }
 
-const ModelBuilder* find_model(std::string_view name) {
+void register_model(std::string name, ModelBuilder builder) {
+  if (!builder) throw std::invalid_argument("register_model: empty builder for " + name);
+  // The read phase builds the parts; the build phase hands them over once.
+  using Built = std::shared_ptr<sim::OwnedLoopParts>;
+  ModelReader read = [builder = std::move(builder)](ModelContext& ctx) {
+    return std::any(std::make_shared<sim::OwnedLoopParts>(builder(ctx)));
+  };
+  ModelFactory build = [](const std::any& settings) {
+    const Built* built = std::any_cast<Built>(&settings);
+    if (built == nullptr || !*built || !(*built)->law)
+      throw std::invalid_argument(
+          "the model was registered with a one-phase builder: its parts cannot be built again "
+          "from changed settings (register a ModelReader and a ModelFactory)");
+    return std::move(**built);
+  };
+  register_model(std::move(name), std::move(read), std::move(build));
+}
+
+const ModelDefinition* find_model(std::string_view name) {
   auto& r = registry();
   const auto it = r.find(name);
   return it == r.end() ? nullptr : &it->second;
@@ -102,7 +120,7 @@ Scenario parse_scenario(std::string_view text, const std::string& file) {
                    sc.name + "\"");
   sc.model = meta.string("model");
   sc.description = meta.string("description", "");
-  const ModelBuilder* builder = find_model(sc.model);
+  const ModelDefinition* builder = find_model(sc.model);
   if (builder == nullptr)
     meta.fail("model",
               "is not a known model: \"" + sc.model + "\" (known: " + join(model_names()) + ")");
@@ -115,7 +133,8 @@ Scenario parse_scenario(std::string_view text, const std::string& file) {
   TableReader target = root.table("target");
   ModelContext ctx{model, controller, initial, target, sc.name};
   try {
-    sc.parts = (*builder)(ctx);
+    sc.model_settings = builder->read(ctx);
+    sc.parts = builder->build(sc.model_settings);
   } catch (const ScenarioError&) {
     throw;
   } catch (const std::exception& e) {
@@ -229,6 +248,31 @@ Scenario parse_scenario(std::string_view text, const std::string& file) {
 
   root.finish();
   return sc;
+}
+
+void rebuild(Scenario& sc) {
+  const ModelDefinition* def = find_model(sc.model);
+  if (def == nullptr) throw ScenarioError(sc.file + ": model \"" + sc.model + "\" is not known");
+  sim::OwnedLoopParts parts;
+  try {
+    parts = def->build(sc.model_settings);
+  } catch (const ScenarioError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw ScenarioError(sc.file + ": model \"" + sc.model + "\" rejected the settings: " +
+                        e.what());
+  }
+  if (!parts.plant || !parts.law)
+    throw ScenarioError(sc.file + ": model \"" + sc.model + "\" built no plant or no control law");
+  const sim::PlantLayout& now = parts.plant->layout();
+  const sim::PlantLayout& was = sc.parts.plant->layout();
+  const std::vector<std::string> no_events;
+  const auto& events_now = parts.events ? parts.events->names() : no_events;
+  const auto& events_was = sc.parts.events ? sc.parts.events->names() : no_events;
+  if (now.state != was.state || now.input != was.input || events_now != events_was)
+    throw ScenarioError(sc.file + ": model \"" + sc.model +
+                        "\" changed its state, input or event names on rebuild");
+  sc.parts = std::move(parts);
 }
 
 }  // namespace hoclbf::io

@@ -111,7 +111,8 @@ sim::OwnedLoopParts build_adaptive_cruise(ModelContext& ctx) {
 void register_builtin_models() {
   register_model("example1", build_example1);
   register_model("adaptive_cruise", build_adaptive_cruise);
-  register_model("rocket6dof", build_rocket6dof);  // src/io/scenario_rocket6dof.cpp
+  register_model("rocket6dof", read_rocket6dof,  // src/io/scenario_rocket6dof.cpp
+                 static_cast<sim::OwnedLoopParts (*)(const std::any&)>(build_rocket6dof));
 }
 
 }  // namespace hoclbf::io

@@ -180,29 +180,41 @@ std::unique_ptr<sim::EventRule> rocket_landing_event_rule(const models::RocketLa
       });
 }
 
-sim::OwnedLoopParts build_rocket6dof(ModelContext& ctx) {
-  models::RocketHoclbfSettings s = read_rocket_settings(ctx.model, ctx.controller);
-  const models::RocketLandingRule landing = read_rocket_landing(ctx.model);
+std::any read_rocket6dof(ModelContext& ctx) {
+  RocketModelSettings out;
+  models::RocketHoclbfSettings& s = out.controller;
+  s = read_rocket_settings(ctx.model, ctx.controller);
+  out.landing = read_rocket_landing(ctx.model);
   check_target(ctx.target, s);
   // The initial state seeds the relative-degree check; a malformed one is reported by the
   // generic parser afterwards, so fall back to the hover-at-altitude nominal state here.
-  Eigen::VectorXd x_nom = models::Rocket6DoF::make_state(
+  out.x_nominal = models::Rocket6DoF::make_state(
       s.vehicle.m_wet, Eigen::Vector3d(1.0, 1.0, 5.0), Eigen::Vector3d::Zero(),
       Eigen::Vector4d(1.0, 0.0, 0.0, 0.0), Eigen::Vector3d::Zero());
   if (ctx.initial.present()) {
     try {
-      x_nom = read_initial(ctx.initial, s);
+      out.x_nominal = read_initial(ctx.initial, s);
     } catch (const ScenarioError&) {
     }
   }
+  return out;
+}
+
+sim::OwnedLoopParts build_rocket6dof(const RocketModelSettings& settings) {
+  const models::RocketHoclbfSettings& s = settings.controller;
   sim::OwnedLoopParts parts;
   // The plant is the vehicle of [model]; the controller believes the same parameters.
   parts.plant = std::make_unique<sim::ModelPlant<models::Rocket6DoF>>(
       models::Rocket6DoF(s.vehicle), rocket_plant_layout(), models::Rocket6DoF::kStateDim,
       models::Rocket6DoF::kInputDim);
-  parts.law = std::make_unique<sim::ControllerLaw>(models::make_rocket_controller(s, x_nom));
-  parts.events = rocket_landing_event_rule(landing, s.guidance.r_f);
+  parts.law =
+      std::make_unique<sim::ControllerLaw>(models::make_rocket_controller(s, settings.x_nominal));
+  parts.events = rocket_landing_event_rule(settings.landing, s.guidance.r_f);
   return parts;
+}
+
+sim::OwnedLoopParts build_rocket6dof(const std::any& settings) {
+  return build_rocket6dof(std::any_cast<const RocketModelSettings&>(settings));
 }
 
 RocketRunMetrics rocket_run_metrics(const sim::SignalLayout& layout, const sim::RunLog& log,
@@ -247,7 +259,9 @@ RocketRunMetrics rocket_run_metrics(const sim::SignalLayout& layout, const sim::
 void register_rocket6dof_model() {
   // find_model() (not register_model's storage) first: it makes the built-ins register, so a
   // later built-in "rocket6dof" cannot collide with this one.
-  if (find_model("rocket6dof") == nullptr) register_model("rocket6dof", build_rocket6dof);
+  if (find_model("rocket6dof") == nullptr)
+    register_model("rocket6dof", read_rocket6dof,
+                   static_cast<sim::OwnedLoopParts (*)(const std::any&)>(build_rocket6dof));
 }
 
 }  // namespace hoclbf::io

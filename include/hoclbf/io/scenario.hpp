@@ -14,7 +14,7 @@
 //   loop.setup(sc.parts.view(), sc.loop, sc.x0);
 //   hoclbf::sim::RunSummary sum = loop.run();
 //
-//   // a new model:
+//   // a new model (one phase; see ModelReader/ModelFactory for two):
 //   hoclbf::io::register_model("my_model", [](hoclbf::io::ModelContext& ctx) {
 //     double k = ctx.model.number("gain", 1.0, hoclbf::io::Check::Positive);
 //     hoclbf::sim::OwnedLoopParts parts;
@@ -24,6 +24,7 @@
 //   });
 #pragma once
 
+#include <any>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -48,14 +49,28 @@ struct ModelContext {
   std::string scenario_name;
 };
 
-/// Returns at least a plant and a control law (events, disturbance, sensing optional).
+/// One phase: reads the tables and returns at least a plant and a control law (events,
+/// disturbance, sensing optional).
 using ModelBuilder = std::function<sim::OwnedLoopParts(ModelContext&)>;
+/// Two phases: file → settings (any copyable value, e.g. io::RocketModelSettings) …
+using ModelReader = std::function<std::any(ModelContext&)>;
+/// … → the closed loop's parts. A program may change the settings between the two (a sweep
+/// edits a struct, not the file) and build again (rebuild()).
+using ModelFactory = std::function<sim::OwnedLoopParts(const std::any& settings)>;
 
-/// Adds a model; throws std::invalid_argument if the name is taken or the builder empty.
+struct ModelDefinition {
+  ModelReader read;
+  ModelFactory build;
+};
+
+/// Adds a two-phase model; throws std::invalid_argument if the name is taken or a function
+/// is empty.
+void register_model(std::string name, ModelReader read, ModelFactory build);
+/// Adds a one-phase model (its scenarios load, but cannot be rebuilt from changed settings).
 void register_model(std::string name, ModelBuilder builder);
-/// The builder registered under name, or nullptr. The built-in models (example1,
+/// The model registered under name, or nullptr. The built-in models (example1,
 /// adaptive_cruise, and every model listed in src/io/scenario_models.cpp) are always there.
-const ModelBuilder* find_model(std::string_view name);
+const ModelDefinition* find_model(std::string_view name);
 /// Every registered model name, sorted.
 std::vector<std::string> model_names();
 
@@ -65,15 +80,23 @@ struct Scenario {
   std::string description;      ///< [scenario] description (may be empty)
   std::string model;            ///< [scenario] model
   std::string controller_mode;  ///< [controller] mode as read by the builder ("" if none)
-  sim::OwnedLoopParts parts;  ///< plant, control law, event rule of the model
+  /// The model's settings as read from the file (two-phase models: their settings struct, to
+  /// change and rebuild(); one-phase models: opaque).
+  std::any model_settings;
+  sim::OwnedLoopParts parts;  ///< plant, control law, event rule: built from model_settings
   Eigen::VectorXd x0;
   sim::LoopSettings loop;
   std::filesystem::path output_dir;  ///< [output] dir, default results/<name>
 };
 
-/// Reads and validates a scenario file; throws ScenarioError ("file:line: key message").
+/// Reads and validates a scenario file and builds its parts; throws ScenarioError
+/// ("file:line: key message").
 Scenario load_scenario(const std::filesystem::path& file);
 /// The same from text; `file` is the name used in messages.
 Scenario parse_scenario(std::string_view text, const std::string& file);
+/// Builds sc.parts again from sc.model_settings (after changing them). The layout (state,
+/// input and event names) must not change. Throws ScenarioError naming the file and model, e.g.
+/// for a one-phase model or settings the model rejects.
+void rebuild(Scenario& sc);
 
 }  // namespace hoclbf::io

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <any>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -43,11 +44,23 @@ sim::PlantLayout rocket_plant_layout();
 std::unique_ptr<sim::EventRule> rocket_landing_event_rule(const models::RocketLandingRule& rule,
                                                           const Eigen::Vector3d& r_f);
 
-/// The scenario-registry builder of model "rocket6dof": reads [model] (with [model.landing])
-/// and [controller], checks that [target] r (if given) equals controller.guidance.r_f, and
-/// returns the vehicle as the plant, the rocket controller (make_rocket_controller) as the
-/// law and the landing rule as the events.
-sim::OwnedLoopParts build_rocket6dof(ModelContext& ctx);
+/// The settings of a "rocket6dof" scenario: what read_rocket6dof() finds in the file and
+/// build_rocket6dof() turns into the closed loop's parts (Scenario::model_settings holds one;
+/// change it and io::rebuild() the scenario, as `hoclbf sweep` does).
+struct RocketModelSettings {
+  models::RocketHoclbfSettings controller;  ///< [model] vehicle and [controller]
+  models::RocketLandingRule landing;        ///< [model.landing]
+  Eigen::VectorXd x_nominal;                ///< the relative-degree check's state ([initial])
+};
+
+/// Phase 1 of model "rocket6dof": reads [model] (with [model.landing]) and [controller],
+/// checks that [target] r (if given) equals controller.guidance.r_f. Returns a
+/// RocketModelSettings.
+std::any read_rocket6dof(ModelContext& ctx);
+/// Phase 2: the vehicle as the plant, the rocket controller (make_rocket_controller) as the
+/// law, the landing rule as the events.
+sim::OwnedLoopParts build_rocket6dof(const RocketModelSettings& settings);
+sim::OwnedLoopParts build_rocket6dof(const std::any& settings);
 
 /// Registers "rocket6dof" with the scenario registry unless it is already there (the
 /// built-ins of src/io/scenario_models.cpp may list it one day). Safe to call repeatedly.
