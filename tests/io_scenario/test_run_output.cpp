@@ -14,23 +14,31 @@ namespace {
 
 // ẋ = u with u = 1 and h(x) = 0.5 − x: h crosses zero at t = 0.5 inside a control period
 // when dt = 0.3 (steps at 0, 0.3, 0.6, 0.9), so at_steps and at_substeps differ.
-class Ramp final : public sim::ControlledSystem {
+class RampPlant final : public sim::Plant {
  public:
-  Ramp() {
+  RampPlant() {
     layout_.state = {"x"};
     layout_.state_groups = {{"x", 0, 1}};
     layout_.input = {"u"};
-    layout_.clf = {"V"};
-    layout_.cbf = {"wall"};
-    layout_.delta = {"V"};
-    layout_.rate = {"V"};
-    layout_.class_k = {"wall_1", "wall_2"};
   }
-  const sim::SignalLayout& layout() const noexcept override { return layout_; }
-  void dynamics(double, const Eigen::VectorXd&, const Eigen::VectorXd& u,
+  const sim::PlantLayout& layout() const noexcept override { return layout_; }
+  void dynamics(double, const Eigen::VectorXd&, const Eigen::VectorXd& u, const Eigen::VectorXd&,
                 Eigen::VectorXd& xdot) noexcept override {
     xdot(0) = u(0);
   }
+
+ private:
+  sim::PlantLayout layout_;
+};
+
+class RampLaw final : public sim::ControlLaw {
+ public:
+  RampLaw() {
+    layout_.clf = {"V"};
+    layout_.cbf = {"wall"};
+    layout_.class_k = {"wall_1", "wall_2"};
+  }
+  const sim::LawLayout& layout() const noexcept override { return layout_; }
   void control(double t, const Eigen::VectorXd& x, Eigen::VectorXd& u,
                sim::StepReport& r) noexcept override {
     u(0) = 1.0;
@@ -46,11 +54,12 @@ class Ramp final : public sim::ControlledSystem {
   }
 
  private:
-  sim::SignalLayout layout_;
+  sim::LawLayout layout_;
 };
 
 struct RampRun {
-  Ramp sys;
+  RampPlant plant;
+  RampLaw law;
   sim::ClosedLoop loop;
   sim::RunSummary summary;
   RampRun() {
@@ -59,7 +68,7 @@ struct RampRun {
     s.t_max = 1.2;
     s.integrator = sim::Integrator::Rk4;
     s.rk4_substeps = 3;  // sub-steps every 0.1: one lands on t = 0.5 exactly (h = 0)
-    loop.setup(sys, s, Eigen::VectorXd::Zero(1));
+    loop.setup(plant, law, s, Eigen::VectorXd::Zero(1));
     summary = loop.run();
   }
 };

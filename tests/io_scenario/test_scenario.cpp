@@ -6,27 +6,38 @@
 #include <fstream>
 
 #include "hoclbf/io/scenario.hpp"
+#include "hoclbf/sim/events.hpp"
 
 namespace hoclbf::io {
 namespace {
 
 // ẋ = −k x + u with u = 0: a model registered by the test itself, through the public
-// registry, exactly as a new model would plug in.
-class Decay final : public sim::ControlledSystem {
+// registry, exactly as a new model would plug in: a plant, a control law with one safety
+// function and an event rule with two events.
+class DecayPlant final : public sim::Plant {
  public:
-  explicit Decay(double k) : k_(k) {
+  explicit DecayPlant(double k) : k_(k) {
     layout_.state = {"p1", "p2", "v"};
     layout_.state_groups = {{"p", 0, 2}, {"v", 2, 1}};
     layout_.input = {"u"};
-    layout_.cbf = {"floor"};
-    layout_.events = {"ground", "ceiling"};
   }
-  const sim::SignalLayout& layout() const noexcept override { return layout_; }
-  void dynamics(double, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+  const sim::PlantLayout& layout() const noexcept override { return layout_; }
+  void dynamics(double, const Eigen::VectorXd& x, const Eigen::VectorXd& u, const Eigen::VectorXd&,
                 Eigen::VectorXd& xdot) noexcept override {
     xdot = -k_ * x;
     xdot(2) += u(0);
   }
+  double k() const { return k_; }
+
+ private:
+  double k_;
+  sim::PlantLayout layout_;
+};
+
+class ZeroLaw final : public sim::ControlLaw {
+ public:
+  ZeroLaw() { layout_.cbf = {"floor"}; }
+  const sim::LawLayout& layout() const noexcept override { return layout_; }
   void control(double, const Eigen::VectorXd&, Eigen::VectorXd& u,
                sim::StepReport&) noexcept override {
     u(0) = 0.0;
@@ -34,22 +45,25 @@ class Decay final : public sim::ControlledSystem {
   void safety(double, const Eigen::VectorXd& x, Eigen::VectorXd& h) noexcept override {
     h(0) = x(0);
   }
-  void events(double, const Eigen::VectorXd& x, Eigen::VectorXd& g) noexcept override {
-    g(0) = x(0);
-    g(1) = 10.0 - x(0);
-  }
-  double k() const { return k_; }
 
  private:
-  double k_;
-  sim::SignalLayout layout_;
+  sim::LawLayout layout_;
 };
 
 const bool registered = [] {
   register_model("test_decay", [](ModelContext& ctx) {
     const double k = ctx.model.number("k", 1.0, Check::Positive);
     ctx.controller.choice("mode", {"hoclbf", "base"}, "hoclbf");
-    return std::make_unique<Decay>(k);
+    sim::OwnedLoopParts parts;
+    parts.plant = std::make_unique<DecayPlant>(k);
+    parts.law = std::make_unique<ZeroLaw>();
+    parts.events = std::make_unique<sim::FunctionEvents>(
+        std::vector<std::string>{"ground", "ceiling"},
+        [](double, const Eigen::VectorXd& x, Eigen::VectorXd& g) {
+          g(0) = x(0);
+          g(1) = 10.0 - x(0);
+        });
+    return parts;
   });
   return true;
 }();
@@ -114,7 +128,7 @@ TEST(Scenario, ValidFileFillsEverySetting) {
   EXPECT_EQ(sc.name, "decay");
   EXPECT_EQ(sc.model, "test_decay");
   EXPECT_EQ(sc.controller_mode, "base");
-  EXPECT_DOUBLE_EQ(dynamic_cast<const Decay&>(*sc.system).k(), 2.5);
+  EXPECT_DOUBLE_EQ(dynamic_cast<const DecayPlant&>(*sc.parts.plant).k(), 2.5);
   EXPECT_EQ(sc.x0, Eigen::Vector3d(1.0, 2.0, 3.0));
   EXPECT_DOUBLE_EQ(sc.loop.dt, 0.02);
   EXPECT_DOUBLE_EQ(sc.loop.t_max, 1.5);
@@ -282,10 +296,22 @@ TEST(Scenario, LoadsFromAFile) {
 
 TEST(ModelRegistry, DuplicateNameIsRejected) {
   ASSERT_TRUE(registered);
-  EXPECT_THROW(
-      register_model("test_decay",
-                     [](ModelContext&) { return std::unique_ptr<sim::ControlledSystem>(); }),
-      std::invalid_argument);
+  EXPECT_THROW(register_model("test_decay", [](ModelContext&) { return sim::OwnedLoopParts{}; }),
+               std::invalid_argument);
+}
+
+TEST(ModelRegistry, ABuilderWithoutAControlLawIsRejectedNamingTheModel) {
+  register_model("test_plant_only", [](ModelContext&) {
+    sim::OwnedLoopParts parts;
+    parts.plant = std::make_unique<DecayPlant>(1.0);
+    return parts;
+  });
+  std::string text = kValid;
+  text.replace(text.find("test_decay"), 10, "test_plant_only");
+  text.replace(text.find("k = 2.5\n"), 8, "");
+  text.replace(text.find("mode = \"base\"\n"), 14, "");
+  EXPECT_EQ(error_of(text),
+            "scenarios/x.toml: model \"test_plant_only\" built no plant or no control law");
 }
 
 TEST(ModelRegistry, ListsBuiltInAndRegisteredModels) {

@@ -2,9 +2,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include "allocation_counter.hpp"
+#include "hoclbf/control/system.hpp"
 #include "hoclbf/sim/closed_loop.hpp"
+#include "hoclbf/sim/plant.hpp"
+#include "hoclbf/sim/uncertainty.hpp"
 #include "test_systems.hpp"
 
 namespace hoclbf::sim {
@@ -13,6 +18,7 @@ namespace {
 using testing::BlowUp;
 using testing::DipBetweenSteps;
 using testing::Example1ClosedForm;
+using testing::Example1Plant;
 using testing::FailingIntegrator;
 using testing::FreeFall;
 
@@ -41,7 +47,7 @@ TEST(ClosedLoop, Dopri5MatchesTheExactZeroOrderHoldSolution) {
   s.dt = 0.01;
   s.t_max = 0.5;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({1.0, 0.5}));
+  loop.setup(sys.plant, sys.law, s, vec({1.0, 0.5}));
   const RunSummary sum = loop.run();
   const RunLog& log = loop.log();
   ASSERT_EQ(log.rows, 50);
@@ -59,7 +65,7 @@ TEST(ClosedLoop, SmallDtApproachesTheContinuousExponential) {
   s.dt = 2e-4;  // the zero-order-hold error is about 1.25·dt (docs/simulation.md)
   s.t_max = 0.5;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({1.0, 1.0}));
+  loop.setup(sys.plant, sys.law, s, vec({1.0, 1.0}));
   loop.run();
   const RunLog& log = loop.log();
   for (Eigen::Index k = 0; k < log.rows; ++k)
@@ -73,7 +79,7 @@ TEST(ClosedLoop, Rk4MatchesTheExactZeroOrderHoldSolution) {
   s.rk4_substeps = 4;
   s.t_max = 0.5;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({1.0, 1.0}));
+  loop.setup(sys.plant, sys.law, s, vec({1.0, 1.0}));
   loop.run();
   const RunLog& log = loop.log();
   for (int k = 0; k < log.rows; ++k) EXPECT_NEAR(log.state(0, k), zoh_example1(1.0, s.dt, k), 1e-6);
@@ -84,7 +90,7 @@ TEST(ClosedLoop, LogsInputAndClfOfEveryStep) {
   LoopSettings s;
   s.t_max = 0.1;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({1.0, 1.0}));
+  loop.setup(sys.plant, sys.law, s, vec({1.0, 1.0}));
   loop.run();
   const RunLog& log = loop.log();
   EXPECT_DOUBLE_EQ(log.input(0, 0), 16.0);  // u(0) = (2·1 + 2)², docs/method.md §7
@@ -101,7 +107,7 @@ TEST(ClosedLoop, SteppingAllocatesNothing) {
   LoopSettings s;
   s.t_max = 0.5;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({1.0, 1.0}));
+  loop.setup(sys.plant, sys.law, s, vec({1.0, 1.0}));
   std::size_t steps = 0;
   {
     hoclbf::testing::AllocationCounter counter;
@@ -116,7 +122,7 @@ TEST(ClosedLoop, SteppingWithEventsAndSafetyAllocatesNothing) {
   LoopSettings s;
   s.t_max = 5.0;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({1.0, 0.0}));
+  loop.setup(sys.plant, sys.law, s, vec({1.0, 0.0}), &sys.events);
   hoclbf::testing::AllocationCounter counter;
   while (loop.step()) {
   }
@@ -130,7 +136,7 @@ TEST(ClosedLoop, StopsWhenTheTargetDistanceFallsUnderEpsilon) {
   s.t_max = 2.0;
   s.stop_epsilon = 1e-3;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({1.0, 1.0}));
+  loop.setup(sys.plant, sys.law, s, vec({1.0, 1.0}));
   const RunSummary sum = loop.run();
   int first = 0;  // first step with ‖x_k‖ = √2·x_k < 1e-3 on the exact sampled solution
   while (std::sqrt(2.0) * zoh_example1(1.0, s.dt, first) >= 1e-3) ++first;
@@ -146,7 +152,7 @@ TEST(ClosedLoop, StopWeightsSelectTheCheckedStates) {
   s.stop_epsilon = 1e-3;
   s.stop_weights = vec({1.0, 0.0});  // only x1, which starts at 0.5
   ClosedLoop loop;
-  loop.setup(sys, s, vec({0.5, 1.0}));
+  loop.setup(sys.plant, sys.law, s, vec({0.5, 1.0}));
   const RunSummary sum = loop.run();
   int first = 0;
   while (zoh_example1(0.5, s.dt, first) >= 1e-3) ++first;
@@ -159,7 +165,7 @@ TEST(ClosedLoop, TimeLimitGivesCeilOfTmaxOverDtSteps) {
   s.dt = 0.03;
   s.t_max = 0.1;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({1.0, 1.0}));
+  loop.setup(sys.plant, sys.law, s, vec({1.0, 1.0}));
   const RunSummary sum = loop.run();
   EXPECT_EQ(sum.steps, 4);
   EXPECT_EQ(sum.outcome, Outcome::TimeLimit);
@@ -173,7 +179,7 @@ TEST(ClosedLoop, HoldLastInputReappliesThePreviousInput) {
   s.t_max = 0.6;
   s.failure_policy = FailurePolicy::HoldLastInput;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({0.0}));
+  loop.setup(sys.plant, sys.law, s, vec({0.0}));
   const RunSummary sum = loop.run();
   const RunLog& log = loop.log();
   // Ok inputs are k + 1; steps 2 and 3 fail and hold u = 2.
@@ -194,7 +200,7 @@ TEST(ClosedLoop, HoldLastInputOnTheFirstStepUsesTheFallback) {
   s.t_max = 0.2;
   s.fallback_input = vec({-3.0});
   ClosedLoop loop;
-  loop.setup(sys, s, vec({0.0}));
+  loop.setup(sys.plant, sys.law, s, vec({0.0}));
   loop.run();
   EXPECT_DOUBLE_EQ(loop.log().input(0, 0), -3.0);
 }
@@ -206,7 +212,7 @@ TEST(ClosedLoop, ZeroInputPolicyAppliesZero) {
   s.t_max = 0.3;
   s.failure_policy = FailurePolicy::ZeroInput;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({0.0}));
+  loop.setup(sys.plant, sys.law, s, vec({0.0}));
   loop.run();
   EXPECT_DOUBLE_EQ(loop.log().input(0, 1), 0.0);
   EXPECT_EQ(loop.log().action[1], PolicyAction::ZeroInput);
@@ -220,7 +226,7 @@ TEST(ClosedLoop, FallbackInputPolicyAppliesTheGivenVector) {
   s.failure_policy = FailurePolicy::FallbackInput;
   s.fallback_input = vec({7.5});
   ClosedLoop loop;
-  loop.setup(sys, s, vec({0.0}));
+  loop.setup(sys.plant, sys.law, s, vec({0.0}));
   loop.run();
   EXPECT_DOUBLE_EQ(loop.log().input(0, 1), 7.5);
 }
@@ -232,7 +238,7 @@ TEST(ClosedLoop, StopPolicyEndsTheRunAsFailedAndLogsTheRow) {
   s.t_max = 1.0;
   s.failure_policy = FailurePolicy::Stop;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({0.0}));
+  loop.setup(sys.plant, sys.law, s, vec({0.0}));
   const RunSummary sum = loop.run();
   EXPECT_EQ(sum.outcome, Outcome::Failed);
   EXPECT_EQ(sum.steps, 3);
@@ -249,7 +255,7 @@ TEST(ClosedLoop, NonFiniteInputIsTreatedAsAFailedStep) {
   s.dt = 0.1;
   s.t_max = 0.3;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({0.0}));
+  loop.setup(sys.plant, sys.law, s, vec({0.0}));
   loop.run();
   EXPECT_EQ(loop.log().status[1], StepStatus::InvalidInput);
   EXPECT_DOUBLE_EQ(loop.log().input(0, 1), 1.0);  // held from step 0
@@ -264,7 +270,7 @@ TEST(ClosedLoop, SubstepCheckCatchesAViolationBetweenControlSteps) {
   s.integrator = Integrator::Rk4;
   s.rk4_substeps = 10;  // sub-steps at x = 0.001 k, one of them the minimiser 0.015
   ClosedLoop loop;
-  loop.setup(sys, s, vec({0.0}));
+  loop.setup(sys.plant, sys.law, s, vec({0.0}));
   const RunSummary sum = loop.run();
   ASSERT_EQ(sum.safety.size(), 1u);
   EXPECT_GT(sum.safety[0].at_steps.value, 0.0);
@@ -279,7 +285,7 @@ TEST(ClosedLoop, GroundContactIsLocatedInsideTheSubstep) {
   s.dt = 0.1;
   s.t_max = 5.0;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({1.0, 0.0}));
+  loop.setup(sys.plant, sys.law, s, vec({1.0, 0.0}), &sys.events);
   const RunSummary sum = loop.run();
   EXPECT_EQ(sum.outcome, Outcome::Stopped);
   EXPECT_EQ(sum.event_name, "ground_contact");
@@ -295,7 +301,7 @@ TEST(ClosedLoop, IntegratorFailureEndsTheRunWithAFiniteState) {
   s.dt = 0.1;
   s.t_max = 2.0;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({1.0}));
+  loop.setup(sys.plant, sys.law, s, vec({1.0}));
   const RunSummary sum = loop.run();
   EXPECT_EQ(sum.outcome, Outcome::Failed);
   EXPECT_NE(sum.reason.find("integrator"), std::string::npos) << sum.reason;
@@ -310,11 +316,11 @@ TEST(ClosedLoop, NonFiniteStateEndsTheRunBeforeTheNextControlStep) {
   s.dt = 0.1;
   s.t_max = 1.0;
   ClosedLoop loop;
-  loop.setup(sys, s, vec({1.0}));
+  loop.setup(sys.plant, sys.law, s, vec({1.0}));
   const RunSummary sum = loop.run();
   EXPECT_EQ(sum.outcome, Outcome::Failed);
   EXPECT_NE(sum.reason.find("non-finite state"), std::string::npos) << sum.reason;
-  EXPECT_EQ(sys.controls, 2);
+  EXPECT_EQ(sys.law.controls, 2);
   EXPECT_EQ(sum.steps, 2);
 }
 
@@ -324,7 +330,7 @@ TEST(ClosedLoop, SetupRejectsANonPositiveDtNamingTheValue) {
   s.dt = -0.01;
   ClosedLoop loop;
   try {
-    loop.setup(sys, s, vec({1.0, 1.0}));
+    loop.setup(sys.plant, sys.law, s, vec({1.0, 1.0}));
     FAIL() << "expected std::invalid_argument";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("dt must be > 0, got -0.01"), std::string::npos)
@@ -335,7 +341,7 @@ TEST(ClosedLoop, SetupRejectsANonPositiveDtNamingTheValue) {
 TEST(ClosedLoop, SetupRejectsAWrongSizedInitialState) {
   Example1ClosedForm sys;
   ClosedLoop loop;
-  EXPECT_THROW(loop.setup(sys, LoopSettings{}, vec({1.0})), std::invalid_argument);
+  EXPECT_THROW(loop.setup(sys.plant, sys.law, LoopSettings{}, vec({1.0})), std::invalid_argument);
 }
 
 TEST(ClosedLoop, SetupRejectsAWrongSizedFallbackInput) {
@@ -343,7 +349,154 @@ TEST(ClosedLoop, SetupRejectsAWrongSizedFallbackInput) {
   LoopSettings s;
   s.fallback_input = vec({1.0, 2.0, 3.0});
   ClosedLoop loop;
-  EXPECT_THROW(loop.setup(sys, s, vec({1.0, 1.0})), std::invalid_argument);
+  EXPECT_THROW(loop.setup(sys.plant, sys.law, s, vec({1.0, 1.0})), std::invalid_argument);
+}
+
+// ṗ = v, v̇ = u + d: a control::System double integrator whose disturbance enters through
+// E = (0, 1)ᵀ.
+SystemPlant double_integrator() {
+  control::System sys(
+      2, 1, {},
+      [](const auto& x, auto& f) {
+        f(0) = x(1);
+        f(1) = 0.0 * x(0);
+      },
+      [](const auto&, auto& B) {
+        B.setZero();
+        B(1, 0) = 1.0;
+      });
+  return SystemPlant(std::move(sys), testing::plant_layout({"p", "v"}, {}, {"u"}, {"d"}),
+                     [](const Eigen::VectorXd&, Eigen::MatrixXd& E) {
+                       E.setZero();
+                       E(1, 0) = 1.0;
+                     });
+}
+
+TEST(Disturbance, ConstantForceOnADoubleIntegratorGivesTheParabola) {
+  SystemPlant plant = double_integrator();
+  testing::ZeroLaw law({}, 2, 1);
+  ConstantDisturbance wind(vec({0.3}));
+  LoopSettings s;
+  s.dt = 0.05;
+  s.t_max = 1.0;
+  ClosedLoop loop;
+  loop.setup({.plant = &plant, .law = &law, .disturbance = &wind}, s, vec({0.5, -0.2}));
+  const RunSummary sum = loop.run();
+  const RunLog& log = loop.log();
+  ASSERT_EQ(log.rows, 20);
+  for (Eigen::Index k = 0; k < log.rows; ++k) {
+    const double t = log.time(k);
+    EXPECT_NEAR(log.state(0, k), 0.5 - 0.2 * t + 0.5 * 0.3 * t * t, 1e-12) << "t = " << t;
+    EXPECT_NEAR(log.state(1, k), -0.2 + 0.3 * t, 1e-12) << "t = " << t;
+  }
+  EXPECT_NEAR(sum.final_state(0), 0.5 - 0.2 + 0.15, 1e-12);
+  EXPECT_NEAR(sum.final_state(1), 0.1, 1e-12);
+}
+
+TEST(Disturbance, WithoutADisturbanceSourceThePlantCoasts) {
+  SystemPlant plant = double_integrator();
+  testing::ZeroLaw law({}, 2, 1);
+  LoopSettings s;
+  s.dt = 0.05;
+  s.t_max = 1.0;
+  ClosedLoop loop;
+  loop.setup(plant, law, s, vec({0.5, -0.2}));
+  const RunSummary sum = loop.run();
+  EXPECT_NEAR(sum.final_state(0), 0.5 - 0.2, 1e-12);
+  EXPECT_NEAR(sum.final_state(1), -0.2, 1e-12);
+}
+
+// On ẋ = u with u = 1 the true state is x₀ + t; the law checks that it receives x₀ + t + b,
+// reports the received state as its CLF column and the state its safety function sees as
+// its CBF column.
+class BiasCheckingLaw final : public testing::NamedLaw {
+ public:
+  BiasCheckingLaw(double x0, double bias)
+      : NamedLaw(testing::law_layout({"seen"}, {"true"}), 1, 1), x0_(x0), bias_(bias) {}
+  void control(double t, const Eigen::VectorXd& x, Eigen::VectorXd& u,
+               StepReport& r) noexcept override {
+    ++calls;
+    if (std::abs(x(0) - (x0_ + t + bias_)) > 1e-12) ++mismatches;
+    r.clf(0) = x(0);
+    u(0) = 1.0;
+  }
+  void safety(double, const Eigen::VectorXd& x, Eigen::VectorXd& h) noexcept override {
+    h(0) = x(0);
+  }
+  int calls = 0, mismatches = 0;
+
+ private:
+  double x0_, bias_;
+};
+
+TEST(Sensing, TheLawSeesTheBiasedEstimateWhileTheLogKeepsTheTrueState) {
+  testing::IntegratorPlant plant;
+  BiasCheckingLaw law(0.25, 0.5);
+  testing::BiasSensing sensor(vec({0.5}));
+  LoopSettings s;
+  s.dt = 0.1;
+  s.t_max = 1.0;
+  ClosedLoop loop;
+  loop.setup({.plant = &plant, .law = &law, .sensing = &sensor}, s, vec({0.25}));
+  loop.run();
+  const RunLog& log = loop.log();
+  ASSERT_EQ(log.rows, 10);
+  EXPECT_EQ(law.calls, 10);
+  EXPECT_EQ(law.mismatches, 0);
+  for (Eigen::Index k = 0; k < log.rows; ++k) {
+    EXPECT_NEAR(log.state(0, k), 0.25 + log.time(k), 1e-12) << k;   // true state
+    EXPECT_NEAR(log.clf(0, k), log.state(0, k) + 0.5, 1e-12) << k;  // what the law saw
+    EXPECT_DOUBLE_EQ(log.cbf(0, k), log.state(0, k)) << k;          // safety on the true state
+  }
+}
+
+TEST(ClosedLoop, SetupRejectsALawOfAnotherStateDimensionNamingBoth) {
+  Example1Plant plant;
+  testing::ZeroLaw law({}, 3, 2);
+  ClosedLoop loop;
+  try {
+    loop.setup(plant, law, LoopSettings{}, vec({1.0, 1.0}));
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("state of 3 entries"), std::string::npos) << m;
+    EXPECT_NE(m.find("plant has 2"), std::string::npos) << m;
+  }
+}
+
+TEST(ClosedLoop, SetupRejectsALawOfAnotherInputDimensionNamingBoth) {
+  Example1Plant plant;
+  testing::ZeroLaw law({}, 2, 1);
+  ClosedLoop loop;
+  try {
+    loop.setup(plant, law, LoopSettings{}, vec({1.0, 1.0}));
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("produces 1 inputs"), std::string::npos) << m;
+    EXPECT_NE(m.find("plant takes 2"), std::string::npos) << m;
+  }
+}
+
+TEST(ClosedLoop, SteppingWithDisturbanceAndSensingAllocatesNothing) {
+  SystemPlant plant = double_integrator();
+  testing::ZeroLaw law({}, 2, 1);
+  ConstantDisturbance wind(vec({0.3}));
+  testing::BiasSensing sensor(vec({0.1, -0.1}));
+  LoopSettings s;
+  s.dt = 0.01;
+  s.t_max = 0.5;
+  ClosedLoop loop;
+  loop.setup({.plant = &plant, .law = &law, .disturbance = &wind, .sensing = &sensor}, s,
+             vec({0.0, 1.0}));
+  std::size_t steps = 0;
+  {
+    hoclbf::testing::AllocationCounter counter;
+    while (loop.step()) ++steps;
+    EXPECT_EQ(counter.count(), 0u);
+  }
+  EXPECT_EQ(steps, 50u);
+  EXPECT_NEAR(loop.state()(1), 1.0 + 0.3 * 0.5, 1e-12);  // the disturbance acted
 }
 
 TEST(StepTimeStats, MedianP99AndMaxOfKnownSamples) {

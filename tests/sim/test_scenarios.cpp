@@ -17,7 +17,7 @@ const std::string kScenarios = std::string(HOCLBF_SOURCE_DIR) + "/scenarios/";
 TEST(Example1Scenario, FollowsTheExponentialOverTheFirstHalfSecond) {
   io::Scenario sc = io::load_scenario(kScenarios + "example1.toml");
   ClosedLoop loop;
-  loop.setup(*sc.system, sc.loop, sc.x0);
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
   loop.run();
   const RunLog& log = loop.log();
   ASSERT_GT(log.rows, 0);
@@ -35,7 +35,7 @@ TEST(Example1Scenario, FollowsTheExponentialOverTheFirstHalfSecond) {
 TEST(Example1Scenario, FirstInputIsSixteenPerComponent) {
   io::Scenario sc = io::load_scenario(kScenarios + "example1.toml");
   ClosedLoop loop;
-  loop.setup(*sc.system, sc.loop, sc.x0);
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
   ASSERT_TRUE(loop.step());
   // u(0) = (2·1 + 2)² (docs/method.md §7); the solver's tolerance bounds the error.
   EXPECT_NEAR(loop.log().input(0, 0), 16.0, 1e-5);
@@ -45,7 +45,7 @@ TEST(Example1Scenario, FirstInputIsSixteenPerComponent) {
 TEST(Example1Scenario, ConvergesByTheStopRule) {
   io::Scenario sc = io::load_scenario(kScenarios + "example1.toml");
   ClosedLoop loop;
-  loop.setup(*sc.system, sc.loop, sc.x0);
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
   const RunSummary sum = loop.run();
   EXPECT_EQ(sum.outcome, Outcome::Converged) << sum.reason;
   // ‖x‖ = √2·e^{−10t} < ε first at t = ln(√2/ε)/10 (continuous closed form; the sampled
@@ -56,7 +56,7 @@ TEST(Example1Scenario, ConvergesByTheStopRule) {
 TEST(Example1Scenario, SteppingWithTheRealControllerAllocatesNothing) {
   io::Scenario sc = io::load_scenario(kScenarios + "example1.toml");
   ClosedLoop loop;
-  loop.setup(*sc.system, sc.loop, sc.x0);
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
   int steps = 0;
   hoclbf::testing::AllocationCounter counter;
   while (loop.step() && steps < 500) ++steps;
@@ -67,7 +67,7 @@ TEST(Example1Scenario, SteppingWithTheRealControllerAllocatesNothing) {
 TEST(AdaptiveCruiseScenario, HeadwayBarrierHoldsAtEveryStepAndSubstep) {
   io::Scenario sc = io::load_scenario(kScenarios + "adaptive_cruise.toml");
   ClosedLoop loop;
-  loop.setup(*sc.system, sc.loop, sc.x0);
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
   const RunSummary sum = loop.run();
   ASSERT_EQ(sum.safety.size(), 1u);
   EXPECT_EQ(sum.safety[0].name, "headway");
