@@ -1,7 +1,8 @@
-// Rocket HOCLBF speed (docs/rocket.md §6). BM_RocketStep replays the states of a whole
-// landing of a scenario through the controller, timing each step (guidance + automatic
-// derivatives + program update + solve); counters report median, p99 and max per step in µs.
-// BM_RocketLanding times a whole closed-loop landing.
+// Rocket HOCLBF speed (docs/rocket.md §6). BM_RocketStep records the states of a whole
+// landing of a scenario (one run of its closed loop), then replays them through the
+// scenario's controller, timing each step (guidance + automatic derivatives + program update
+// + solve); counters report median, p99 and max per step in µs. BM_RocketLanding times a whole
+// closed-loop landing (setup + run).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -9,46 +10,50 @@
 #include <string>
 #include <vector>
 
-#include "hoclbf/io/scenario_rocket6dof.hpp"
-#include "rocket_landing_harness.hpp"
+#include "hoclbf/control/controller.hpp"
+#include "hoclbf/io/scenario.hpp"
+#include "hoclbf/sim/closed_loop.hpp"
+#include "hoclbf/sim/controller_law.hpp"
 
 namespace {
 
 using namespace hoclbf;
 
-io::RocketScenario load(const std::string& name) {
-  return io::load_rocket_scenario(std::string(HOCLBF_SCENARIO_DIR) + "/" + name);
-}
-
-rocket_test::LandingSimSettings sim_settings(const io::RocketScenario& sc, bool log) {
-  rocket_test::LandingSimSettings s;
-  s.dt = sc.dt;
-  s.t_max = sc.t_max;
-  s.rk4_substeps = sc.rk4_substeps;
-  s.stop_epsilon = sc.stop_epsilon;
-  s.log = log;
-  return s;
+io::Scenario load(const std::string& name) {
+  return io::load_scenario(std::string(HOCLBF_SCENARIO_DIR) + "/" + name);
 }
 
 void BM_RocketStep(benchmark::State& state, const char* file) {
-  const io::RocketScenario sc = load(file);
-  models::RocketController ctrl(sc.settings, sc.x0);
-  const rocket_test::LandingRun run =
-      rocket_test::simulate_landing(ctrl, sc.x0, sim_settings(sc, true));
+  io::Scenario sc = load(file);
+  std::vector<double> time;
   std::vector<Eigen::VectorXd> xs;
-  for (const auto& x : run.states) xs.emplace_back(x);
+  {
+    sim::ClosedLoop loop;
+    loop.setup(sc.parts.view(), sc.loop, sc.x0);
+    const sim::RunSummary sum = loop.run();
+    if (sum.outcome != sim::Outcome::Landed) {
+      state.SkipWithError(("the recorded run did not land: " + sum.reason).c_str());
+      return;
+    }
+    const sim::RunLog& log = loop.log();
+    for (Eigen::Index k = 0; k < log.rows; ++k) {
+      time.push_back(log.time(k));
+      xs.emplace_back(log.state.col(k));
+    }
+  }
+  control::Controller& ctrl = dynamic_cast<sim::ControllerLaw&>(*sc.parts.law).controller();
   std::vector<double> us, solver_us, iters;
   us.reserve(1 << 20);
   solver_us.reserve(1 << 20);
   iters.reserve(1 << 20);
-  std::size_t k = 0;
+  std::size_t k = xs.size();
   for (auto _ : state) {
     if (k == xs.size()) {
       k = 0;
       ctrl.reset(sc.x0);
     }
     const auto t0 = std::chrono::steady_clock::now();
-    const control::StepResult& r = ctrl.step(run.time[k], xs[k]);
+    const control::StepResult& r = ctrl.step(time[k], xs[k]);
     benchmark::DoNotOptimize(r.u.data());
     const auto t1 = std::chrono::steady_clock::now();
     if (us.size() < us.capacity()) {
@@ -63,8 +68,8 @@ void BM_RocketStep(benchmark::State& state, const char* file) {
     state.counters["median_us"] = us[us.size() / 2];
     state.counters["p99_us"] = us[std::min(us.size() - 1, us.size() * 99 / 100)];
     state.counters["max_us"] = us.back();
-    // The split shows how much of a step is the conic solve (issue 2's target) and how much
-    // guidance, derivatives and the program update.
+    // The split shows how much of a step is the conic solve and how much guidance,
+    // derivatives and the program update.
     std::sort(solver_us.begin(), solver_us.end());
     state.counters["solve_median_us"] = solver_us[solver_us.size() / 2];
     double iter_sum = 0.0;
@@ -75,12 +80,12 @@ void BM_RocketStep(benchmark::State& state, const char* file) {
 }
 
 void BM_RocketLanding(benchmark::State& state, const char* file) {
-  const io::RocketScenario sc = load(file);
-  models::RocketController ctrl(sc.settings, sc.x0);
-  const auto s = sim_settings(sc, false);
+  io::Scenario sc = load(file);
   for (auto _ : state) {
-    const rocket_test::LandingRun run = rocket_test::simulate_landing(ctrl, sc.x0, s);
-    benchmark::DoNotOptimize(run.t_final);
+    sim::ClosedLoop loop;
+    loop.setup(sc.parts.view(), sc.loop, sc.x0);
+    const sim::RunSummary sum = loop.run();
+    benchmark::DoNotOptimize(sum.final_time);
   }
 }
 

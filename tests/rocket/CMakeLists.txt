@@ -1,19 +1,12 @@
-# Rocket HOCLBF tests (docs/rocket.md): the scenarios end to end on the self-contained
-# closed loop of rocket_landing_harness.hpp, the automatic derivatives against the closed
-# forms of docs/method.md §8.1-§8.2, allocation-free stepping and setup errors.
-hoclbf_add_test(rocket_scenarios_test SOURCES rocket_scenarios_test.cpp
-  DEPENDS hoclbf::io hoclbf::models)
-target_compile_definitions(rocket_scenarios_test PRIVATE
-  HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
-hoclbf_add_test(rocket_controller_test SOURCES rocket_controller_test.cpp
-  DEPENDS hoclbf::io hoclbf::models)
-target_compile_definitions(rocket_controller_test PRIVATE
-  HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
-# The rocket through the sim layer's closed loop (sim::RocketSystem via the scenario model).
-hoclbf_add_test(rocket_closed_loop_test SOURCES rocket_closed_loop_test.cpp
-  DEPENDS hoclbf::io hoclbf::models hoclbf::sim)
-target_compile_definitions(rocket_closed_loop_test PRIVATE
-  HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+# Rocket HOCLBF tests (docs/rocket.md): every scenario file flown end to end by the sim
+# layer's closed loop (thresholds, safety functions at every step and sub-step, input limits
+# at every step), the loop against an independent RK4 replay of its inputs, model mismatch
+# and disturbance runs, the automatic derivatives against the closed forms of docs/method.md
+# §8.1-§8.2, the glide-slope row switching, allocation-free stepping and setup errors.
+foreach(t rocket_scenarios_test rocket_controller_test rocket_closed_loop_test)
+  hoclbf_add_test(${t} SOURCES ${t}.cpp DEPENDS hoclbf::io hoclbf::models hoclbf::sim)
+  target_compile_definitions(${t} PRIVATE HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+endforeach()
 # `hoclbf run` / `hoclbf compare` on rocket scenarios, through the real program.
 if(TARGET hoclbf_cli)
   hoclbf_add_test(rocket_cli_test SOURCES rocket_cli_test.cpp DEPENDS nlohmann_json::nlohmann_json)

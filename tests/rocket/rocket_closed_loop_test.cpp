@@ -1,69 +1,116 @@
-// The rocket through the sim layer's closed loop (sim::RocketSystem built by the "rocket6dof"
-// scenario model, docs/rocket.md §7): the 60° landing cross-checked against the independent
-// fixed-step loop of rocket_landing_harness.hpp, allocation-free stepping, the landing
-// classification and the builder's setup errors.
+// The rocket through the sim layer's closed loop (the "rocket6dof" scenario model: the
+// vehicle as a ModelPlant, the rocket controller as the control law, the landing rule as the
+// event rule; docs/rocket.md §7): the 60° landing against an independent RK4 replay of its
+// inputs, allocation-free stepping, the landing classification, the builder's setup errors,
+// a plant whose dry mass differs from the controller's belief and a steady lateral wind.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iostream>
 #include <iterator>
 #include <numbers>
 #include <string>
-#include "allocation_counter.hpp"
 
+#include "allocation_counter.hpp"
 #include "hoclbf/io/scenario.hpp"
 #include "hoclbf/io/scenario_rocket6dof.hpp"
 #include "hoclbf/math/quaternion.hpp"
 #include "hoclbf/sim/closed_loop.hpp"
-#include "hoclbf/sim/rocket_system.hpp"
-#include "rocket_landing_harness.hpp"
+#include "hoclbf/sim/controller_law.hpp"
+#include "hoclbf/sim/plant.hpp"
+#include "hoclbf/sim/uncertainty.hpp"
+#include "rocket_test_support.hpp"
 
 namespace {
 
 using namespace hoclbf;
 using R = models::Rocket6DoF;
+using State = Eigen::Matrix<double, 14, 1>;
+using rocket_test::load;
 
-std::string scenario(const char* name) {
-  return std::string(HOCLBF_SCENARIO_DIR) + "/" + name;
+// One control period of the zero-order-hold input T: `steps` classical RK4 steps of size
+// dt / substeps on the model's own right-hand side, then the attitude renormalised (as the
+// loop's plant projection does). steps < substeps models a loop that drops sub-steps.
+State replay_period(const R& model, State x, const Eigen::Vector3d& T, double dt, int substeps,
+                    int steps) {
+  const double h = dt / substeps;
+  auto f = [&](const State& y) {
+    State d;
+    model.dynamics(y, T, d);
+    return d;
+  };
+  for (int i = 0; i < steps; ++i) {
+    const State k1 = f(x);
+    const State k2 = f(x + 0.5 * h * k1);
+    const State k3 = f(x + 0.5 * h * k2);
+    const State k4 = f(x + h * k3);
+    x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+  R::normalise_attitude(x);
+  return x;
 }
 
-io::Scenario load(const char* name) {
-  io::register_rocket6dof_model();
-  return io::load_scenario(scenario(name));
+// ‖a − b‖∞ / ‖b‖∞ (‖b‖∞ ≥ m ≥ 1 for a rocket state).
+double relative_error(const State& a, const State& b) {
+  return (a - b).lpNorm<Eigen::Infinity>() / b.lpNorm<Eigen::Infinity>();
 }
 
-TEST(RocketClosedLoop, SixtyDegreeRunLandsLikeTheIndependentHarness) {
-  io::Scenario sc = load("rocket_high_velocity_60deg.toml");
+TEST(RocketClosedLoop, SixtyDegreeRunMatchesAnIndependentRk4ReplayOfItsInputs) {
+  const char* file = "rocket_high_velocity_60deg.toml";
+  io::Scenario sc = load(file);
+  ASSERT_EQ(sc.loop.integrator, sim::Integrator::Rk4);
+  ASSERT_EQ(sc.loop.rk4_substeps, 4);
   sim::ClosedLoop loop;
-  loop.setup(*sc.system, sc.loop, sc.x0);
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
   const sim::RunSummary sum = loop.run();
   ASSERT_EQ(sum.outcome, sim::Outcome::Landed) << sum.reason;
+  const sim::RunLog& log = loop.log();
+  ASSERT_GT(log.rows, 100);
 
-  // Reference: the same controller on the harness's own RK4 loop, whose stop rule is checked
-  // at control steps (the simulator locates the arrival event inside the sub-step, so the
-  // two end at most one control period apart).
-  const io::RocketScenario rs =
-      io::load_rocket_scenario(scenario("rocket_high_velocity_60deg.toml"));
-  models::RocketController ctrl(rs.settings, rs.x0);
-  rocket_test::LandingSimSettings hs;
-  hs.dt = rs.dt;
-  hs.t_max = rs.t_max;
-  hs.rk4_substeps = rs.rk4_substeps;
-  hs.stop_epsilon = rs.stop_epsilon;
-  const rocket_test::LandingRun ref = rocket_test::simulate_landing(ctrl, rs.x0, hs);
-  ASSERT_TRUE(ref.stop_rule);
-  EXPECT_NEAR(sum.final_time, ref.t_final, rs.dt);
-  const Eigen::VectorXd& xf = sum.final_state;
-  EXPECT_NEAR(xf.segment<2>(R::kPosition).norm(), ref.landing_error(), 0.01);
-  EXPECT_NEAR(xf.segment<3>(R::kVelocity).norm(), ref.touchdown_speed(), 0.01);
-  EXPECT_NEAR(xf(R::kMass), ref.x_final(R::kMass), 1e-3);
+  // The vehicle as the file describes it, integrated here from the logged inputs alone.
+  const R model(rocket_test::read_file_settings(file).settings.vehicle);
+  const double dt = sc.loop.dt;
+  // Worst relative error of a replay with `substeps` RK4 steps of dt / substeps per period.
+  auto replay = [&](int substeps, Eigen::Index* worst_row) {
+    State x = sc.x0;
+    double worst = 0.0;
+    for (Eigen::Index k = 0; k < log.rows; ++k) {
+      const double e = relative_error(x, log.state.col(k));
+      if (e > worst) {
+        worst = e;
+        if (worst_row != nullptr) *worst_row = k;
+      }
+      x = replay_period(model, x, log.input.col(k), dt, substeps, substeps);
+    }
+    return worst;
+  };
+  for (Eigen::Index k = 0; k < log.rows; ++k)
+    ASSERT_DOUBLE_EQ(log.time(k), static_cast<double>(k) * dt);
+  // The same RK4 with another order of floating-point operations: the replay differs by
+  // rounding only. The tolerance is tight enough to also tell 5 sub-steps from 4 (another
+  // truncation error), and a loop that dropped the last sub-step of each period would be off
+  // by far more than it after a single period.
+  constexpr double kTol = 1e-11;
+  Eigen::Index worst_row = 0;
+  const double worst = replay(4, &worst_row);
+  std::cout << "[ replay ] worst relative state error " << worst << " at step " << worst_row
+            << " of " << log.rows << "\n";
+  EXPECT_LT(worst, kTol) << "worst at step " << worst_row << " of " << log.rows;
+  EXPECT_GT(replay(5, nullptr), kTol);
+  const State short_period = replay_period(model, sc.x0, log.input.col(0), dt, 4, 3);
+  EXPECT_GT(relative_error(short_period, log.state.col(1)), 1e3 * kTol);
+  // The run ended inside the last period (arrival located within a sub-step).
+  EXPECT_GT(sum.final_time, log.time(log.rows - 1));
+  EXPECT_LE(sum.final_time, log.time(log.rows - 1) + dt);
 }
 
 TEST(RocketClosedLoop, HoclbfRunsHaveNoFailedStepAndNoSubstepViolation) {
   for (const char* f : {"rocket_high_velocity_60deg.toml", "rocket_glide_slope_45deg.toml"}) {
     io::Scenario sc = load(f);
     sim::ClosedLoop loop;
-    loop.setup(*sc.system, sc.loop, sc.x0);
+    loop.setup(sc.parts.view(), sc.loop, sc.x0);
     const sim::RunSummary sum = loop.run();
     EXPECT_EQ(sum.outcome, sim::Outcome::Landed) << f << ": " << sum.reason;
     EXPECT_EQ(sum.status_counts[static_cast<std::size_t>(sim::StepStatus::Ok)], sum.steps) << f;
@@ -78,8 +125,7 @@ TEST(RocketClosedLoop, HoclbfRunsHaveNoFailedStepAndNoSubstepViolation) {
 TEST(RocketClosedLoop, StepAllocatesNothing) {
   io::Scenario sc = load("rocket_high_velocity_60deg.toml");
   sim::ClosedLoop loop;
-  loop.setup(*sc.system, sc.loop, sc.x0);
-  ASSERT_TRUE(loop.step());  // the first step resets the glide-slope latch
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
   hoclbf::testing::AllocationCounter counter;
   for (int k = 0; k < 200 && loop.step(); ++k) {
   }
@@ -89,11 +135,13 @@ TEST(RocketClosedLoop, StepAllocatesNothing) {
 
 TEST(RocketClosedLoop, GlideSlopeIsNoSafetyMarginBeforeTheVehicleEntersTheCone) {
   io::Scenario sc = load("rocket_glide_slope_45deg.toml");
-  auto& sys = dynamic_cast<sim::RocketSystem&>(*sc.system);
-  sys.reset();
+  sim::ControlLaw& law = *sc.parts.law;
+  law.reset(sc.x0);
+  ASSERT_EQ(law.layout().cbf.size(), 3u);
+  EXPECT_EQ(law.layout().cbf[models::kRocketCbfGlideSlope], "glide_slope");
   Eigen::VectorXd h(3);
-  sys.safety(0.0, sc.x0, h);
-  // 45°, r = (3, 3, 4): h = 16 − 18 < 0 outside the cone, before any step latched it.
+  law.safety(0.0, sc.x0, h);
+  // 45°, r = (3, 3, 4): h = 16 − 18 < 0 outside the cone, before any step switched it on.
   EXPECT_LT(models::glide_slope_h(sc.x0.segment<3>(R::kPosition), std::numbers::pi / 4), 0.0);
   EXPECT_TRUE(std::isinf(h(2)) && h(2) > 0.0);
   EXPECT_DOUBLE_EQ(h(0), sc.x0(R::kMass) - 1.0);
@@ -101,23 +149,21 @@ TEST(RocketClosedLoop, GlideSlopeIsNoSafetyMarginBeforeTheVehicleEntersTheCone) 
 
 TEST(RocketClosedLoop, ArrivalOffThePadIsAFailedLanding) {
   io::Scenario sc = load("rocket_high_velocity_60deg.toml");
-  const auto& sys = dynamic_cast<const sim::RocketSystem&>(*sc.system);
+  const sim::EventRule& events = *sc.parts.events;
+  ASSERT_EQ(events.names(), (std::vector<std::string>{"arrival", "ground"}));
   Eigen::VectorXd x = R::make_state(1.5, Eigen::Vector3d(0.0, 0.0, 0.05), Eigen::Vector3d::Zero(),
                                     Eigen::Vector4d(1, 0, 0, 0), Eigen::Vector3d::Zero());
-  EXPECT_EQ(sys.classify_event(sim::RocketSystem::kEventArrival, 1.0, x).outcome,
-            sim::Outcome::Landed);
+  EXPECT_EQ(events.classify(models::kRocketEventArrival, 1.0, x).outcome, sim::Outcome::Landed);
   x(R::kPosition) = 0.6;  // pad radius 0.5
-  EXPECT_EQ(sys.classify_event(sim::RocketSystem::kEventGround, 1.0, x).outcome,
-            sim::Outcome::Failed);
+  EXPECT_EQ(events.classify(models::kRocketEventGround, 1.0, x).outcome, sim::Outcome::Failed);
   x(R::kPosition) = 0.0;
   x(R::kVelocity + 2) = -0.5;  // speed_max 0.3
-  EXPECT_EQ(sys.classify_event(sim::RocketSystem::kEventGround, 1.0, x).outcome,
-            sim::Outcome::Failed);
+  EXPECT_EQ(events.classify(models::kRocketEventGround, 1.0, x).outcome, sim::Outcome::Failed);
 }
 
 TEST(RocketClosedLoop, TargetOtherThanTheLandingSiteIsRejectedNamingTheKey) {
   io::register_rocket6dof_model();
-  std::ifstream in(scenario("rocket_glide_slope_60deg.toml"));
+  std::ifstream in(rocket_test::scenario_path("rocket_glide_slope_60deg.toml"));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::string from =
       "[target]                     # the landing site (= controller.guidance.r_f): logged "
@@ -137,6 +183,107 @@ TEST(RocketClosedLoop, RegisteringTwiceIsHarmless) {
   io::register_rocket6dof_model();
   EXPECT_NO_THROW(io::register_rocket6dof_model());
   EXPECT_NE(io::find_model("rocket6dof"), nullptr);
+}
+
+// The 60° landing as the file describes it, for comparison with perturbed runs.
+struct NominalRun {
+  io::Scenario sc = load("rocket_high_velocity_60deg.toml");
+  sim::ClosedLoop loop;
+  sim::RunSummary sum;
+  NominalRun() {
+    loop.setup(sc.parts.view(), sc.loop, sc.x0);
+    sum = loop.run();
+  }
+};
+
+Eigen::VectorXd wind_force(double fx) {
+  Eigen::VectorXd d = Eigen::VectorXd::Zero(6);  // F_I (inertial force), τ_B (body torque)
+  d(0) = fx;
+  return d;
+}
+
+TEST(RocketClosedLoop, StepWithAWindAllocatesNothing) {
+  io::Scenario sc = load("rocket_high_velocity_60deg.toml");
+  sim::ConstantDisturbance wind(wind_force(0.02));
+  sim::LoopParts parts = sc.parts.view();
+  parts.disturbance = &wind;
+  sim::ClosedLoop loop;
+  loop.setup(parts, sc.loop, sc.x0);
+  hoclbf::testing::AllocationCounter counter;
+  for (int k = 0; k < 200 && loop.step(); ++k) {
+  }
+  EXPECT_EQ(counter.count(), 0u);
+  EXPECT_FALSE(loop.finished());
+}
+
+// The rocket flown by a controller that believes m_dry = 1.0 (the file) while the vehicle's
+// dry mass is 1.05. The dry mass does not enter the dynamics, only the mass does, so the
+// heavier structure is modelled as what it physically means: the same fuel load (m_wet −
+// m_dry = 1.0) on it, i.e. the vehicle starts at m = 2.05. The controller measures the mass
+// but keeps its dry-mass barrier at 1.0.
+TEST(RocketModelMismatch, ControllerBelievingDryMassOneFliesAVehicleOfDryMassOnePointOhFive) {
+  const NominalRun nominal;
+  ASSERT_EQ(nominal.sum.outcome, sim::Outcome::Landed) << nominal.sum.reason;
+  const rocket_test::FileSettings file =
+      rocket_test::read_file_settings("rocket_high_velocity_60deg.toml");
+  ASSERT_EQ(file.settings.vehicle.m_dry, 1.0);  // the controller's belief
+
+  models::Rocket6DoFParameters truth = file.settings.vehicle;
+  truth.m_dry = 1.05;
+  truth.m_wet = file.settings.vehicle.m_wet + 0.05;
+  Eigen::VectorXd x0 = nominal.sc.x0;
+  x0(R::kMass) = truth.m_wet;
+  sim::ModelPlant<R> plant(R(truth), io::rocket_plant_layout(), R::kStateDim, R::kInputDim);
+  sim::ControllerLaw law(models::make_rocket_controller(file.settings, x0));
+  const auto events = io::rocket_landing_event_rule(file.landing, file.settings.guidance.r_f);
+  sim::ClosedLoop loop;
+  loop.setup({&plant, &law, events.get(), nullptr, nullptr}, nominal.sc.loop, x0);
+  const sim::RunSummary sum = loop.run();
+
+  // The plant really is another vehicle: a heavier one burns more fuel.
+  const double fuel_nominal = nominal.sc.x0(R::kMass) - nominal.sum.final_state(R::kMass);
+  const double fuel = x0(R::kMass) - sum.final_state(R::kMass);
+  EXPECT_GT(fuel, fuel_nominal + 1e-4);
+  // ṁ = −α‖T‖ ≤ 0: the smallest mass is the final one, so these are the worst margins.
+  const double true_margin = sum.final_state(R::kMass) - truth.m_dry;
+  const double believed_margin = sum.final_state(R::kMass) - 1.0;
+  const models::RocketTouchdown td =
+      models::rocket_touchdown(sum.final_state, file.settings.guidance.r_f);
+  std::cout << "[ mismatch ] outcome " << sim::to_string(sum.outcome) << ", t_f " << sum.final_time
+            << " (nominal " << nominal.sum.final_time << "), fuel " << fuel << " (nominal "
+            << fuel_nominal << "), final m " << sum.final_state(R::kMass)
+            << ", true margin m - 1.05 = " << true_margin
+            << ", believed m - 1.0 = " << believed_margin << ", landing error " << td.lateral
+            << "\n";
+  EXPECT_EQ(sum.outcome, sim::Outcome::Landed) << sum.reason;
+  const sim::SafetyMargin& dry = sum.safety[models::kRocketCbfDryMass];
+  ASSERT_EQ(dry.name, "dry_mass");
+  EXPECT_GE(dry.at_substeps.value, 0.0);  // the controller's own barrier (its belief) held
+  EXPECT_NEAR(dry.at_substeps.value, believed_margin, 1e-12);
+  EXPECT_GE(true_margin, 0.0);  // and so did the vehicle's real one
+}
+
+// A steady lateral wind F_I = (0.02, 0, 0) on the 60° landing.
+TEST(RocketDisturbance, SteadyLateralWindChangesTheLanding) {
+  const NominalRun nominal;
+  io::Scenario sc = load("rocket_high_velocity_60deg.toml");
+  sim::ConstantDisturbance wind(wind_force(0.02));
+  sim::LoopParts parts = sc.parts.view();
+  parts.disturbance = &wind;
+  sim::ClosedLoop loop;
+  loop.setup(parts, sc.loop, sc.x0);
+  const sim::RunSummary sum = loop.run();
+  const Eigen::Vector3d r_f =
+      rocket_test::read_file_settings("rocket_high_velocity_60deg.toml").settings.guidance.r_f;
+  const models::RocketTouchdown td = models::rocket_touchdown(sum.final_state, r_f);
+  const models::RocketTouchdown td_nominal = models::rocket_touchdown(nominal.sum.final_state, r_f);
+  std::cout << "[ wind ] outcome " << sim::to_string(sum.outcome) << ", t_f " << sum.final_time
+            << " (nominal " << nominal.sum.final_time << "), landing error " << td.lateral
+            << " (nominal " << td_nominal.lateral << "), speed " << td.speed << ", tilt "
+            << td.tilt * 180.0 / std::numbers::pi << " deg\n";
+  EXPECT_GT((sum.final_state - nominal.sum.final_state).lpNorm<Eigen::Infinity>(), 1e-6);
+  EXPECT_EQ(sum.outcome, sim::Outcome::Landed) << sum.reason;
+  for (const auto& m : sum.safety) EXPECT_GE(m.at_substeps.value, 0.0) << m.name;
 }
 
 }  // namespace

@@ -1,8 +1,12 @@
 // The rocket controller's pieces: automatic Lie derivatives against the closed forms of
-// docs/method.md §8.1-§8.2, allocation-free stepping, setup errors that name the field.
+// docs/method.md §8.1-§8.2, the guidance as reference source, the glide-slope row switched on
+// at the cone, allocation-free stepping, setup errors that name the field, and every
+// controller number of a scenario file reaching the controller.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <numbers>
+#include <sstream>
 #include <string>
 
 #include "allocation_counter.hpp"
@@ -10,6 +14,8 @@
 #include "hoclbf/io/scenario_rocket6dof.hpp"
 #include "hoclbf/math/quaternion.hpp"
 #include "hoclbf/models/rocket_hoclbf.hpp"
+#include "hoclbf/sim/closed_loop.hpp"
+#include "rocket_test_support.hpp"
 
 namespace {
 
@@ -30,8 +36,8 @@ TEST(RocketDerivatives, GlideSlopeHocbfMatchesClosedForm) {
   s.vehicle.glide_slope = 60.0 * std::numbers::pi / 180.0;
   const Rocket6DoF model(s.vehicle);
   const control::System sys = models::rocket_system(model);
-  const auto cbfs = models::rocket_cbfs(s, true);
-  const control::CbfSpec& glide = cbfs[models::RocketController::kCbfGlideSlope];
+  const auto cbfs = models::rocket_cbfs(s);
+  const control::CbfSpec& glide = cbfs[models::kRocketCbfGlideSlope];
   control::LieDerivativeEngine eng(sys);
   const Eigen::VectorXd x = sample_state();
   eng.set_state(x);
@@ -82,11 +88,11 @@ TEST(RocketDerivatives, DryMassCbfHasNegativeThrustNormCoefficient) {
   const Rocket6DoF model(s.vehicle);
   const control::System sys = models::rocket_system(model);  // the engine keeps a pointer
   control::LieDerivativeEngine eng(sys);
-  const auto cbfs = models::rocket_cbfs(s, false);
+  const auto cbfs = models::rocket_cbfs(s);
   const Eigen::VectorXd x = sample_state();
   eng.set_state(x);
   control::LieDerivatives d(1, 4);
-  eng.evaluate(cbfs[models::RocketController::kCbfDryMass].h, d);
+  eng.evaluate(cbfs[models::kRocketCbfDryMass].h, d);
   // method.md §8.2: ḣ = −α‖T‖ — concave in T, as a ≥ row needs (Theorem 1).
   EXPECT_NEAR(d.psi(0), x(0) - s.vehicle.m_dry, 1e-12);
   EXPECT_NEAR(d.a(3), -s.vehicle.alpha, 1e-12);
@@ -96,9 +102,8 @@ TEST(RocketDerivatives, DryMassCbfHasNegativeThrustNormCoefficient) {
 TEST(RocketGuidance, AttitudeTargetPointsBodyZAlongDesiredThrustAndKeepsRoll) {
   models::RocketHoclbfSettings s;
   const Eigen::VectorXd x = sample_state();
-  models::RocketController ctrl(s, x);
   models::RocketGuidanceOutput g;
-  ctrl.guidance(x, g);
+  models::rocket_guidance(s, x, g);
   const Eigen::Matrix3d Cd = math::dcm(g.q_d);
   EXPECT_LT((Cd.col(2) - g.thrust_I.normalized()).norm(), 1e-12);
   // Same twist about body z as q (swing-twist decomposition q = swing ⊗ twist): the
@@ -117,7 +122,7 @@ TEST(RocketController, StepAllocatesNothing) {
   Eigen::VectorXd x =
       Rocket6DoF::make_state(2.0, Eigen::Vector3d(3, 3, 4), Eigen::Vector3d(0, 0, -1.5),
                              Eigen::Vector4d(1, 0, 0, 0), Eigen::Vector3d::Zero());
-  models::RocketController ctrl(s, x);
+  control::Controller ctrl = models::make_rocket_controller(s, x);
   ctrl.step(0.0, x);  // warm
   hoclbf::testing::AllocationCounter counter;
   for (int k = 1; k < 20; ++k) {
@@ -125,7 +130,7 @@ TEST(RocketController, StepAllocatesNothing) {
     ctrl.step(0.02 * k, x);
   }
   EXPECT_EQ(counter.count(), 0u);
-  EXPECT_TRUE(control::is_solved(ctrl.active().result().status));
+  EXPECT_TRUE(control::is_solved(ctrl.result().status));
 }
 
 TEST(RocketController, BadSettingNamesTheField) {
@@ -139,12 +144,97 @@ TEST(RocketController, BadSettingNamesTheField) {
   }
 }
 
+// The vehicle outside the 45° cone at r = (3, 3, 4) (h = 16 − 18 < 0), inside it at
+// r = (0.5, 0.5, 4), and the rocket controller for that cone.
+struct ConeCase {
+  models::RocketHoclbfSettings s;
+  Eigen::VectorXd outside, inside;
+  ConeCase() {
+    s.vehicle.glide_slope = std::numbers::pi / 4.0;
+    outside = Rocket6DoF::make_state(2.0, Eigen::Vector3d(3, 3, 4), Eigen::Vector3d(0, 0, -1.0),
+                                     Eigen::Vector4d(1, 0, 0, 0), Eigen::Vector3d::Zero());
+    inside = outside;
+    inside.segment<3>(Rocket6DoF::kPosition) = Eigen::Vector3d(0.5, 0.5, 4.0);
+  }
+};
+
+TEST(RocketGuidanceSource, PublishesTheGuidanceOfTheLatestStep) {
+  const ConeCase c;
+  control::Controller ctrl = models::make_rocket_controller(c.s, c.outside);
+  const models::RocketGuidanceSource* src = models::rocket_guidance_source(ctrl);
+  ASSERT_NE(src, nullptr);
+  ctrl.step(0.0, c.inside);
+  models::RocketGuidanceOutput g;
+  models::rocket_guidance(c.s, c.inside, g);
+  EXPECT_EQ(src->last().thrust_B, g.thrust_B);
+  EXPECT_EQ(src->last().q_d, g.q_d);
+  EXPECT_EQ(src->last().v_d, g.v_d);
+}
+
+TEST(RocketGlideSlope, RowIsOffOutsideTheConeAndOnFromTheFirstStepInsideForGood) {
+  const ConeCase c;
+  ASSERT_LT(models::glide_slope_h(c.outside.segment<3>(1), c.s.vehicle.glide_slope), 0.0);
+  ASSERT_GT(models::glide_slope_h(c.inside.segment<3>(1), c.s.vehicle.glide_slope), 0.0);
+  control::Controller ctrl = models::make_rocket_controller(c.s, c.outside);
+  const int k = models::kRocketCbfGlideSlope;
+  EXPECT_FALSE(ctrl.cbf_active(k));  // decided from x_nominal, outside
+  ctrl.step(0.0, c.outside);
+  EXPECT_FALSE(ctrl.cbf_active(k));
+  ctrl.step(0.02, c.inside);
+  EXPECT_TRUE(ctrl.cbf_active(k));
+  ctrl.step(0.04, c.outside);  // back outside: the row stays on (docs/rocket.md §1)
+  EXPECT_TRUE(ctrl.cbf_active(k));
+  ctrl.reset(c.outside);  // a new run from outside starts with the row off again
+  EXPECT_FALSE(ctrl.cbf_active(k));
+  ctrl.reset(c.inside);
+  EXPECT_TRUE(ctrl.cbf_active(k));
+}
+
+TEST(RocketGlideSlope, RowSwitchesOnAtTheFirstStepWhoseStateIsInsideTheCone) {
+  // Along the 45° landing (which starts outside the cone), after every control step the row
+  // is on exactly when some state so far was inside the cone.
+  io::Scenario sc = rocket_test::load("rocket_glide_slope_45deg.toml");
+  const control::Controller& ctrl = rocket_test::controller_of(sc);
+  const double gamma = std::numbers::pi / 4.0;
+  sim::ClosedLoop loop;
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
+  bool entered = false;
+  Eigen::Index first_inside = -1, seen = 0;
+  bool more = true;
+  while (more) {
+    more = loop.step();
+    for (; seen < loop.log().rows; ++seen) {  // the row(s) of this call
+      const Eigen::Vector3d r = loop.log().state.col(seen).segment<3>(Rocket6DoF::kPosition);
+      if (!entered && models::inside_glide_slope(r, gamma)) first_inside = seen;
+      entered = entered || models::inside_glide_slope(r, gamma);
+      ASSERT_EQ(ctrl.cbf_active(models::kRocketCbfGlideSlope), entered) << "step " << seen;
+    }
+  }
+  EXPECT_GT(first_inside, 0) << "the run must start outside the cone and enter it";
+}
+
+TEST(RocketGlideSlope, SwitchedOffRowReportsNaNClassKCoefficients) {
+  const ConeCase c;
+  control::Controller ctrl = models::make_rocket_controller(c.s, c.outside);
+  const int k = models::kRocketCbfGlideSlope;
+  const int off = ctrl.layout().cbf_p_offset[static_cast<std::size_t>(k)];
+  const control::StepResult& r = ctrl.step(0.0, c.outside);
+  ASSERT_TRUE(control::is_solved(r.status)) << r.message;
+  EXPECT_TRUE(std::isnan(r.p(off)) && std::isnan(r.p(off + 1)));
+  EXPECT_TRUE(std::isnan(r.cbf_margin(k)));
+  // The rows that are on report their coefficients.
+  EXPECT_TRUE(std::isfinite(r.p(ctrl.layout().cbf_p_offset[models::kRocketCbfDryMass])));
+  ctrl.step(0.02, c.inside);
+  ASSERT_TRUE(control::is_solved(r.status)) << r.message;
+  EXPECT_TRUE(std::isfinite(r.p(off)) && std::isfinite(r.p(off + 1)));
+}
+
 TEST(RocketScenarioFile, UnknownKeyIsNamedWithFileAndLine) {
   const std::string text =
       "[scenario]\nname = \"x\"\nmodel = \"rocket6dof\"\n[controller.guidance]\nk_zz = 1.0\n"
       "[initial]\nr = [1.0, 1.0, 3.0]\nv = [0.0, 0.0, 0.0]\n";
   try {
-    io::parse_rocket_scenario(text, "bad.toml");
+    io::parse_scenario(text, "bad.toml");
     FAIL() << "no error";
   } catch (const io::ScenarioError& e) {
     const std::string m = e.what();
@@ -153,14 +243,170 @@ TEST(RocketScenarioFile, UnknownKeyIsNamedWithFileAndLine) {
   }
 }
 
-TEST(RocketScenarioFile, EveryControllerNumberComesFromTheFile) {
-  const io::RocketScenario sc =
-      io::load_rocket_scenario(std::string(HOCLBF_SCENARIO_DIR) + "/rocket_szmuk_70deg.toml");
-  EXPECT_NEAR(sc.settings.vehicle.glide_slope, 70.0 * std::numbers::pi / 180.0, 1e-12);
+// v → 1.1 v + 0.05: every number moves off its default, order and sign are kept (so bounds
+// stay ordered and positive).
+double mutate(double v) {
+  return 1.1 * v + 0.05;
+}
+
+// Applies mutate() to every number (and array of numbers) directly in t; sub-tables are left
+// alone. Returns how many numbers changed.
+int mutate_numbers(toml::table& t) {
+  int changed = 0;
+  for (auto&& [key, node] : t) {
+    if (auto* f = node.as_floating_point()) {
+      *f = mutate(f->get());
+      ++changed;
+    } else if (auto* a = node.as_array()) {
+      for (auto& e : *a) {
+        EXPECT_TRUE(e.is_floating_point()) << key.str();
+        if (auto* ef = e.as_floating_point()) {
+          *ef = mutate(ef->get());
+          ++changed;
+        }
+      }
+    } else {
+      EXPECT_TRUE(node.is_table() || node.is_string() || node.is_integer()) << key.str();
+    }
+  }
+  return changed;
+}
+
+std::string to_text(const toml::table& root) {
+  std::ostringstream text;
+  text << root;
+  return text.str();
+}
+
+TEST(RocketScenarioFile, InitialStateComesFromTheFile) {
+  io::Scenario sc = rocket_test::load("rocket_szmuk_70deg.toml");
   EXPECT_EQ(sc.x0(1), 4.0);
   EXPECT_EQ(sc.x0(5), -2.0);
-  EXPECT_EQ(sc.settings.rate.delta_weight, 1e4);
-  EXPECT_EQ(sc.settings.glide_slope.p_max[1], 2.25);
+}
+
+TEST(RocketScenarioFile, EveryVehicleNumberReachesThePlantAndTheControllersBarriers) {
+  // Every number of [model] is changed in the file text; each must arrive in the plant, and
+  // m_dry, ω_max and γ in the controller's safety functions.
+  const std::string path = rocket_test::scenario_path("rocket_szmuk_70deg.toml");
+  toml::table root = toml::parse_file(path);
+  const int changed = mutate_numbers(*root["model"].as_table());
+  io::Scenario sc = io::parse_scenario(to_text(root), "mutated.toml");
+  const auto& P =
+      dynamic_cast<const sim::ModelPlant<Rocket6DoF>&>(*sc.parts.plant).model().parameters();
+  const toml::table file = toml::parse_file(path);
+  const toml::table& m = *file["model"].as_table();
+  constexpr double deg = std::numbers::pi / 180.0;
+  int checked = 0;
+  auto expect = [&](const char* key, double got, double scale = 1.0, int i = -1) {
+    const double v = i < 0 ? m[key].value<double>().value() : m[key][i].value<double>().value();
+    EXPECT_NEAR(got, scale * mutate(v), 1e-15 * (1.0 + std::abs(got))) << key << " " << i;
+    ++checked;
+  };
+  for (int i = 0; i < 3; ++i) {
+    expect("g_I", P.g_I(i), 1.0, i);
+    expect("J_diag", P.J(i, i), 1.0, i);
+    expect("r_T", P.r_T(i), 1.0, i);
+  }
+  expect("alpha", P.alpha);
+  expect("m_dry", P.m_dry);
+  expect("m_wet", P.m_wet);
+  expect("T_min", P.T_min);
+  expect("T_max", P.T_max);
+  expect("gimbal_max_deg", P.gimbal_max, deg);
+  expect("omega_max_deg", P.omega_max, deg);
+  expect("glide_slope_deg", P.glide_slope, deg);
+  EXPECT_EQ(checked, changed);
+
+  const auto& cbfs = rocket_test::controller_of(sc).cbfs();
+  const Eigen::VectorXd x = sample_state();
+  EXPECT_NEAR(cbfs[models::kRocketCbfDryMass].h(x), x(0) - P.m_dry, 1e-15);
+  EXPECT_NEAR(cbfs[models::kRocketCbfRate].h(x),
+              P.omega_max * P.omega_max - x.segment<3>(Rocket6DoF::kRate).squaredNorm(), 1e-14);
+  EXPECT_NEAR(cbfs[models::kRocketCbfGlideSlope].h(x),
+              models::glide_slope_h(x.segment<3>(1), P.glide_slope), 1e-13);
+  EXPECT_GT(std::abs(P.m_dry - 1.0), 0.1);  // really off the defaults
+}
+
+TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
+  // Every number of [controller] and of its CLF and CBF tables is changed in the file text;
+  // each must arrive in the built controller.
+  toml::table root = toml::parse_file(rocket_test::scenario_path("rocket_szmuk_70deg.toml"));
+  toml::table& ctl = *root["controller"].as_table();
+  int changed = 0;
+  for (const char* t :
+       {"position", "velocity", "attitude", "rate", "dry_mass", "rate_limit", "glide_slope"})
+    changed += mutate_numbers(*ctl[t].as_table());
+  changed += mutate_numbers(ctl);  // thrust_weight, tracking_weight
+  ctl.insert_or_assign("solver_max_iter", 77);
+  io::Scenario sc = io::parse_scenario(to_text(root), "mutated.toml");
+  const control::Controller& ctrl = rocket_test::controller_of(sc);
+
+  int checked = 0;
+  const toml::table file = toml::parse_file(rocket_test::scenario_path("rocket_szmuk_70deg.toml"));
+  const toml::table& orig = *file["controller"].as_table();
+  auto expect = [&](const std::string& what, double got, double file_value) {
+    EXPECT_DOUBLE_EQ(got, mutate(file_value)) << what;
+    ++checked;
+  };
+  const char* clf_tables[] = {"position", "velocity", "attitude", "rate"};
+  const int clf_index[] = {models::kRocketClfPosition, models::kRocketClfVelocity,
+                           models::kRocketClfAttitude, models::kRocketClfRate};
+  for (int i = 0; i < 4; ++i) {
+    const control::ClfSpec& c = ctrl.clfs()[static_cast<std::size_t>(clf_index[i])];
+    for (auto&& [key, node] : *orig[clf_tables[i]].as_table()) {
+      const std::string k(key.str());
+      const double v = node.value<double>().value();
+      const std::string what = std::string(clf_tables[i]) + "." + k;
+      if (k == "delta_weight")
+        expect(what, c.delta_weight, v);
+      else if (k == "rate_reward")
+        expect(what, c.rate_reward, v);
+      else if (k == "rate_min")
+        expect(what, c.rate_min, v);
+      else if (k == "rate_max")
+        expect(what, c.rate_max, v);
+      else if (k == "rate_fixed")
+        expect(what, c.rate_fixed, v);
+      else if (k == "kp")
+        expect(what, c.gains.kp, v);
+      else if (k == "ki")
+        expect(what, c.gains.ki, v);
+      else if (k == "kd")
+        expect(what, c.gains.kd, v);
+      else
+        ADD_FAILURE() << "unchecked key " << what;
+    }
+  }
+  const char* cbf_tables[] = {"dry_mass", "rate_limit", "glide_slope"};
+  const int cbf_index[] = {models::kRocketCbfDryMass, models::kRocketCbfRate,
+                           models::kRocketCbfGlideSlope};
+  for (int i = 0; i < 3; ++i) {
+    const control::CbfSpec& c = ctrl.cbfs()[static_cast<std::size_t>(cbf_index[i])];
+    for (auto&& [key, node] : *orig[cbf_tables[i]].as_table()) {
+      const std::string k(key.str());
+      const std::vector<double>* got = k == "reward"    ? &c.reward_k
+                                       : k == "p_min"   ? &c.p_min_k
+                                       : k == "p_max"   ? &c.p_max_k
+                                       : k == "p_fixed" ? &c.p_fixed_k
+                                                        : nullptr;
+      const std::string what = std::string(cbf_tables[i]) + "." + k;
+      if (got == nullptr) {
+        ADD_FAILURE() << "unchecked key " << what;
+        continue;
+      }
+      const toml::array& a = *node.as_array();
+      ASSERT_EQ(got->size(), a.size()) << what;
+      for (std::size_t j = 0; j < a.size(); ++j)
+        expect(what + "[" + std::to_string(j) + "]", (*got)[j], a[j].value<double>().value());
+    }
+  }
+  const control::ControllerSettings& cs = ctrl.settings();
+  expect("thrust_weight", cs.H(0, 0), orig["thrust_weight"].value<double>().value());
+  expect("tracking_weight", cs.W(0, 0), orig["tracking_weight"].value<double>().value());
+  EXPECT_EQ(cs.solver.max_iter, 77);
+  EXPECT_EQ(cs.mode, control::Mode::Hoclbf);
+  EXPECT_EQ(checked, changed);
+  EXPECT_GT(checked, 40);
 }
 
 }  // namespace

@@ -1,51 +1,109 @@
-// Every HOCLBF rocket scenario lands with no failed step and every safety function and input
-// limit satisfied at every control step and RK4 sub-step (docs/rocket.md §5).
+// Every HOCLBF rocket scenario, loaded as a scenario file and flown by the sim layer's closed
+// loop, lands with no failed step, every safety function satisfied at every control step and
+// integrator sub-step and every input limit satisfied at every control step
+// (docs/rocket.md §5). The thresholds and limits are read from the file itself.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <string>
 
-#include "hoclbf/io/scenario_rocket6dof.hpp"
-#include "rocket_landing_harness.hpp"
+#include "hoclbf/math/quaternion.hpp"
+#include "hoclbf/sim/closed_loop.hpp"
+#include "rocket_test_support.hpp"
 
 namespace {
 
 using namespace hoclbf;
+using models::Rocket6DoF;
 
-rocket_test::LandingRun run_scenario(const std::string& file, io::RocketScenario& sc) {
-  sc = io::load_rocket_scenario(std::string(HOCLBF_SCENARIO_DIR) + "/" + file);
-  models::RocketController ctrl(sc.settings, sc.x0);
-  rocket_test::LandingSimSettings s;
-  s.dt = sc.dt;
-  s.t_max = sc.t_max;
-  s.rk4_substeps = sc.rk4_substeps;
-  s.stop_epsilon = sc.stop_epsilon;
-  return rocket_test::simulate_landing(ctrl, sc.x0, s);
+struct ScenarioRun {
+  io::Scenario sc;
+  sim::ClosedLoop loop;
+  sim::RunSummary sum;
+  explicit ScenarioRun(const std::string& file) : sc(rocket_test::load(file)) {
+    loop.setup(sc.parts.view(), sc.loop, sc.x0);
+    sum = loop.run();
+  }
+};
+
+const sim::SafetyMargin* margin(const sim::RunSummary& sum, const std::string& name) {
+  for (const auto& m : sum.safety)
+    if (m.name == name) return &m;
+  return nullptr;
 }
 
 class RocketScenarioTest : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(RocketScenarioTest, HoclbfLandsSafelyWithEveryStepFeasible) {
-  io::RocketScenario sc;
-  const rocket_test::LandingRun run = run_scenario(GetParam(), sc);
-  const io::RocketLandingThresholds& th = sc.thresholds;
-  EXPECT_TRUE(run.contact) << "no touchdown within t_max = " << sc.t_max;
-  EXPECT_LE(run.landing_error(), th.pad_radius);
-  EXPECT_LE(run.touchdown_speed(), th.speed_max);
-  EXPECT_LE(run.tilt(), th.tilt_max);
-  EXPECT_LE(run.rate(), th.rate_max);
-  EXPECT_EQ(run.not_solved, 0) << "first failed step at t = " << run.first_failure_time;
-  // Safety functions at every control step and RK4 sub-step.
-  EXPECT_GE(run.min_dry_mass, 0.0);
-  EXPECT_GE(run.min_rate, 0.0);
-  if (sc.settings.vehicle.glide_slope < 1.5707963) {
-    EXPECT_TRUE(run.glide_ever_active) << "never entered the glide-slope cone";
-    EXPECT_GE(run.min_glide, 0.0);
+  const rocket_test::FileSettings file = rocket_test::read_file_settings(GetParam());
+  const models::Rocket6DoFParameters& P = file.settings.vehicle;
+  const models::RocketLandingRule& rule = file.landing;
+  const ScenarioRun run(GetParam());
+  const sim::RunSummary& sum = run.sum;
+  const sim::RunLog& log = run.loop.log();
+  EXPECT_EQ(sum.outcome, sim::Outcome::Landed) << sum.reason;
+
+  // Touchdown against the file's thresholds.
+  const models::RocketTouchdown td =
+      models::rocket_touchdown(sum.final_state, file.settings.guidance.r_f);
+  EXPECT_LE(td.lateral, rule.pad_radius);
+  EXPECT_LE(td.speed, rule.speed_max);
+  EXPECT_LE(td.tilt, rule.tilt_max);
+  EXPECT_LE(td.rate, rule.rate_max);
+
+  long failed = 0;
+  double first_failure = -1.0;
+  for (Eigen::Index k = 0; k < log.rows; ++k) {
+    if (sim::is_ok(log.status[static_cast<std::size_t>(k)])) continue;
+    if (failed++ == 0) first_failure = log.time(k);
   }
+  EXPECT_EQ(failed, 0) << "first failed step at t = " << first_failure;
+
+  // Safety functions at every control step and integrator sub-step (the loop's margins), and
+  // recomputed from the logged states at every control step.
+  for (const char* name : {"dry_mass", "rate_limit"}) {
+    const sim::SafetyMargin* m = margin(sum, name);
+    ASSERT_NE(m, nullptr) << name;
+    EXPECT_GE(m->at_substeps.value, 0.0) << name << " at t = " << m->at_substeps.time;
+    EXPECT_GE(m->at_steps.value, 0.0) << name << " at t = " << m->at_steps.time;
+  }
+  const bool has_cone = P.glide_slope < std::numbers::pi / 2.0;
+  const control::Controller& ctrl = rocket_test::controller_of(run.sc);
+  bool inside = false;
+  for (Eigen::Index k = 0; k < log.rows; ++k) {
+    const Eigen::VectorXd x = log.state.col(k);
+    ASSERT_GE(x(Rocket6DoF::kMass) - P.m_dry, 0.0) << "t = " << log.time(k);
+    ASSERT_GE(P.omega_max * P.omega_max - x.segment<3>(Rocket6DoF::kRate).squaredNorm(), 0.0)
+        << "t = " << log.time(k);
+    if (!has_cone) continue;
+    const Eigen::Vector3d r = x.segment<3>(Rocket6DoF::kPosition);
+    inside = inside || models::inside_glide_slope(r, P.glide_slope);
+    if (inside) {
+      ASSERT_GE(models::glide_slope_h(r, P.glide_slope), 0.0) << "t = " << log.time(k);
+    }
+  }
+  if (has_cone) {
+    EXPECT_TRUE(inside) << "never entered the glide-slope cone";
+    EXPECT_TRUE(ctrl.cbf_active(models::kRocketCbfGlideSlope));
+    const sim::SafetyMargin* m = margin(sum, "glide_slope");
+    ASSERT_NE(m, nullptr);
+    EXPECT_GE(m->at_substeps.value, 0.0) << "at t = " << m->at_substeps.time;
+    EXPECT_GE(m->at_steps.value, 0.0) << "at t = " << m->at_steps.time;
+  } else {
+    EXPECT_EQ(margin(sum, "glide_slope"), nullptr);
+  }
+
   // Input limits at every control step (the input is held over the period).
   constexpr double kTol = 1e-7;  // interior-point solution accuracy
-  EXPECT_LE(run.max_thrust_violation, kTol);
-  EXPECT_LE(run.max_gimbal_violation, kTol);
-  EXPECT_LE(run.max_tmin_violation, kTol);
+  const double cos_gimbal = std::cos(P.gimbal_max);
+  for (Eigen::Index k = 0; k < log.rows; ++k) {
+    const Eigen::Vector3d T = log.input.col(k);
+    ASSERT_LE(T.norm() - P.T_max, kTol) << "t = " << log.time(k);
+    ASSERT_LE(cos_gimbal * T.norm() - T(2), kTol) << "t = " << log.time(k);
+    ASSERT_LE(P.T_min - T(2), kTol) << "t = " << log.time(k);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -59,11 +117,10 @@ INSTANTIATE_TEST_SUITE_P(
     });
 
 TEST(RocketScenario, FortyFiveDegreeStartIsOutsideTheConeAndEntersIt) {
-  io::RocketScenario sc;
-  const rocket_test::LandingRun run = run_scenario("rocket_glide_slope_45deg.toml", sc);
-  const Eigen::Vector3d r0 = sc.x0.segment<3>(models::Rocket6DoF::kPosition);
-  EXPECT_LT(models::glide_slope_h(r0, sc.settings.vehicle.glide_slope), 0.0);
-  EXPECT_TRUE(run.glide_ever_active);
+  ScenarioRun run("rocket_glide_slope_45deg.toml");
+  const Eigen::Vector3d r0 = run.sc.x0.segment<3>(Rocket6DoF::kPosition);
+  EXPECT_LT(models::glide_slope_h(r0, std::numbers::pi / 4.0), 0.0);
+  EXPECT_TRUE(rocket_test::controller_of(run.sc).cbf_active(models::kRocketCbfGlideSlope));
 }
 
 }  // namespace
