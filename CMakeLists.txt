@@ -12,6 +12,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 option(HOCLBF_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HOCLBF_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(HOCLBF_BUILD_APPS "Build the hoclbf command-line program" ON)
+option(HOCLBF_WERROR "Treat compiler warnings as errors (CI)" OFF)
 
 # AVX2 for the conic solver's translation units (no FMA: the arithmetic, and so every iterate,
 # stays the same as the baseline build's; only the vector width changes). Default: on when the
@@ -37,6 +38,10 @@ find_package(tomlplusplus REQUIRED)
 # Every target of the project compiles with these warnings; the build must stay clean.
 add_library(hoclbf_warnings INTERFACE)
 target_compile_options(hoclbf_warnings INTERFACE -Wall -Wextra -Wpedantic)
+if(HOCLBF_WERROR)
+  # Build tree only: the exported target must not make a consumer's build fail on warnings.
+  target_compile_options(hoclbf_warnings INTERFACE $<BUILD_INTERFACE:-Werror>)
+endif()
 install(TARGETS hoclbf_warnings EXPORT hoclbfTargets)
 
 # One static library per layer (design.md); the umbrella target hoclbf::hoclbf links them all.
