@@ -8,4 +8,13 @@ function(hoclbf_add_example name)
 endfunction()
 
 hoclbf_add_example(solver hoclbf::conic)
-hoclbf_add_example(double_integrator hoclbf::control)
+hoclbf_add_example(double_integrator hoclbf::hoclbf)
+hoclbf_add_example(custom_plant hoclbf::hoclbf)
+hoclbf_add_example(registered_model hoclbf::hoclbf)
+
+# docs/control.md §1 shows double_integrator.cpp verbatim; this keeps the two the same.
+add_test(NAME docs_control_example_matches_source
+  COMMAND ${CMAKE_COMMAND} -DDOC=${PROJECT_SOURCE_DIR}/docs/control.md
+          -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/double_integrator.cpp
+          "-DMARKER=## 1. A complete short example"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_example.cmake)

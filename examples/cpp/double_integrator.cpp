@@ -1,16 +1,20 @@
-// A controller in a plain loop: the double integrator ṗ = v, v̇ = u with |u| ≤ 1 starts at p = 0
-// moving at v = 1 and is driven towards p = 2, behind a wall at p = 1 that it must not cross.
-// Prints t,p,v,u,h as CSV; exits 1 unless the barrier h = 1 − p stayed ≥ 0 at every step and
-// the state came to rest at the wall.
+// System → Controller → closed loop → CSV: the double integrator ṗ = v, v̇ = u with |u| ≤ 1
+// starts at p = 0 moving at v = 1 and is driven towards p = 2, behind a wall at p = 1 that it
+// must not cross. Prints run.csv (one row per control step) to stdout; exits 1 unless the
+// barrier h = 1 − p held at every step and integrator sub-step and the state came to rest at
+// the wall.
 #include <cmath>
 #include <cstdio>
 #include <hoclbf/control/controller.hpp>
+#include <hoclbf/io/run_output.hpp>
+#include <hoclbf/sim/closed_loop.hpp>
+#include <hoclbf/sim/controller_law.hpp>
 
+using namespace hoclbf;
 using namespace hoclbf::control;
 
 int main() {
-  // ẋ = f(x) + B(x)u, x = (p, v), written once for any scalar type (derivatives are automatic;
-  // 0.0 * x(1) is a zero of that type).
+  // ẋ = f(x) + B(x)u, x = (p, v), written once for any scalar type (derivatives are automatic).
   auto f = [](const auto& x, auto& out) { out << x(1), 0.0 * x(1); };  // f(x) = (v, 0)
   auto B = [](const auto&, auto& out) { out << 0.0, 1.0; };            // B(x) = (0, 1)ᵀ
   System sys(2, 1, /*atoms*/ {}, f, B);
@@ -26,39 +30,32 @@ int main() {
   wall.name = "wall";
   wall.relative_degree = 2;
   wall.h = ScalarField([](const auto& x) { return 1.0 - x(0); });
-  // Fixed p̃ = (2, 1): ḧ + 2ḣ + h = (d/dt + 1)²h ≥ 0 has a double real root, so h stays ≥ 0 from
-  // any start with h ≥ 0 and ḣ + h ≥ 0 (here 1 − 1 = 0). Mode::Base keeps p̃ and the CLF rate
-  // fixed instead of optimising them (docs/control.md §4).
-  wall.p_fixed_k = {2.0, 1.0};
+  wall.base.p_fixed_k = {2.0, 1.0};  // (d/dt + 1)²h ≥ 0: real roots, h stays ≥ 0
   ControllerSettings settings;
-  settings.mode = Mode::Base;
+  settings.mode = Mode::Base;  // p̃ and the CLF rate fixed (Mode::Hoclbf optimises them)
 
-  InputLimits limits;
-  limits.box(0, -1.0, 1.0);  // rows "u0_min" and "u0_max"
+  Eigen::VectorXd x0(2);
+  x0 << 0.0, 1.0;
+  Controller ctrl(sys, {clf}, {wall}, InputLimits{}.box(0, -1.0, 1.0), settings, x0);
 
-  Eigen::VectorXd x(2);
-  x << 0.0, 1.0;
-  Controller ctrl(sys, {clf}, {wall}, limits, settings, x);  // all allocation happens here
+  sim::PlantLayout names;  // the plant is the same System here (no model mismatch)
+  names.state = {"p", "v"};
+  names.input = {"u"};
+  sim::SystemPlant plant(sys, names);
+  sim::ControllerLaw law(std::move(ctrl));
 
-  const double dt = 0.01;  // control period; u is held constant over each period
-  bool safe = true;
-  std::printf("t,p,v,u,h\n");
-  for (int k = 0; k <= 1000; ++k) {
-    const StepResult& r = ctrl.step(k * dt, x);  // allocation-free, never throws
-    if (!is_solved(r.status)) {                  // e.g. "infeasible: wall HOCBF vs u0_min"
-      std::fprintf(stderr, "step %d: %.*s\n", k, int(r.message.size()), r.message.data());
-      return 1;
-    }
-    safe = safe && 1.0 - x(0) >= 0.0;
-    std::printf("%.2f,%.6f,%.6f,%.6f,%.3g\n", k * dt, x(0), x(1), r.u(0), 1.0 - x(0));
-    // The plant: one classical Runge–Kutta step of the same model under the held input u.
-    const Eigen::VectorXd& u = r.u;
-    Eigen::VectorXd k1 = sys.dynamics(x, u), k2 = sys.dynamics(x + dt / 2 * k1, u);
-    Eigen::VectorXd k3 = sys.dynamics(x + dt / 2 * k2, u), k4 = sys.dynamics(x + dt * k3, u);
-    x += dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
-  }
-  const bool at_wall = x(0) <= 1.0 && x(0) > 1.0 - 1e-3 && std::abs(x(1)) < 1e-3;
-  std::fprintf(stderr, "h >= 0 at every step: %s; final p = %.6f, v = %.6f\n", safe ? "yes" : "NO",
-               x(0), x(1));
-  return safe && at_wall ? 0 : 1;
+  sim::LoopSettings loop_settings;
+  loop_settings.dt = 0.01;  // u is held constant over each control period
+  loop_settings.t_max = 10.0;
+  sim::ClosedLoop loop;
+  loop.setup(plant, law, loop_settings, x0);   // all allocation happens here
+  const sim::RunSummary summary = loop.run();  // each step allocation-free, never throws
+
+  std::fputs(io::run_csv(loop.layout(), loop.log()).c_str(), stdout);
+  const double h_min = summary.safety[0].at_substeps.value;  // over every sub-step
+  const Eigen::VectorXd& x = summary.final_state;
+  std::fprintf(stderr, "%s; min h = %.3g; final p = %.6f, v = %.6f\n", summary.reason.c_str(),
+               h_min, x(0), x(1));
+  const bool at_wall = x(0) > 1.0 - 1e-3 && std::abs(x(1)) < 1e-3;
+  return h_min >= 0.0 && at_wall ? 0 : 1;
 }

@@ -62,17 +62,21 @@ void register_model(std::string name, ModelReader read, ModelFactory build) {
 void register_model(std::string name, ModelBuilder builder) {
   if (!builder) throw std::invalid_argument("register_model: empty builder for " + name);
   // The read phase builds the parts; the build phase hands them over once.
-  using Built = std::shared_ptr<sim::OwnedLoopParts>;
+  struct Built {
+    sim::OwnedLoopParts parts;
+    bool taken = false;
+  };
   ModelReader read = [builder = std::move(builder)](ModelContext& ctx) {
-    return std::any(std::make_shared<sim::OwnedLoopParts>(builder(ctx)));
+    return std::any(std::make_shared<Built>(Built{builder(ctx), false}));
   };
   ModelFactory build = [](const std::any& settings) {
-    const Built* built = std::any_cast<Built>(&settings);
-    if (built == nullptr || !*built || !(*built)->law)
+    const auto* built = std::any_cast<std::shared_ptr<Built>>(&settings);
+    if (built == nullptr || !*built || (*built)->taken)
       throw std::invalid_argument(
           "the model was registered with a one-phase builder: its parts cannot be built again "
           "from changed settings (register a ModelReader and a ModelFactory)");
-    return std::move(**built);
+    (*built)->taken = true;
+    return std::move((*built)->parts);
   };
   register_model(std::move(name), std::move(read), std::move(build));
 }
@@ -259,8 +263,8 @@ void rebuild(Scenario& sc) {
   } catch (const ScenarioError&) {
     throw;
   } catch (const std::exception& e) {
-    throw ScenarioError(sc.file + ": model \"" + sc.model + "\" rejected the settings: " +
-                        e.what());
+    throw ScenarioError(sc.file + ": model \"" + sc.model +
+                        "\" rejected the settings: " + e.what());
   }
   if (!parts.plant || !parts.law)
     throw ScenarioError(sc.file + ": model \"" + sc.model + "\" built no plant or no control law");

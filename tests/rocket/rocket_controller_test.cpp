@@ -360,13 +360,13 @@ TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
       if (k == "delta_weight")
         expect(what, c.delta_weight, v);
       else if (k == "rate_reward")
-        expect(what, c.rate_reward, v);
+        expect(what, c.hoclbf.rate_reward, v);
       else if (k == "rate_min")
-        expect(what, c.rate_min, v);
+        expect(what, c.hoclbf.rate_min, v);
       else if (k == "rate_max")
-        expect(what, c.rate_max, v);
+        expect(what, c.hoclbf.rate_max, v);
       else if (k == "rate_fixed")
-        expect(what, c.rate_fixed, v);
+        expect(what, c.base.rate_fixed, v);
       else if (k == "kp")
         expect(what, c.gains.kp, v);
       else if (k == "ki")
@@ -384,10 +384,10 @@ TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
     const control::CbfSpec& c = ctrl.cbfs()[static_cast<std::size_t>(cbf_index[i])];
     for (auto&& [key, node] : *orig[cbf_tables[i]].as_table()) {
       const std::string k(key.str());
-      const std::vector<double>* got = k == "reward"    ? &c.reward_k
-                                       : k == "p_min"   ? &c.p_min_k
-                                       : k == "p_max"   ? &c.p_max_k
-                                       : k == "p_fixed" ? &c.p_fixed_k
+      const std::vector<double>* got = k == "reward"    ? &c.hoclbf.reward_k
+                                       : k == "p_min"   ? &c.hoclbf.p_min_k
+                                       : k == "p_max"   ? &c.hoclbf.p_max_k
+                                       : k == "p_fixed" ? &c.base.p_fixed_k
                                                         : nullptr;
       const std::string what = std::string(cbf_tables[i]) + "." + k;
       if (got == nullptr) {

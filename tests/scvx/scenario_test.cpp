@@ -61,7 +61,7 @@ std::string scvx_error(const std::string& text) {
   return error_of([&] { io::parse_scvx_scenario(text, "bad_scvx.toml"); });
 }
 std::string rocket_error(const std::string& text) {
-  return error_of([&] { io::parse_rocket_scenario(text, "bad_rocket.toml"); });
+  return error_of([&] { io::parse_scenario(text, "bad_rocket.toml"); });
 }
 
 TEST(ScvxScenario, WrongTypeErrorNamesFileLineAndKey) {
@@ -107,10 +107,12 @@ TEST(ScvxScenario, GimbalJustUnderNinetyIsAcceptedByBothReaders) {
   constexpr double kDeg = std::numbers::pi / 180.0;
   const auto sc = io::parse_scvx_scenario(
       with_line("scvx_szmuk.toml", "gimbal_max_deg", "gimbal_max_deg = 89.9995"), "a.toml");
-  const auto rc = io::parse_rocket_scenario(
+  const io::Scenario rc = io::parse_scenario(
       with_line("rocket_szmuk_70deg.toml", "gimbal_max_deg", "gimbal_max_deg = 89.9995"), "b.toml");
   EXPECT_EQ(sc.problem.vehicle.gimbal_max, kDeg * 89.9995);
-  EXPECT_EQ(rc.settings.vehicle.gimbal_max, kDeg * 89.9995);
+  EXPECT_EQ(std::any_cast<const io::RocketModelSettings&>(rc.model_settings)
+                .controller.vehicle.gimbal_max,
+            kDeg * 89.9995);
 }
 
 TEST(ScvxScenario, WetMassBelowDryMassIsRejectedNamingTheKey) {
