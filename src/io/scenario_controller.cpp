@@ -1,4 +1,4 @@
-// The [controller] table (docs/scenarios.md §[controller]).
+// The [controller] table, one grammar for every model (docs/scenarios.md §[controller]).
 #include "hoclbf/io/scenario_controller.hpp"
 
 #include <algorithm>
@@ -31,26 +31,24 @@ void read_coefficients(TableReader& t, const char* key, int m, double& scalar,
 }
 }  // namespace
 
-void read_controller_table(TableReader& c, std::vector<control::ClfSpec>& clfs,
-                           std::vector<control::CbfSpec>& cbfs, control::ControllerSettings& s,
-                           int input_dim) {
-  const std::string mode =
-      c.choice("mode", {"hoclbf", "base"}, s.mode == control::Mode::Base ? "base" : "hoclbf");
-  s.mode = mode == "base" ? control::Mode::Base : control::Mode::Hoclbf;
-  if (c.has("input_weight")) {
-    const Eigen::VectorXd w = c.vector("input_weight", input_dim, Check::NonNegative);
-    s.H = w.asDiagonal();
-  }
+void read_controller_mode(TableReader& c, control::Mode& mode) {
+  const std::string text =
+      c.choice("mode", {"hoclbf", "base"}, mode == control::Mode::Base ? "base" : "hoclbf");
+  mode = text == "base" ? control::Mode::Base : control::Mode::Hoclbf;
+}
 
+void read_solver_table(TableReader& c, conic::Settings& s) {
   TableReader solver = c.table("solver");
-  s.solver.max_iter = static_cast<int>(solver.integer("max_iter", s.solver.max_iter, 1));
+  s.max_iter = static_cast<int>(solver.integer("max_iter", s.max_iter, 1));
   if (solver.has("tolerance")) {
     const double tol = solver.number("tolerance", Check::Positive);
-    s.solver.tol_gap_abs = s.solver.tol_gap_rel = s.solver.tol_feas = tol;
-    s.solver.tol_infeas_abs = s.solver.tol_infeas_rel = tol;
+    s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = tol;
+    s.tol_infeas_abs = s.tol_infeas_rel = tol;
   }
   solver.finish();
+}
 
+void read_clf_tables(TableReader& c, std::vector<control::ClfSpec>& clfs) {
   TableReader clf_tables = c.table("clf");
   for (const auto& key : clf_tables.keys()) {
     auto it = std::find_if(clfs.begin(), clfs.end(), [&](const auto& x) { return x.name == key; });
@@ -70,11 +68,13 @@ void read_controller_table(TableReader& c, std::vector<control::ClfSpec>& clfs,
     spec.gains.kd = t.number("kd", spec.gains.kd, Check::NonNegative);
     if (spec.hoclbf.rate_min > spec.hoclbf.rate_max)
       t.fail(t.has("rate_min") ? "rate_min" : "rate_max",
-             "must satisfy rate_min <= rate_max, got " + format_number(spec.hoclbf.rate_min) + " > " +
-                 format_number(spec.hoclbf.rate_max));
+             "must satisfy rate_min <= rate_max, got " + format_number(spec.hoclbf.rate_min) +
+                 " > " + format_number(spec.hoclbf.rate_max));
     t.finish();
   }
+}
 
+void read_cbf_tables(TableReader& c, std::vector<control::CbfSpec>& cbfs) {
   TableReader cbf_tables = c.table("cbf");
   for (const auto& key : cbf_tables.keys()) {
     auto it = std::find_if(cbfs.begin(), cbfs.end(), [&](const auto& x) { return x.name == key; });
@@ -98,6 +98,19 @@ void read_controller_table(TableReader& c, std::vector<control::ClfSpec>& clfs,
     }
     t.finish();
   }
+}
+
+void read_controller_table(TableReader& c, std::vector<control::ClfSpec>& clfs,
+                           std::vector<control::CbfSpec>& cbfs, control::ControllerSettings& s,
+                           int input_dim) {
+  read_controller_mode(c, s.mode);
+  if (c.has("input_weight")) {
+    const Eigen::VectorXd w = c.vector("input_weight", input_dim, Check::NonNegative);
+    s.H = w.asDiagonal();
+  }
+  read_solver_table(c, s.solver);
+  read_clf_tables(c, clfs);
+  read_cbf_tables(c, cbfs);
 }
 
 }  // namespace hoclbf::io

@@ -1,5 +1,5 @@
-// hoclbf::io — the [controller] table of a scenario file, shared by every model builder
-// that uses control::Controller (schema: docs/scenarios.md §[controller]).
+// hoclbf::io — the [controller] table of a scenario file: one grammar for every model built
+// on control::Controller (schema: docs/scenarios.md §[controller]).
 //
 // A builder proposes defaults (its CLF/CBF specs and settings); the table overrides them:
 //
@@ -13,18 +13,41 @@
 // Usage (inside a ModelBuilder):
 //   auto clfs = model.clfs(); auto cbfs = model.cbfs(); control::ControllerSettings cs;
 //   read_controller_table(ctx.controller, clfs, cbfs, cs, m_u);
+// A model whose settings are not a ControllerSettings (the rocket: thrust_weight instead of
+// input_weight) calls the pieces — read_controller_mode, read_solver_table, read_clf_tables,
+// read_cbf_tables — and reads its own extra keys beside them.
 #pragma once
 
 #include <vector>
 
+#include "hoclbf/conic/solver.hpp"
 #include "hoclbf/control/controller.hpp"
 #include "hoclbf/io/scenario_reader.hpp"
 
 namespace hoclbf::io {
 
-/// Applies [controller] to the given defaults; throws ScenarioError (file:line: key ...).
+/// Applies [controller] to the given defaults: mode, input_weight (input_dim entries) and
+/// the pieces below. Throws ScenarioError (file:line: key ...).
 void read_controller_table(TableReader& controller, std::vector<control::ClfSpec>& clfs,
                            std::vector<control::CbfSpec>& cbfs,
                            control::ControllerSettings& settings, int input_dim);
+
+/// `mode` = "hoclbf" | "base"; absent: `mode` is kept.
+void read_controller_mode(TableReader& controller, control::Mode& mode);
+
+/// [controller.solver]: max_iter (integer ≥ 1), tolerance (> 0: every gap, feasibility and
+/// infeasibility tolerance).
+void read_solver_table(TableReader& controller, conic::Settings& solver);
+
+/// [controller.clf.<name>] for the CLFs in `clfs` (relaxed, delta_weight, rate_reward,
+/// rate_min, rate_max, rate_fixed, scale, kp, ki, kd). A name not in `clfs` is an error that
+/// lists them.
+void read_clf_tables(TableReader& controller, std::vector<control::ClfSpec>& clfs);
+
+/// [controller.cbf.<name>] for the CBFs in `cbfs` (reward, p_min, p_max, p_fixed: a number
+/// for every coefficient, or an array of relative_degree numbers). A number, or an array of
+/// one for relative degree 1, sets the scalar and clears the per-coefficient vector; an
+/// array of m > 1 sets the vector. A name not in `cbfs` is an error that lists them.
+void read_cbf_tables(TableReader& controller, std::vector<control::CbfSpec>& cbfs);
 
 }  // namespace hoclbf::io
