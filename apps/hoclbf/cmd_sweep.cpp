@@ -1,8 +1,8 @@
 // `hoclbf sweep [--out DIR] [--p1 a:b:n] [--p2 a:b:n] [SCENARIO]`: the feasibility map of the
 // base CLF-CBF rocket controller over a grid of FIXED glide-slope class-K coefficients
 // (p̃₁, p̃₂) (docs/method.md §3; docs/rocket.md §7). Each cell is the scenario file with
-// controller.mode = "base" and controller.glide_slope.p_fixed = [p̃₁, p̃₂], run through the
-// same closed loop as `hoclbf run`; per cell: feasible at every control step? landed?
+// controller.mode = "base" and controller.cbf.glide_slope.p_fixed = [p̃₁, p̃₂], run through
+// the same closed loop as `hoclbf run`; per cell: feasible at every control step? landed?
 // → DIR/feasibility_map.csv (plotted by tools/plot/plot_rocket.py).
 #include <toml++/toml.h>
 #include <cmath>
@@ -89,10 +89,15 @@ int sweep(const std::string& file, const std::string& out_dir, const std::string
     for (int j = 0; j < g2.n; ++j) {
       const double p1 = g1.at(i), p2 = g2.at(j);
       ctrl->insert_or_assign("mode", "base");
-      toml::table* gs = (*ctrl)["glide_slope"].as_table();
+      toml::table* cbf = (*ctrl)["cbf"].as_table();
+      if (cbf == nullptr) {
+        ctrl->insert_or_assign("cbf", toml::table{});
+        cbf = (*ctrl)["cbf"].as_table();
+      }
+      toml::table* gs = (*cbf)["glide_slope"].as_table();
       if (gs == nullptr) {
-        ctrl->insert_or_assign("glide_slope", toml::table{});
-        gs = (*ctrl)["glide_slope"].as_table();
+        cbf->insert_or_assign("glide_slope", toml::table{});
+        gs = (*cbf)["glide_slope"].as_table();
       }
       // Base mode uses p_fixed as given (no [p_min, p_max] check): the grid may leave the
       // HOCLBF's real-root box on purpose.

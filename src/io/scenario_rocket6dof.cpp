@@ -2,6 +2,7 @@
 // read from TOML with the strict TableReader (file:line: key messages).
 #include "hoclbf/io/scenario_rocket6dof.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -10,6 +11,7 @@
 #include <stdexcept>
 
 #include "hoclbf/io/rocket_vehicle.hpp"
+#include "hoclbf/io/scenario_controller.hpp"
 #include "hoclbf/models/rocket_landing.hpp"
 #include "hoclbf/sim/controller_law.hpp"
 #include "hoclbf/sim/plant.hpp"
@@ -20,34 +22,86 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-std::vector<double> to_std(const Eigen::VectorXd& v) {
-  return {v.data(), v.data() + v.size()};
-}
-Eigen::VectorXd to_eigen(const std::vector<double>& v) {
-  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+// The CLF and CBF names of the rocket, for the old-grammar check.
+constexpr const char* kClfNames[] = {"position", "velocity", "attitude", "rate"};
+constexpr const char* kCbfNames[] = {"dry_mass", "rate_limit", "glide_slope"};
+
+// The rocket's own [controller] grammar before it used the generic one: an old key is an
+// error that says what to rename it to (the first one in the file, if there are several).
+void reject_old_grammar(TableReader& controller) {
+  std::string first;  // the old key with the smallest line
+  auto consider = [&](const std::string& key) {
+    if (controller.has(key) && (first.empty() || controller.line(key) < controller.line(first)))
+      first = key;
+  };
+  for (const char* name : kClfNames) consider(name);
+  for (const char* name : kCbfNames) consider(name);
+  consider("solver_max_iter");
+  if (first.empty()) return;
+  if (first == "solver_max_iter")
+    controller.fail(first, "is the old rocket grammar: rename it to [controller.solver] max_iter");
+  const bool clf =
+      std::find(std::begin(kClfNames), std::end(kClfNames), first) != std::end(kClfNames);
+  TableReader t = controller.table(first);
+  t.fail_table("is the old rocket grammar: rename it to [controller." +
+               std::string(clf ? "clf." : "cbf.") + first + "]");
 }
 
-void read_clf(TableReader parent, std::string_view key, models::RocketClfTuning& c) {
-  TableReader t = parent.table(key);
-  c.delta_weight = t.number("delta_weight", c.delta_weight, Check::NonNegative);
-  c.rate_reward = t.number("rate_reward", c.rate_reward);
-  c.rate_min = t.number("rate_min", c.rate_min, Check::Positive);
-  c.rate_max = t.number("rate_max", c.rate_max, Check::Positive);
-  c.rate_fixed = t.number("rate_fixed", c.rate_fixed, Check::Positive);
-  c.gains.kp = t.number("kp", c.gains.kp);
-  c.gains.ki = t.number("ki", c.gains.ki);
-  c.gains.kd = t.number("kd", c.gains.kd);
-  t.finish();
+models::RocketClfTuning& clf_tuning(models::RocketHoclbfSettings& s, const std::string& name) {
+  if (name == "position") return s.position;
+  if (name == "velocity") return s.velocity;
+  if (name == "attitude") return s.attitude;
+  return s.rate;
 }
 
-void read_cbf(TableReader parent, std::string_view key, models::RocketCbfTuning& c) {
-  TableReader t = parent.table(key);
-  const int m = static_cast<int>(c.p_min.size());
-  c.reward = to_std(t.vector("reward", m, to_eigen(c.reward)));
-  c.p_min = to_std(t.vector("p_min", m, to_eigen(c.p_min), Check::Positive));
-  c.p_max = to_std(t.vector("p_max", m, to_eigen(c.p_max), Check::Positive));
-  c.p_fixed = to_std(t.vector("p_fixed", m, to_eigen(c.p_fixed), Check::Positive));
-  t.finish();
+models::RocketCbfTuning& cbf_tuning(models::RocketHoclbfSettings& s, const std::string& name) {
+  if (name == "dry_mass") return s.dry_mass;
+  if (name == "rate_limit") return s.rate_limit;
+  return s.glide_slope;
+}
+
+// A CBF setting as m per-coefficient values (a scalar applies to every coefficient).
+std::vector<double> per_coefficient(double scalar, const std::vector<double>& per_k, int m) {
+  if (!per_k.empty()) return per_k;
+  return std::vector<double>(static_cast<std::size_t>(m), scalar);
+}
+
+// [controller.clf.<name>] and [controller.cbf.<name>] through the generic readers: the
+// rocket's specs (from the defaults in s) are overridden by the file, then copied back.
+void read_rocket_clf_cbf_tables(TableReader& controller, models::RocketHoclbfSettings& s) {
+  std::vector<control::ClfSpec> clfs = models::rocket_clfs(s);
+  read_clf_tables(controller, clfs);
+  for (const control::ClfSpec& spec : clfs) {
+    models::RocketClfTuning& t = clf_tuning(s, spec.name);
+    t.relaxed = spec.relaxed;
+    t.delta_weight = spec.delta_weight;
+    t.rate_reward = spec.hoclbf.rate_reward;
+    t.rate_min = spec.hoclbf.rate_min;
+    t.rate_max = spec.hoclbf.rate_max;
+    t.rate_fixed = spec.base.rate_fixed;
+    t.scale = spec.scale;
+    t.gains = spec.gains;
+  }
+
+  std::vector<control::CbfSpec> cbfs = models::rocket_cbfs(s);
+  // γ = 90° has no glide-slope CBF, but its tuning stays a setting of the rocket (a file may
+  // keep it while the angle changes), so it is read all the same.
+  if (std::none_of(cbfs.begin(), cbfs.end(),
+                   [](const auto& c) { return c.name == "glide_slope"; })) {
+    models::RocketHoclbfSettings with_cone = s;
+    with_cone.vehicle.glide_slope = std::numbers::pi / 4.0;
+    for (control::CbfSpec& c : models::rocket_cbfs(with_cone))
+      if (c.name == "glide_slope") cbfs.push_back(std::move(c));
+  }
+  read_cbf_tables(controller, cbfs);
+  for (const control::CbfSpec& spec : cbfs) {
+    models::RocketCbfTuning& t = cbf_tuning(s, spec.name);
+    const int m = spec.relative_degree;
+    t.reward = per_coefficient(spec.hoclbf.reward, spec.hoclbf.reward_k, m);
+    t.p_min = per_coefficient(spec.hoclbf.p_min, spec.hoclbf.p_min_k, m);
+    t.p_max = per_coefficient(spec.hoclbf.p_max, spec.hoclbf.p_max_k, m);
+    t.p_fixed = per_coefficient(spec.base.p_fixed, spec.base.p_fixed_k, m);
+  }
 }
 
 }  // namespace
@@ -56,11 +110,15 @@ models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReade
   models::RocketHoclbfSettings s;
   s.vehicle = read_rocket_vehicle(model, s.vehicle);
 
-  const std::string mode = controller.choice("mode", {"hoclbf", "base"}, "hoclbf");
-  s.mode = mode == "base" ? control::Mode::Base : control::Mode::Hoclbf;
+  reject_old_grammar(controller);
+  if (controller.has("input_weight"))
+    controller.fail("input_weight",
+                    "is not a setting of the rocket: its input weight is thrust_weight "
+                    "(H = thrust_weight·I)");
+  read_controller_mode(controller, s.mode);
   s.thrust_weight = controller.number("thrust_weight", s.thrust_weight, Check::NonNegative);
   s.tracking_weight = controller.number("tracking_weight", s.tracking_weight, Check::NonNegative);
-  s.solver.max_iter = static_cast<int>(controller.integer("solver_max_iter", s.solver.max_iter, 1));
+  read_solver_table(controller, s.solver);
   {
     TableReader g = controller.table("guidance");
     models::RocketGuidance& G = s.guidance;
@@ -78,13 +136,7 @@ models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReade
     G.omega_fraction = g.number_in("omega_fraction", G.omega_fraction, 0.0, 1.0);
     g.finish();
   }
-  read_clf(controller, "position", s.position);
-  read_clf(controller, "velocity", s.velocity);
-  read_clf(controller, "attitude", s.attitude);
-  read_clf(controller, "rate", s.rate);
-  read_cbf(controller, "dry_mass", s.dry_mass);
-  read_cbf(controller, "rate_limit", s.rate_limit);
-  read_cbf(controller, "glide_slope", s.glide_slope);
+  read_rocket_clf_cbf_tables(controller, s);
   try {
     models::validate(s);
   } catch (const std::exception& e) {

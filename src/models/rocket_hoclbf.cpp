@@ -43,6 +43,7 @@ void check_clf(const RocketClfTuning& c, const std::string& name) {
     throw SetupError("rocket settings: " + name + ".rate_min = " + num(c.rate_min) +
                      " > rate_max = " + num(c.rate_max));
   check_positive(c.rate_fixed, name + ".rate_fixed");
+  check_positive(c.scale, name + ".scale");
   check_finite(c.gains.kp, name + ".kp");
   check_finite(c.gains.ki, name + ".ki");
   check_finite(c.gains.kd, name + ".kd");
@@ -145,7 +146,8 @@ std::vector<control::ClfSpec> rocket_clfs(const RocketHoclbfSettings& s) {
     c.target = std::move(target);
     c.quaternion = quaternion;
     c.gains = t.gains;
-    c.relaxed = true;
+    c.relaxed = t.relaxed;
+    c.scale = t.scale;
     c.delta_weight = t.delta_weight;
     c.hoclbf.rate_reward = t.rate_reward;
     c.hoclbf.rate_min = t.rate_min;
@@ -237,8 +239,7 @@ control::Controller make_rocket_controller(const RocketHoclbfSettings& settings,
   control::ControllerSettings cs;
   cs.mode = settings.mode;
   cs.H = settings.thrust_weight * Eigen::Matrix3d::Identity();
-  if (settings.tracking_weight > 0.0)
-    cs.W = settings.tracking_weight * Eigen::Matrix3d::Identity();
+  if (settings.tracking_weight > 0.0) cs.W = settings.tracking_weight * Eigen::Matrix3d::Identity();
   if (x_nominal.size() != Rocket6DoF::kStateDim)
     throw SetupError("rocket controller: x_nominal has size " + std::to_string(x_nominal.size()) +
                      ", expected 14");
@@ -276,9 +277,9 @@ RocketGuidanceSource::RocketGuidanceSource(const RocketHoclbfSettings& settings)
 
 void RocketGuidanceSource::reset(const Eigen::VectorXd& x0, control::Controller& c) noexcept {
   if (c.cbfs().size() <= static_cast<std::size_t>(kRocketCbfGlideSlope)) return;
-  const bool inside = x0.size() == Rocket6DoF::kStateDim &&
-                      inside_glide_slope(x0.segment<3>(Rocket6DoF::kPosition),
-                                         settings_.vehicle.glide_slope);
+  const bool inside =
+      x0.size() == Rocket6DoF::kStateDim &&
+      inside_glide_slope(x0.segment<3>(Rocket6DoF::kPosition), settings_.vehicle.glide_slope);
   c.set_cbf_active(kRocketCbfGlideSlope, inside);
 }
 

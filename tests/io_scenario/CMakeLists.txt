@@ -2,4 +2,9 @@
 if(TARGET hoclbf_io AND TARGET hoclbf_sim)
   hoclbf_add_test(test_io_scenario SOURCES test_scenario.cpp DEPENDS hoclbf::io hoclbf::sim)
   hoclbf_add_test(test_io_run_output SOURCES test_run_output.cpp DEPENDS hoclbf::io hoclbf::sim)
+  # The rocket's [controller] table in the grammar of every model (docs/scenarios.md).
+  hoclbf_add_test(test_io_rocket_grammar SOURCES test_rocket_grammar.cpp
+    DEPENDS hoclbf::io hoclbf::sim hoclbf::models)
+  target_compile_definitions(test_io_rocket_grammar PRIVATE
+    HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 endif()

@@ -23,13 +23,17 @@
 #include "hoclbf/io/scenario.hpp"
 #include "hoclbf/io/scenario_reader.hpp"
 #include "hoclbf/models/rocket_hoclbf.hpp"
-#include "hoclbf/sim/closed_loop.hpp"
 #include "hoclbf/models/rocket_landing.hpp"
+#include "hoclbf/sim/closed_loop.hpp"
 
 namespace hoclbf::io {
 
 /// Reads [model] and [controller] (with its sub-tables) into settings; marks every key read.
-/// [model.landing] is left to read_rocket_landing().
+/// [controller] is the grammar of every model (scenario_controller.hpp: mode,
+/// [controller.solver], [controller.clf.<name>], [controller.cbf.<name>]) without
+/// input_weight, plus the rocket's thrust_weight, tracking_weight and [controller.guidance].
+/// A key of the old rocket grammar ([controller.position], solver_max_iter, …) is an error
+/// that names its new place. [model.landing] is left to read_rocket_landing().
 models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReader& controller);
 
 /// Reads [model.landing] (stop_epsilon, pad_radius, speed_max, tilt_max_deg, rate_max).

@@ -3,7 +3,7 @@
 //
 // Built on control::Controller with AUTOMATIC Lie derivatives (no hand derivation):
 //   CLFs  position (m=2, group r_I), velocity (m=1, group v_B), attitude (m=2, group q,
-//         quaternion), angular rate (m=1, group ω_B) — all relaxed;
+//         quaternion), angular rate (m=1, group ω_B) — all relaxed by default;
 //   CBFs  dry mass h = m − m_dry (m=1, atom ‖T‖ → SOC), glide slope h = rᵀMr (m=2, a row
 //         switched on once the vehicle is inside the cone), angular rate h = ω_max² − ‖ω‖²
 //         (m=1);
@@ -41,6 +41,8 @@ struct RocketClfTuning {
   double rate_max = 2.0;
   double rate_fixed = 1.0;  ///< c in base CLF-CBF mode
   control::PidGains gains;  ///< PID planner of method.md §5 (default s_d = target)
+  bool relaxed = true;      ///< false: hard row, δ ≡ 0 (control::ClfSpec::relaxed)
+  double scale = 0.5;       ///< V = scale‖s − s_d‖² (control::ClfSpec::scale)
 };
 
 /// Rewards and bounds of one CBF's re-parametrised class-K coefficients p̃ (method.md §3),
