@@ -8,6 +8,7 @@ function(hoclbf_add_example name)
 endfunction()
 
 hoclbf_add_example(solver hoclbf::conic)
+hoclbf_add_example(quickstart hoclbf::hoclbf)
 hoclbf_add_example(double_integrator hoclbf::hoclbf)
 hoclbf_add_example(custom_plant hoclbf::hoclbf)
 hoclbf_add_example(registered_model hoclbf::hoclbf)
@@ -17,4 +18,10 @@ add_test(NAME docs_control_example_matches_source
   COMMAND ${CMAKE_COMMAND} -DDOC=${PROJECT_SOURCE_DIR}/docs/control.md
           -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/double_integrator.cpp
           "-DMARKER=## 1. A complete short example"
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_example.cmake)
+# The README's example is quickstart.cpp, verbatim.
+add_test(NAME docs_readme_example_matches_source
+  COMMAND ${CMAKE_COMMAND} -DDOC=${PROJECT_SOURCE_DIR}/README.md
+          -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/quickstart.cpp
+          "-DMARKER=## Using the library"
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_example.cmake)

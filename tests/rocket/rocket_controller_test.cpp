@@ -333,11 +333,12 @@ TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
   toml::table root = toml::parse_file(rocket_test::scenario_path("rocket_szmuk_70deg.toml"));
   toml::table& ctl = *root["controller"].as_table();
   int changed = 0;
-  for (const char* t :
-       {"position", "velocity", "attitude", "rate", "dry_mass", "rate_limit", "glide_slope"})
-    changed += mutate_numbers(*ctl[t].as_table());
+  for (const char* t : {"position", "velocity", "attitude", "rate"})
+    changed += mutate_numbers(*ctl["clf"][t].as_table());
+  for (const char* t : {"dry_mass", "rate_limit", "glide_slope"})
+    changed += mutate_numbers(*ctl["cbf"][t].as_table());
   changed += mutate_numbers(ctl);  // thrust_weight, tracking_weight
-  ctl.insert_or_assign("solver_max_iter", 77);
+  ctl["solver"].as_table()->insert_or_assign("max_iter", 77);
   io::Scenario sc = io::parse_scenario(to_text(root), "mutated.toml");
   const control::Controller& ctrl = rocket_test::controller_of(sc);
 
@@ -353,7 +354,7 @@ TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
                            models::kRocketClfAttitude, models::kRocketClfRate};
   for (int i = 0; i < 4; ++i) {
     const control::ClfSpec& c = ctrl.clfs()[static_cast<std::size_t>(clf_index[i])];
-    for (auto&& [key, node] : *orig[clf_tables[i]].as_table()) {
+    for (auto&& [key, node] : *orig["clf"][clf_tables[i]].as_table()) {
       const std::string k(key.str());
       const double v = node.value<double>().value();
       const std::string what = std::string(clf_tables[i]) + "." + k;
@@ -382,7 +383,7 @@ TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
                            models::kRocketCbfGlideSlope};
   for (int i = 0; i < 3; ++i) {
     const control::CbfSpec& c = ctrl.cbfs()[static_cast<std::size_t>(cbf_index[i])];
-    for (auto&& [key, node] : *orig[cbf_tables[i]].as_table()) {
+    for (auto&& [key, node] : *orig["cbf"][cbf_tables[i]].as_table()) {
       const std::string k(key.str());
       const std::vector<double>* got = k == "reward"    ? &c.hoclbf.reward_k
                                        : k == "p_min"   ? &c.hoclbf.p_min_k

@@ -39,14 +39,14 @@ constexpr bool is_solved(StepStatus s) {
 /// scale ½), with s_d from the PID planner toward `target` each step. Row (relative degree m):
 ///   V⁽ᵐ⁾ + V⁽ᵐ⁻¹⁾ + … + V̇ + c V ≤ δ     (all derivative coefficients 1; m = 1: V̇ + cV ≤ δ)
 struct ClfSpec {
-  std::string name;
+  std::string name{};
   int relative_degree = 1;
   int group_dim = 0;
-  VectorField group;          ///< s(x), written into a presized VecX<S> of group_dim
-  Eigen::VectorXd target;     ///< s_f (group_dim); empty → zero
+  VectorField group{};        ///< s(x), written into a presized VecX<S> of group_dim
+  Eigen::VectorXd target{};   ///< s_f (group_dim); empty → zero
   double scale = 0.5;         ///< V = scale‖s − s_d‖²
   bool quaternion = false;    ///< planner renormalises s_d and picks s_dᵀs ≥ 0
-  PidGains gains;             ///< planner gains (default s_d = s_f)
+  PidGains gains{};           ///< planner gains (default s_d = s_f)
   bool relaxed = true;        ///< false: hard row, δ ≡ 0 (no δ variable)
   double delta_weight = 1.0;  ///< Q_i in δᵀQδ
   /// HOCLBF mode: the rate c is a decision variable in [rate_min, rate_max] with the reward
@@ -55,20 +55,20 @@ struct ClfSpec {
     double rate_reward = 1.0;  ///< R_i
     double rate_min = 0.01;
     double rate_max = 10.0;
-  } hoclbf;
+  } hoclbf{};
   /// Base mode (the paper's baseline CLF-CBF): c is fixed.
   struct Base {
     double rate_fixed = 1.0;
-  } base;
+  } base{};
 };
 
 /// One CBF h(x) ≥ 0 of relative degree m. With the re-parametrised class-K coefficients
 /// p̃ = (p̃₁ … p̃ₘ) (elementary symmetric polynomials of the paper's p₁ … pₘ, method.md §3):
 ///   h⁽ᵐ⁾ + p̃₁ h⁽ᵐ⁻¹⁾ + … + p̃ₘ h ≥ 0       (m = 1: ḣ + p̃₁h; m = 2: ḧ + p̃₁ḣ + p̃₂h)
 struct CbfSpec {
-  std::string name;
+  std::string name{};
   int relative_degree = 1;
-  ScalarField h;
+  ScalarField h{};
   /// HOCLBF mode: p̃ are decision variables in [p_min, p_max] with the reward −Pᵀp̃; p_max
   /// is the safety knob (docs/control.md). The scalars apply to every coefficient, the *_k
   /// vectors (size m) override them.
@@ -76,13 +76,13 @@ struct CbfSpec {
     double reward = 1.0;  ///< P_k
     double p_min = 0.1;
     double p_max = 10.0;
-    std::vector<double> reward_k, p_min_k, p_max_k;
-  } hoclbf;
+    std::vector<double> reward_k{}, p_min_k{}, p_max_k{};
+  } hoclbf{};
   /// Base mode: p̃ fixed.
   struct Base {
     double p_fixed = 1.0;
-    std::vector<double> p_fixed_k;
-  } base;
+    std::vector<double> p_fixed_k{};
+  } base{};
   bool active = true;  ///< initial state of the row (Controller::set_cbf_active)
 };
 

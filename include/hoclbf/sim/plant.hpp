@@ -35,10 +35,10 @@ namespace hoclbf::sim {
 
 /// The names a plant gives its signals.
 struct PlantLayout {
-  std::vector<std::string> state;        ///< one name per state entry
-  std::vector<StateGroup> state_groups;  ///< empty → one group per state entry
-  std::vector<std::string> input;        ///< one name per input entry
-  std::vector<std::string> disturbance;  ///< external disturbance channels (may be empty)
+  std::vector<std::string> state{};        ///< one name per state entry
+  std::vector<StateGroup> state_groups{};  ///< empty → one group per state entry
+  std::vector<std::string> input{};        ///< one name per input entry
+  std::vector<std::string> disturbance{};  ///< external disturbance channels (may be empty)
 };
 
 /// Checks a layout (names sized, groups covering the state in order) and fills empty groups;
