@@ -18,7 +18,7 @@ option(HOCLBF_WERROR "Treat compiler warnings as errors (CI)" OFF)
 # AVX2 for the conic solver's translation units (no FMA: the arithmetic, and so every iterate,
 # stays the same as the baseline build's; only the vector width changes). Default: on when the
 # configuring machine's CPU has AVX2, so the library is built for the machine it runs on; turn
-# it off to build a library for an older x86-64. docs/conic.md §Measured figures has the gain.
+# it off to build a library for an older x86-64. docs/performance.md has the gain.
 include(CheckCXXSourceRuns)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   check_cxx_source_runs("int main() { return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }"

@@ -1,7 +1,7 @@
 // Per-iteration cost of the sparse KKT backend on an SCvx-shaped SOCP (K nodes; K = 50 is
 // the ~2,300-variable, 300-cone problem of docs/reference-values.md), and a whole solve.
 //
-//   build-h1b/bench/conic_sparse/bench_conic_sparse --benchmark_filter=Staircase
+//   build/bench/conic_sparse/bench_conic_sparse --benchmark_filter=Staircase
 #include <benchmark/benchmark.h>
 
 #include <random>

@@ -2,7 +2,7 @@
 // done once), with counters for iterations and the per-iteration split discretisation vs
 // SOCP; and the two parts alone.
 //
-//   build-h8/bench/scvx/bench_scvx --benchmark_counters_tabular=true
+//   build/bench/scvx/bench_scvx --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
 #include <string>

@@ -1,4 +1,4 @@
-// Cone operations of the interior-point method (docs/conic.md §Cones): Nesterov–Todd scaling,
+// Cone operations of the interior-point method (docs/conic.md §Scaling): Nesterov–Todd scaling,
 // Jordan products, step-to-boundary and the interior shift of the initial point. Free functions
 // over the fixed ConeLayout, allocation-free; zero-cone rows have s = 0, z free, H = 0.
 //

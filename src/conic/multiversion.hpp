@@ -2,7 +2,7 @@
 // twice, for AVX2 and for the baseline, and the dynamic loader picks one at
 // start-up (GNU ifunc). The library stays baseline-compatible — no -march flag reaches Eigen or
 // the public headers, so object layouts and alignment match the caller's — while the dense
-// kernels get 4-wide vectors where the CPU has them (docs/conic.md §Measured figures).
+// kernels get 4-wide vectors where the CPU has them (docs/performance.md).
 #pragma once
 
 // With HOCLBF_AVX2 (CMakeLists.txt) the whole layer is compiled for AVX2 and needs no clones.

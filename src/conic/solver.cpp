@@ -19,7 +19,7 @@ using detail::KktStatus;
 // the dense backend, where Ruiz passes and K₀ refinement steps are a large share of a solve and
 // both can stop early at no cost in accuracy: once a pass moves no scale by more than 10 % the
 // further passes barely change the conditioning, and a Newton direction needs an error well
-// below μ, not 1e-12 (docs/conic.md §Measured figures). The sparse backend keeps 0 for both: its
+// below μ, not 1e-12 (docs/conic.md §Design choices). The sparse backend keeps 0 for both: its
 // factorisations dominate its time, so there is little to save, and ill-conditioned sparse
 // problems need the full equilibration and refinement to reach full accuracy.
 constexpr double kDenseEquilibrateTolerance = 0.1;

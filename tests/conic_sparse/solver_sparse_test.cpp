@@ -256,7 +256,7 @@ TEST(ConicSparse, AutomaticPicksSparseAboveDenseMaxSize) {
 namespace {
 
 TEST(ConicSparse, AutomaticTolerancesResolveToZeroOnTheSparseBackend) {
-  // docs/conic.md §Measured figures: the early Ruiz stop and the inexact refinement floor are
+  // docs/conic.md §Design choices: the early Ruiz stop and the inexact refinement floor are
   // dense-backend defaults only.
   Solver solver;
   solver.setup(gen::random_sparse_qp_socp({.n = 200, .seed = 10}), sparse_settings());
