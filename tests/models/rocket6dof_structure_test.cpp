@@ -204,7 +204,9 @@ TEST(Rocket6DoFGeneric, StrictDualDerivativeOfInputMatrixAndDynamicsMatchFiniteD
   const double h = 1e-6;
   const auto xd = seed<D1>(x, dir);
   const auto B = rocket.input_matrix(xd);
-  const auto B_fd =
+  // A named type, not auto: the quotient expression refers to the two temporaries and would
+  // outlive them (stack-use-after-scope under AddressSanitizer).
+  const Rocket6DoF::InputMatrix<double> B_fd =
       (rocket.input_matrix(State(x + h * dir)) - rocket.input_matrix(State(x - h * dir))) /
       (2.0 * h);
   for (int i = 0; i < 14; ++i)
