@@ -1,5 +1,6 @@
 # Installs the package into a scratch prefix, then configures, builds and runs a tiny
-# consumer project that only knows `find_package(hoclbf)`.
+# consumer project that only knows `find_package(hoclbf)`. Label `install`: the consumer is
+# built with plain flags, so these tests are left out of sanitizer builds.
 set(prefix ${CMAKE_CURRENT_BINARY_DIR}/prefix)
 set(consumer_build ${CMAKE_CURRENT_BINARY_DIR}/consumer-build)
 add_test(NAME install.package_installs
@@ -16,3 +17,5 @@ set_tests_properties(install.consumer_builds PROPERTIES
 add_test(NAME install.consumer_solves_lp COMMAND ${consumer_build}/consumer)
 set_tests_properties(install.consumer_solves_lp PROPERTIES
   FIXTURES_REQUIRED hoclbf_consumer_built PASS_REGULAR_EXPRESSION "x = 1 1, status solved")
+set_tests_properties(install.package_installs install.consumer_configures install.consumer_builds
+  install.consumer_solves_lp PROPERTIES LABELS install)

@@ -26,8 +26,10 @@ add_test(NAME reference.cvxopt_generate
   COMMAND ${HOCLBF_PYTHON3} ${PROJECT_SOURCE_DIR}/tools/gen/cvxopt_reference.py ${reference_dir}
           --seed ${HOCLBF_CVXOPT_SEED} --count ${HOCLBF_CVXOPT_COUNT}
           --examples ${PROJECT_SOURCE_DIR}/examples/problems --skip-if-current)
+# The whole suite is labelled slow (on a clean build the generation alone is about two minutes
+# of Python), so the sanitizer run leaves it out.
 set_tests_properties(reference.cvxopt_generate PROPERTIES
-  FIXTURES_SETUP cvxopt_reference TIMEOUT 900)
+  FIXTURES_SETUP cvxopt_reference TIMEOUT 900 LABELS slow)
 
 # Not hoclbf_add_test: the discovered tests need FIXTURES_REQUIRED.
 add_executable(test_cvxopt_reference test_cvxopt_reference.cpp)
@@ -37,4 +39,4 @@ target_compile_definitions(test_cvxopt_reference PRIVATE
   HOCLBF_CVXOPT_REFERENCE_DIR="${reference_dir}"
   HOCLBF_CVXOPT_REFERENCE_MIN=500)
 gtest_discover_tests(test_cvxopt_reference DISCOVERY_TIMEOUT 60
-  PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED cvxopt_reference)
+  PROPERTIES TIMEOUT 900 FIXTURES_REQUIRED cvxopt_reference LABELS slow)
