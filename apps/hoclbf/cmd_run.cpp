@@ -54,7 +54,8 @@ int run(const std::string& file, const std::string& out_dir, const std::string& 
       first_failure = "t = " + fmt(log.time(static_cast<Eigen::Index>(k))) + ": " +
                       std::string(sim::to_string(log.status[k])) + " — " +
                       std::string(sc.parts.law->latest_message());
-    if (!dump_dir.empty()) dumped = dump_if_failed(loop, *sc.parts.law, dump_dir, dumped, max_dumps);
+    if (!dump_dir.empty())
+      dumped = dump_if_failed(loop, *sc.parts.law, dump_dir, dumped, max_dumps);
   }
   const sim::RunSummary sum = loop.summary();
   const std::filesystem::path dir =

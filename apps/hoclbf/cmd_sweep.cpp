@@ -64,8 +64,8 @@ int sweep(const std::string& file, const std::string& out_dir, const std::string
   io::Scenario sc = io::load_scenario(file);
   auto* settings = std::any_cast<io::RocketModelSettings>(&sc.model_settings);
   if (sc.model != "rocket6dof" || settings == nullptr)
-    throw std::runtime_error(file + ": scenario.model must be \"rocket6dof\", got \"" +
-                             sc.model + "\"");
+    throw std::runtime_error(file + ": scenario.model must be \"rocket6dof\", got \"" + sc.model +
+                             "\"");
   if (!(settings->controller.vehicle.glide_slope < std::numbers::pi / 2.0))
     throw std::runtime_error(file +
                              ": model.glide_slope_deg must be < 90 (no glide slope to "

@@ -9,8 +9,8 @@
 // sweep, the solved count, iterations mean / max, and the median and p99 over instances of each
 // instance's fastest solve (µs, the percentiles of bench_conic). Instances that do not end Solved
 // are listed. Compare builds as copies at paths of the same length, pinned (`taskset -c 0`),
-// interleaved (docs/performance.md). Instructions: valgrind --tool=callgrind control_step_sweep 300 1
-// (Solver::solve inclusive).
+// interleaved (docs/performance.md). Instructions: valgrind --tool=callgrind control_step_sweep 300
+// 1 (Solver::solve inclusive).
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>

@@ -54,8 +54,7 @@ bool Controller::Impl::theorem1_check() {
   for (std::size_t i = 0; i < clfs.size(); ++i)
     if (!check_row(clf_d[i], false, layout.row_names[layout.clf_row[i]])) return false;
   for (std::size_t k = 0; k < cbfs.size(); ++k)
-    if (cbf_on[k] && !check_row(cbf_d[k], true, layout.row_names[layout.cbf_row[k]]))
-      return false;
+    if (cbf_on[k] && !check_row(cbf_d[k], true, layout.row_names[layout.cbf_row[k]])) return false;
   return true;
 }
 
@@ -122,7 +121,8 @@ void Controller::Impl::fill_solution(const conic::Result& r) {
       continue;
     }
     for (int j = 0; j < m; ++j) result.p(off + j) = opt ? r.x(L.p_offset + off + j) : p_fixed[k](j);
-    result.cbf_real_negative_roots[k] = detail::real_negative_roots(result.p.data() + off, m) ? 1 : 0;
+    result.cbf_real_negative_roots[k] =
+        detail::real_negative_roots(result.p.data() + off, m) ? 1 : 0;
     result.cbf_margin(k) = r.s(L.cbf_row[k]);
   }
   last_u = result.u;

@@ -95,7 +95,6 @@ struct MessageBuffer {
   std::string_view view() const { return {data.data(), size}; }
 };
 
-
 }  // namespace detail
 
 struct Program::Data {

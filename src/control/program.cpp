@@ -78,7 +78,8 @@ void Program::Data::validate_specs() {
       throw SetupError(where + ": delta_weight = " + num(c.delta_weight) + " must be ≥ 0");
     if (!finite(c.hoclbf.rate_reward)) throw SetupError(where + ": rate_reward is not finite");
     if (!finite(c.base.rate_fixed)) throw SetupError(where + ": rate_fixed is not finite");
-    if (!finite(c.hoclbf.rate_min) || !finite(c.hoclbf.rate_max) || c.hoclbf.rate_min > c.hoclbf.rate_max)
+    if (!finite(c.hoclbf.rate_min) || !finite(c.hoclbf.rate_max) ||
+        c.hoclbf.rate_min > c.hoclbf.rate_max)
       throw SetupError(where + ": rate_min = " + num(c.hoclbf.rate_min) + ", rate_max = " +
                        num(c.hoclbf.rate_max) + " must be finite with rate_min ≤ rate_max");
   }

@@ -42,8 +42,8 @@ std::string RocketTouchdown::describe(const RocketLandingRule& rule) const {
   constexpr double deg = 180.0 / std::numbers::pi;
   return "lateral error " + num(lateral) + " (<= " + num(rule.pad_radius) + "), speed " +
          num(speed) + " (<= " + num(rule.speed_max) + "), tilt " + num(tilt * deg) +
-         " deg (<= " + num(rule.tilt_max * deg) + "), |omega| " + num(rate) + " (<= " +
-         num(rule.rate_max) + ")";
+         " deg (<= " + num(rule.tilt_max * deg) + "), |omega| " + num(rate) +
+         " (<= " + num(rule.rate_max) + ")";
 }
 
 RocketTouchdown rocket_touchdown(const Eigen::VectorXd& x, const Eigen::Vector3d& r_f) {

@@ -13,8 +13,7 @@ EventVerdict EventRule::classify(int index, double /*t*/, const Eigen::VectorXd&
   return {Outcome::Stopped, "event " + name};
 }
 
-FunctionEvents::FunctionEvents(std::vector<std::string> names, Evaluate evaluate,
-                               Classify classify)
+FunctionEvents::FunctionEvents(std::vector<std::string> names, Evaluate evaluate, Classify classify)
     : names_(std::move(names)), evaluate_(std::move(evaluate)), classify_(std::move(classify)) {
   if (!names_.empty() && !evaluate_)
     throw std::invalid_argument("FunctionEvents: events named but no event function");

@@ -14,7 +14,8 @@ void validate(PlantLayout& L, int n, int m) {
     throw std::invalid_argument("plant: " + std::to_string(L.input.size()) +
                                 " input names for an input of dimension " + std::to_string(m));
   if (L.state_groups.empty())
-    for (int i = 0; i < n; ++i) L.state_groups.push_back({L.state[static_cast<std::size_t>(i)], i, 1});
+    for (int i = 0; i < n; ++i)
+      L.state_groups.push_back({L.state[static_cast<std::size_t>(i)], i, 1});
   int next = 0;
   for (const auto& g : L.state_groups) {
     if (g.offset != next || g.size < 1)

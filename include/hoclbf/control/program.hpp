@@ -39,7 +39,7 @@ class Program {
   const System& system() const noexcept;
   const std::vector<ClfSpec>& clfs() const noexcept;  ///< targets filled in (zero if empty)
   const std::vector<CbfSpec>& cbfs() const noexcept;
-  const InputLimits& limits() const noexcept;         ///< linear rows padded to m_u
+  const InputLimits& limits() const noexcept;           ///< linear rows padded to m_u
   const ControllerSettings& settings() const noexcept;  ///< H filled in (identity if empty)
   const ProgramLayout& layout() const noexcept;
   /// The program as set up (placeholder values in the state-dependent entries).

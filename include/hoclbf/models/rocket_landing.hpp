@@ -17,11 +17,11 @@
 namespace hoclbf::models {
 
 struct RocketLandingRule {
-  double stop_epsilon = 0.1;                        ///< "arrival": ‖r − r_f‖ < ε
-  double pad_radius = 0.5;                          ///< lateral error ‖(r − r_f)_xy‖ ≤ this
-  double speed_max = 0.3;                           ///< ‖v‖ ≤ this
+  double stop_epsilon = 0.1;  ///< "arrival": ‖r − r_f‖ < ε
+  double pad_radius = 0.5;    ///< lateral error ‖(r − r_f)_xy‖ ≤ this
+  double speed_max = 0.3;     ///< ‖v‖ ≤ this
   double tilt_max = 5.0 * std::numbers::pi / 180.0;  ///< tilt ≤ this [rad]
-  double rate_max = 0.1;                            ///< ‖ω‖ ≤ this [rad per time unit]
+  double rate_max = 0.1;                             ///< ‖ω‖ ≤ this [rad per time unit]
 };
 
 /// Every field finite and > 0; throws std::invalid_argument naming the field and value.

@@ -161,8 +161,8 @@ class ClosedLoop {
   /// resets the law (with x0), the disturbance and the sensing. The parts must outlive the
   /// loop.
   void setup(const LoopParts& parts, const LoopSettings& settings, const Eigen::VectorXd& x0);
-  void setup(Plant& plant, ControlLaw& law, const LoopSettings& settings,
-             const Eigen::VectorXd& x0, EventRule* events = nullptr) {
+  void setup(Plant& plant, ControlLaw& law, const LoopSettings& settings, const Eigen::VectorXd& x0,
+             EventRule* events = nullptr) {
     setup(LoopParts{&plant, &law, events, nullptr, nullptr}, settings, x0);
   }
 
