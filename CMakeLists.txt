@@ -67,7 +67,9 @@ function(hoclbf_add_layer name)
     # blocks from plain malloc (EIGEN_MALLOC_ALREADY_ALIGNED=1; otherwise Eigen gives AVX units
     # 32-byte blocks behind a header that std::free in the other units does not know). PRIVATE:
     # consumers keep Eigen's defaults and their ABI (one compiled with -mavx or wider has 32-byte
-    # defaults and must define EIGEN_MAX_ALIGN_BYTES=16 itself, as with any plain x86-64 build).
+    # defaults and must define EIGEN_MAX_ALIGN_BYTES=16 itself, as with any plain x86-64 build;
+    # one compiled with AddressSanitizer must define EIGEN_MALLOC_ALREADY_ALIGNED=1, because
+    # Eigen then switches to its own aligned allocator: the asan-ubsan preset does).
     target_compile_options(hoclbf_${name} PRIVATE -mavx2)
     target_compile_definitions(hoclbf_${name} PRIVATE EIGEN_MAX_ALIGN_BYTES=16
       EIGEN_MALLOC_ALREADY_ALIGNED=1)
