@@ -200,6 +200,7 @@ Scenario parse_scenario(std::string_view text, const std::string& file) {
   s.dopri5.h_min = simt.number("h_min", s.dopri5.h_min, Check::Positive);
   s.dopri5.max_steps = simt.integer("max_substeps", s.dopri5.max_steps, 1);
   s.rk4_substeps = static_cast<int>(simt.integer("rk4_substeps", s.rk4_substeps, 1));
+  sc.seed = static_cast<std::uint64_t>(simt.integer("seed", 0, 0));
   s.stop_epsilon = simt.number("stop_epsilon", 0.0, Check::NonNegative);
   TableReader sw = simt.table("stop_weights");
   for (const auto& g : L.state_groups) {

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <any>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -86,6 +87,9 @@ struct Scenario {
   sim::OwnedLoopParts parts;  ///< plant, control law, event rule: built from model_settings
   Eigen::VectorXd x0;
   sim::LoopSettings loop;
+  /// [simulation] seed: the run's random seed (disturbance and sensing noise draw from
+  /// streams derived from it; a campaign sets it per run). Default 0.
+  std::uint64_t seed = 0;
   std::filesystem::path output_dir;  ///< [output] dir, default results/<name>
 };
 
