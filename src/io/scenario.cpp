@@ -1,6 +1,8 @@
 // Scenario files (docs/scenarios.md): the model registry and the generic parser.
 #include "hoclbf/io/scenario.hpp"
 
+#include "hoclbf/io/scenario_uncertainty.hpp"
+
 #include <algorithm>
 #include <fstream>
 #include <map>
@@ -135,7 +137,8 @@ Scenario parse_scenario(std::string_view text, const std::string& file) {
   TableReader controller = root.table("controller");
   TableReader initial = root.table("initial");
   TableReader target = root.table("target");
-  ModelContext ctx{model, controller, initial, target, sc.name};
+  TableReader plant = root.table("plant");
+  ModelContext ctx{model, controller, plant, initial, target, sc.name};
   try {
     sc.model_settings = builder->read(ctx);
     sc.parts = builder->build(sc.model_settings);
@@ -148,6 +151,7 @@ Scenario parse_scenario(std::string_view text, const std::string& file) {
   if (!sc.parts.plant || !sc.parts.law)
     throw ScenarioError(file + ": model \"" + sc.model + "\" built no plant or no control law");
   model.finish();
+  plant.finish();
   if (controller.has("mode")) sc.controller_mode = controller.string("mode", "");
   controller.finish();
 
@@ -244,6 +248,15 @@ Scenario parse_scenario(std::string_view text, const std::string& file) {
   }
   simt.finish();
 
+  // [disturbance], [sensing]: against the plant's layout, seeded from [simulation] seed.
+  {
+    TableReader dist = root.table("disturbance");
+    sc.uncertainty.disturbance = read_disturbance_table(dist, sc.parts.plant->layout(), sc.model);
+    TableReader sens = root.table("sensing");
+    sc.uncertainty.sensing = read_sensing_table(sens, sc.parts.plant->layout());
+    build_uncertainty(sc);
+  }
+
   // [output]
   TableReader out = root.table("output");
   const std::string dir = out.string("dir", "results/" + sc.name);
@@ -278,6 +291,31 @@ void rebuild(Scenario& sc) {
     throw ScenarioError(sc.file + ": model \"" + sc.model +
                         "\" changed its state, input or event names on rebuild");
   sc.parts = std::move(parts);
+  build_uncertainty(sc);
+}
+
+void build_uncertainty(Scenario& sc) {
+  if (!sc.parts.plant) throw ScenarioError(sc.file + ": build_uncertainty before the plant");
+  const sim::PlantLayout& L = sc.parts.plant->layout();
+  try {
+    if (sc.uncertainty.disturbance) {
+      const auto& ch = *sc.uncertainty.disturbance;
+      if (ch.size() != L.disturbance.size())
+        throw std::invalid_argument(std::to_string(ch.size()) +
+                                    " disturbance channels for a plant with " +
+                                    std::to_string(L.disturbance.size()));
+      sc.parts.disturbance = ch.empty()
+                                 ? nullptr
+                                 : std::make_unique<sim::GaussMarkovDisturbance>(
+                                       ch, sim::derive_seed(sc.seed, sim::kDisturbanceStream));
+    }
+    if (sc.uncertainty.sensing)
+      sc.parts.sensing = std::make_unique<sim::NoisySensing>(
+          *sc.uncertainty.sensing, static_cast<int>(L.state.size()),
+          sim::derive_seed(sc.seed, sim::kSensingStream));
+  } catch (const std::invalid_argument& e) {
+    throw ScenarioError(sc.file + ": [disturbance]/[sensing] rejected: " + e.what());
+  }
 }
 
 }  // namespace hoclbf::io

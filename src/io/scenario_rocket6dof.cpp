@@ -232,11 +232,38 @@ std::unique_ptr<sim::EventRule> rocket_landing_event_rule(const models::RocketLa
       });
 }
 
+std::optional<models::RocketMismatch> read_rocket_plant(TableReader& t,
+                                                        const models::Rocket6DoFParameters& model) {
+  if (!t.present()) return std::nullopt;
+  models::RocketMismatch p;
+  if (t.has("m_dry")) p.m_dry = t.number("m_dry", Check::Positive);
+  p.mass_offset = t.number("mass_offset", 0.0);
+  if (t.has("alpha")) p.alpha = t.number("alpha", Check::NonNegative);
+  if (t.has("J_diag")) p.J_diag = Eigen::Vector3d(t.vector("J_diag", 3, Check::Positive));
+  p.J_scale = t.number("J_scale", 1.0, Check::Positive);
+  p.r_T_offset = t.vector("r_T_offset", 3, Eigen::Vector3d::Zero());
+  p.thrust_scale = t.number("thrust_scale", 1.0, Check::Positive);
+  p.misalignment = kDeg * t.vector("thrust_misalignment_deg", 3, Eigen::Vector3d::Zero());
+  p.gimbal_bias = kDeg * t.vector("gimbal_bias_deg", 2, Eigen::Vector2d::Zero());
+  const double m_dry = p.m_dry.value_or(model.m_dry);
+  t.require(
+      p.mass_offset > -m_dry, "mass_offset",
+      "must be > -m_dry = " + format_number(-m_dry) + ", got " + format_number(p.mass_offset));
+  try {
+    (void)models::true_vehicle(model, p);
+  } catch (const std::invalid_argument& e) {
+    t.fail_table(std::string("gives an invalid vehicle: ") + e.what());
+  }
+  t.finish();
+  return p;
+}
+
 std::any read_rocket6dof(ModelContext& ctx) {
   RocketModelSettings out;
   models::RocketHoclbfSettings& s = out.controller;
   s = read_rocket_settings(ctx.model, ctx.controller);
   out.landing = read_rocket_landing(ctx.model);
+  out.plant = read_rocket_plant(ctx.plant, s.vehicle);
   check_target(ctx.target, s);
   // The initial state seeds the relative-degree check; a malformed one is reported by the
   // generic parser afterwards, so fall back to the hover-at-altitude nominal state here.
@@ -255,10 +282,16 @@ std::any read_rocket6dof(ModelContext& ctx) {
 sim::OwnedLoopParts build_rocket6dof(const RocketModelSettings& settings) {
   const models::RocketHoclbfSettings& s = settings.controller;
   sim::OwnedLoopParts parts;
-  // The plant is the vehicle of [model]; the controller believes the same parameters.
-  parts.plant = std::make_unique<sim::ModelPlant<models::Rocket6DoF>>(
-      models::Rocket6DoF(s.vehicle), rocket_plant_layout(), models::Rocket6DoF::kStateDim,
-      models::Rocket6DoF::kInputDim);
+  // The plant is the vehicle of [model] (the controller believes the same parameters), or
+  // the true vehicle of [plant].
+  if (settings.plant)
+    parts.plant = std::make_unique<sim::ModelPlant<models::MismatchedRocket>>(
+        models::MismatchedRocket(s.vehicle, *settings.plant), rocket_plant_layout(),
+        models::Rocket6DoF::kStateDim, models::Rocket6DoF::kInputDim);
+  else
+    parts.plant = std::make_unique<sim::ModelPlant<models::Rocket6DoF>>(
+        models::Rocket6DoF(s.vehicle), rocket_plant_layout(), models::Rocket6DoF::kStateDim,
+        models::Rocket6DoF::kInputDim);
   parts.law =
       std::make_unique<sim::ControllerLaw>(models::make_rocket_controller(s, settings.x_nominal));
   parts.events = rocket_landing_event_rule(settings.landing, s.guidance.r_f);

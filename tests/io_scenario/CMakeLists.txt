@@ -7,4 +7,7 @@ if(TARGET hoclbf_io AND TARGET hoclbf_sim)
     DEPENDS hoclbf::io hoclbf::sim hoclbf::models)
   target_compile_definitions(test_io_rocket_grammar PRIVATE
     HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+  # [plant], [disturbance], [sensing] (docs/scenarios.md).
+  hoclbf_add_test(test_io_uncertainty_grammar SOURCES test_uncertainty_grammar.cpp
+    DEPENDS hoclbf::io hoclbf::sim hoclbf::models)
 endif()

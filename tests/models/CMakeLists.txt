@@ -9,3 +9,6 @@ hoclbf_add_test(models_rocket6dof_parameters_test SOURCES rocket6dof_parameters_
 # Integration with the controller's system description and Lie-derivative engine.
 hoclbf_add_test(models_rocket6dof_system_test SOURCES rocket6dof_system_test.cpp
   DEPENDS hoclbf::control hoclbf::math)
+# The true vehicle of a model-mismatch run against a hand computation of its ẋ.
+hoclbf_add_test(models_rocket_mismatch_test SOURCES rocket_mismatch_test.cpp
+  DEPENDS hoclbf::models hoclbf::math)

@@ -3,7 +3,8 @@
 # at every step), the loop against an independent RK4 replay of its inputs, model mismatch
 # and disturbance runs, the automatic derivatives against the closed forms of docs/method.md
 # §8.1-§8.2, the glide-slope row switching, allocation-free stepping and setup errors.
-foreach(t rocket_scenarios_test rocket_controller_test rocket_closed_loop_test)
+foreach(t rocket_scenarios_test rocket_controller_test rocket_closed_loop_test
+    rocket_uncertainty_test)
   hoclbf_add_test(${t} SOURCES ${t}.cpp DEPENDS hoclbf::io hoclbf::models hoclbf::sim)
   target_compile_definitions(${t} PRIVATE HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 endforeach()

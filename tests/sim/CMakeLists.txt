@@ -26,3 +26,8 @@ if(TARGET hoclbf_cli AND EXISTS /usr/bin/python3)
       TIMEOUT 300)
   endforeach()
 endif()
+
+# Gusts and sensing noise against their analytic statistics (docs/simulation.md §Uncertainty).
+if(TARGET hoclbf_sim)
+  hoclbf_add_test(test_sim_uncertainty SOURCES test_uncertainty.cpp DEPENDS hoclbf::sim)
+endif()

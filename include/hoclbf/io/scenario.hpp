@@ -29,6 +29,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -45,6 +46,7 @@ namespace hoclbf::io {
 struct ModelContext {
   TableReader& model;       ///< [model]
   TableReader& controller;  ///< [controller]
+  TableReader& plant;       ///< [plant]: the true vehicle where it differs from [model]
   TableReader& initial;     ///< [initial]
   TableReader& target;      ///< [target]
   std::string scenario_name;
@@ -75,6 +77,14 @@ const ModelDefinition* find_model(std::string_view name);
 /// Every registered model name, sorted.
 std::vector<std::string> model_names();
 
+/// [disturbance] and [sensing] as read (docs/scenarios.md). An absent table is nullopt: the
+/// model's own part (none for the built-in models) is kept.
+struct UncertaintySettings {
+  /// One entry per plant disturbance channel (layout().disturbance order).
+  std::optional<std::vector<sim::GaussMarkovDisturbance::Channel>> disturbance;
+  std::optional<sim::NoisySensing::Settings> sensing;
+};
+
 struct Scenario {
   std::string file;             ///< as given to load_scenario
   std::string name;             ///< [scenario] name
@@ -90,6 +100,9 @@ struct Scenario {
   /// [simulation] seed: the run's random seed (disturbance and sensing noise draw from
   /// streams derived from it; a campaign sets it per run). Default 0.
   std::uint64_t seed = 0;
+  /// [disturbance] and [sensing]; built into parts.disturbance / parts.sensing with streams
+  /// derived from seed (build_uncertainty()).
+  UncertaintySettings uncertainty;
   std::filesystem::path output_dir;  ///< [output] dir, default results/<name>
 };
 
@@ -101,6 +114,12 @@ Scenario parse_scenario(std::string_view text, const std::string& file);
 /// Builds sc.parts again from sc.model_settings (after changing them). The layout (state,
 /// input and event names) must not change. Throws ScenarioError naming the file and model, e.g.
 /// for a one-phase model or settings the model rejects.
+/// Also rebuilds the disturbance and sensing parts (build_uncertainty()).
 void rebuild(Scenario& sc);
+/// (Re)builds sc.parts.disturbance and sc.parts.sensing from sc.uncertainty and sc.seed
+/// (streams sim::derive_seed(seed, sim::kDisturbanceStream / kSensingStream)); a part whose
+/// table was absent is left as the model built it. Cheap: a campaign changes sc.seed (or a
+/// gust intensity in sc.uncertainty) and calls this between runs. Throws ScenarioError.
+void build_uncertainty(Scenario& sc);
 
 }  // namespace hoclbf::io

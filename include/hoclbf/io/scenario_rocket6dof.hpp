@@ -19,12 +19,14 @@
 #include <any>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "hoclbf/io/scenario.hpp"
 #include "hoclbf/io/scenario_reader.hpp"
 #include "hoclbf/models/rocket_hoclbf.hpp"
 #include "hoclbf/models/rocket_landing.hpp"
+#include "hoclbf/models/rocket_mismatch.hpp"
 #include "hoclbf/sim/closed_loop.hpp"
 
 namespace hoclbf::io {
@@ -55,7 +57,16 @@ struct RocketModelSettings {
   models::RocketHoclbfSettings controller;  ///< [model] vehicle and [controller]
   models::RocketLandingRule landing;        ///< [model.landing]
   Eigen::VectorXd x_nominal;                ///< the relative-degree check's state ([initial])
+  /// [plant]: the true vehicle relative to controller.vehicle; nullopt (no [plant] table):
+  /// the plant is the controller's own model.
+  std::optional<models::RocketMismatch> plant;
 };
+
+/// Reads [plant] (docs/scenarios.md: m_dry, mass_offset, alpha, J_diag, J_scale, r_T_offset,
+/// thrust_scale, thrust_misalignment_deg, gimbal_bias_deg) relative to the controller's
+/// vehicle; nullopt when the table is absent.
+std::optional<models::RocketMismatch> read_rocket_plant(TableReader& plant,
+                                                        const models::Rocket6DoFParameters& model);
 
 /// Phase 1 of model "rocket6dof": reads [model] (with [model.landing]) and [controller],
 /// checks that [target] r (if given) equals controller.guidance.r_f. Returns a
