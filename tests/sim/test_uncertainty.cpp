@@ -10,7 +10,9 @@
 
 #include "allocation_counter.hpp"
 #include "hoclbf/math/quaternion.hpp"
+#include "hoclbf/sim/closed_loop.hpp"
 #include "hoclbf/sim/uncertainty.hpp"
+#include "test_systems.hpp"
 
 namespace hoclbf::sim {
 namespace {
@@ -292,6 +294,42 @@ TEST(NoisySensing, RejectsBadGroups) {
   s.groups.clear();
   s.delay_steps = 2;
   EXPECT_THROW(NoisySensing(s, 4, 0), std::invalid_argument);
+}
+
+// In the loop: on ẋ = u with u = 1 the true state at t is x₀ + t; with delay_steps = 1 the
+// law at t receives x₀ + max(t − dt, 0) (plus the bias).
+class DelayCheckingLaw final : public testing::NamedLaw {
+ public:
+  DelayCheckingLaw(double x0, double dt) : NamedLaw({}, 1, 1), x0_(x0), dt_(dt) {}
+  void control(double t, const Eigen::VectorXd& x, Eigen::VectorXd& u,
+               StepReport&) noexcept override {
+    ++calls;
+    if (std::abs(x(0) - (x0_ + std::max(t - dt_, 0.0) + 0.5)) > 1e-12) ++mismatches;
+    u(0) = 1.0;
+  }
+  int calls = 0, mismatches = 0;
+
+ private:
+  double x0_, dt_;
+};
+
+TEST(NoisySensing, InTheLoopTheDelayedLawSeesThePreviousStepsState) {
+  testing::IntegratorPlant plant;
+  DelayCheckingLaw law(0.25, 0.1);
+  NoisySensing::Settings s;
+  s.groups.push_back(
+      {.name = "x", .offset = 0, .size = 1, .bias = Eigen::VectorXd::Constant(1, 0.5)});
+  s.delay_steps = 1;
+  NoisySensing sensor(s, 1, 0);
+  LoopSettings ls;
+  ls.dt = 0.1;
+  ls.t_max = 1.0;
+  ClosedLoop loop;
+  loop.setup({.plant = &plant, .law = &law, .sensing = &sensor}, ls,
+             Eigen::VectorXd::Constant(1, 0.25));
+  loop.run();
+  EXPECT_EQ(law.calls, 10);
+  EXPECT_EQ(law.mismatches, 0);
 }
 
 TEST(NoisySensing, MeasureAllocatesNothing) {
