@@ -2,6 +2,7 @@
 // (include/hoclbf/sim/uncertainty.hpp, docs/simulation.md §Uncertainty).
 #include "hoclbf/sim/uncertainty.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -137,7 +138,8 @@ double GaussMarkovDisturbance::gust(std::size_t channel, double t) noexcept {
   const State& s = state_[channel];
   if (s.ring.empty() || !std::isfinite(t)) return 0.0;
   const double delta = channels_[channel].sample_time;
-  const double pos = t > 0.0 ? t / delta : 0.0;
+  // Capped so the grid index fits a long long (2⁵³ samples: beyond any run).
+  const double pos = t > 0.0 ? std::min(t / delta, 0x1.0p53) : 0.0;
   const double fl = std::floor(pos);
   const auto k = static_cast<long long>(fl);
   const double frac = pos - fl;
