@@ -1,12 +1,12 @@
 // Scenario files (docs/scenarios.md): the model registry and the generic parser.
 #include "hoclbf/io/scenario.hpp"
 
-#include "hoclbf/io/scenario_uncertainty.hpp"
-
 #include <algorithm>
 #include <fstream>
 #include <map>
 #include <sstream>
+
+#include "hoclbf/io/scenario_uncertainty.hpp"
 
 namespace hoclbf::io {
 
