@@ -95,7 +95,16 @@ void Controller::Impl::step(double t, const Eigen::VectorXd& x) {
       if (opt)
         for (int j = 1; j <= m; ++j) A_values(cbf_p_slot[pslot++]) = 0.0;
       b(L.cbf_row[k]) = 1.0;
+      if (invariance_p_slot[k] >= 0) {
+        A_values(invariance_p_slot[k]) = 0.0;
+        b(L.invariance_row[k]) = 1.0;
+      }
       continue;
+    }
+    // Invariance row ḣ + (p̃₁/2)h ≥ 0  ⇔  −(h/2)·p̃₁ ≤ ḣ (HOCLBF, relative degree 2).
+    if (invariance_p_slot[k] >= 0) {
+      A_values(invariance_p_slot[k]) = -0.5 * d.psi(0);
+      b(L.invariance_row[k]) = d.psi(1);
     }
     for (int j = 0; j < n_w; ++j) A_values(cbf_w_slot[k * n_w + j]) = -d.a(j);
     double rhs = d.a0;
@@ -159,6 +168,7 @@ Controller::Impl::Impl(std::shared_ptr<const Program> prog)
       clf_c_slot(P.clf_c_slot),
       cbf_p_slot(P.cbf_p_slot),
       row_constraint(P.row_constraint),
+      invariance_p_slot(P.invariance_p_slot),
       constraint_names(P.constraint_names),
       opposite_pairs(P.opposite_pairs),
       clf_runtime(P.clfs) {
@@ -196,6 +206,7 @@ Controller::Impl::Impl(std::shared_ptr<const Program> prog)
   r.clf_margin = Eigen::VectorXd::Constant(nc, kNaN);
   r.cbf_value = Eigen::VectorXd::Constant(nk, kNaN);
   r.cbf_margin = Eigen::VectorXd::Constant(nk, kNaN);
+  r.cbf_slack = Eigen::VectorXd::Constant(nk, kNaN);
   r.desired = Eigen::VectorXd::Constant(nd, kNaN);
   r.cbf_real_negative_roots.assign(nk, 0);
   message.clear();

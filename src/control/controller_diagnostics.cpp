@@ -17,6 +17,7 @@ void Controller::Impl::fail(StepStatus status) {
   result.p.setConstant(kNaN);
   result.clf_margin.setConstant(kNaN);
   result.cbf_margin.setConstant(kNaN);
+  result.cbf_slack.setConstant(kNaN);
   result.message = message.view();
 }
 
@@ -114,6 +115,9 @@ void Controller::Impl::fill_solution(const conic::Result& r) {
   for (std::size_t k = 0; k < cbfs.size(); ++k) {
     const int m = cbfs[k].relative_degree;
     const int off = L.cbf_p_offset[k];
+    result.cbf_slack(k) = 0.0;
+    for (int v : {L.slack_index[k], L.invariance_slack_index[k]})
+      if (v >= 0) result.cbf_slack(k) = std::max(result.cbf_slack(k), r.x(v));
     if (!cbf_on[k]) {
       result.p.segment(off, m).setConstant(kNaN);
       result.cbf_real_negative_roots[k] = 0;

@@ -115,7 +115,8 @@ struct Program::Data {
   std::vector<int> clf_w_slot, cbf_w_slot;  // [row][j] flattened, n_w per row
   std::vector<int> clf_c_slot;              // per CLF (HOCLBF)
   std::vector<int> cbf_p_slot;              // per p̃ coefficient, flattened (HOCLBF)
-  std::vector<int> row_constraint;          // constraint id per row, −1 for atom definitions
+  std::vector<int> invariance_p_slot;  // per CBF: slot of p̃₁ in its invariance row, or −1
+  std::vector<int> row_constraint;     // constraint id per row, −1 for atom definitions
   std::vector<std::string> constraint_names;
   // Pairs of constant orthant rows with a_j = −λ a_i (opposite bounds): their weights can be
   // traded off in a certificate without changing Aᵀz, see name_infeasibility().
@@ -149,7 +150,8 @@ struct Controller::Impl {
   const int n, m_u, n_atoms, n_w;
   const std::vector<Eigen::VectorXd>&p_min, &p_max, &p_fixed, &p_reward;
   const conic::Problem& problem;
-  const std::vector<int>&clf_w_slot, &cbf_w_slot, &clf_c_slot, &cbf_p_slot, &row_constraint;
+  const std::vector<int>&clf_w_slot, &cbf_w_slot, &clf_c_slot, &cbf_p_slot, &row_constraint,
+      &invariance_p_slot;
   const std::vector<std::string>& constraint_names;
   const std::vector<Program::Data::OppositePair>& opposite_pairs;
 

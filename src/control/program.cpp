@@ -109,6 +109,11 @@ void Program::Data::validate_specs() {
     p_min.push_back(expand(c.hoclbf.p_min, c.hoclbf.p_min_k, "p_min_k"));
     p_max.push_back(expand(c.hoclbf.p_max, c.hoclbf.p_max_k, "p_max_k"));
     p_fixed.push_back(expand(c.base.p_fixed, c.base.p_fixed_k, "p_fixed_k"));
+    if (c.hoclbf.invariance_row && c.relative_degree != 2)
+      throw SetupError(where + ": invariance_row needs relative_degree = 2, got " +
+                       std::to_string(c.relative_degree));
+    if (!(c.slack_weight >= 0.0) || !finite(c.slack_weight))
+      throw SetupError(where + ": slack_weight = " + num(c.slack_weight) + " must be ≥ 0");
     for (int j = 0; j < m; ++j)
       if (p_min.back()(j) > p_max.back()(j))
         throw SetupError(where + ": p_min[" + std::to_string(j) + "] = " + num(p_min.back()(j)) +
@@ -212,9 +217,9 @@ void Program::Data::check_relative_degrees(const Eigen::VectorXd& x_nominal) con
     engine->check_relative_degree(c.h, c.relative_degree, c.name, states, tol);
 }
 
-// Variables: [u | t (atoms) | δ (relaxed CLFs) | c (HOCLBF) | p̃ (HOCLBF)].
-// Rows: nonnegative block [CLF | CBF | c bounds | p̃ bounds | input linear | t ≥ 0 for √],
-// then second-order cones [input cones | atom cones]. See docs/control.md.
+// Variables: [u | t (atoms) | δ (relaxed CLFs) | c (HOCLBF) | p̃ (HOCLBF) | σ (soft CBFs)].
+// Rows: nonnegative block [CLF | CBF | HOCBF invariance | c bounds | p̃ bounds | σ ≥ 0 | input
+// linear | t ≥ 0 for √], then second-order cones [input cones | atom cones]. See docs/control.md.
 void Program::Data::build_program() {
   const bool opt = settings.mode == Mode::Hoclbf;
   ProgramLayout& L = layout;
@@ -236,6 +241,14 @@ void Program::Data::build_program() {
     np += c.relative_degree;
   }
   if (opt) nv += np;
+  L.slack_offset = nv;
+  L.slack_index.assign(cbfs.size(), -1);
+  L.invariance_slack_index.assign(cbfs.size(), -1);
+  for (std::size_t k = 0; k < cbfs.size(); ++k) {
+    if (!(cbfs[k].slack_weight > 0.0)) continue;
+    L.slack_index[k] = nv++;
+    if (opt && cbfs[k].hoclbf.invariance_row) L.invariance_slack_index[k] = nv++;
+  }
   L.variable_count = nv;
   int nd = 0;
   for (const ClfSpec& c : clfs) {
@@ -255,6 +268,11 @@ void Program::Data::build_program() {
       for (int j = 0; j < cbfs[k].relative_degree; ++j)
         L.variable_names[L.p_offset + L.cbf_p_offset[k] + j] =
             "p[" + cbfs[k].name + "][" + std::to_string(j + 1) + "]";
+  for (std::size_t k = 0; k < cbfs.size(); ++k)
+    if (L.slack_index[k] >= 0) L.variable_names[L.slack_index[k]] = "sigma[" + cbfs[k].name + "]";
+  for (std::size_t k = 0; k < cbfs.size(); ++k)
+    if (L.invariance_slack_index[k] >= 0)
+      L.variable_names[L.invariance_slack_index[k]] = "sigma[" + cbfs[k].name + " invariance]";
 
   struct Entry {
     int row, col;
@@ -290,7 +308,24 @@ void Program::Data::build_program() {
     if (opt)
       for (int j = 0; j < cbfs[k].relative_degree; ++j)
         entries.push_back({r, L.p_offset + L.cbf_p_offset[k] + j, 1.0});
+    // ψ_m + σ ≥ 0 ⇔ −aᵀw − … − σ ≤ a₀: a constant entry, also in the switched-off 0 ≤ 1.
+    if (L.slack_index[k] >= 0) entries.push_back({r, L.slack_index[k], -1.0});
   }
+  L.invariance_row.assign(cbfs.size(), -1);
+  int n_invariance = 0;
+  if (opt)
+    for (std::size_t k = 0; k < cbfs.size(); ++k) {
+      if (!cbfs[k].hoclbf.invariance_row) continue;
+      const std::string name = cbfs[k].name + " HOCBF invariance";
+      const int r = new_row(name, new_constraint(name), 0.0);
+      L.invariance_row[k] = r;
+      entries.push_back({r, L.p_offset + L.cbf_p_offset[k], 1.0});
+      // Its own slack: ḣ does not depend on the input, so this slack is fixed by the state,
+      // and shared with the HOCBF row it would relax that row as well.
+      if (L.invariance_slack_index[k] >= 0)
+        entries.push_back({r, L.invariance_slack_index[k], -1.0});
+      ++n_invariance;
+    }
   if (opt) {
     for (std::size_t i = 0; i < clfs.size(); ++i) {
       const int id = new_constraint("c_bounds[" + clfs[i].name + "]");
@@ -308,6 +343,17 @@ void Program::Data::build_program() {
         r = new_row(constraint_names[id], id, -p_min[k](j));
         entries.push_back({r, col, -1.0});
       }
+    }
+  }
+  for (std::size_t k = 0; k < cbfs.size(); ++k) {
+    if (L.slack_index[k] < 0) continue;
+    const std::string name = "slack[" + cbfs[k].name + "]";
+    const int id = new_constraint(name);
+    int r = new_row(name, id, 0.0);
+    entries.push_back({r, L.slack_index[k], -1.0});
+    if (L.invariance_slack_index[k] >= 0) {
+      r = new_row(name, id, 0.0);
+      entries.push_back({r, L.invariance_slack_index[k], -1.0});
     }
   }
   for (const LinearInputLimit& l : limits.linear) {
@@ -383,6 +429,9 @@ void Program::Data::build_program() {
       for (int j = 0; j < cbfs[k].relative_degree; ++j)
         cbf_p_slot.push_back(slot(L.cbf_row[k], L.p_offset + L.cbf_p_offset[k] + j));
   }
+  for (std::size_t k = 0; k < cbfs.size(); ++k)
+    invariance_p_slot.push_back(
+        L.invariance_row[k] >= 0 ? slot(L.invariance_row[k], L.p_offset + L.cbf_p_offset[k]) : -1);
 
   // Objective ½zᵀPz + qᵀz = uᵀ(H + W)u − 2u_refᵀWu + δᵀQδ − Pᵀp̃ − Rᵀc (+ const).
   std::vector<Eigen::Triplet<double>> ptrip;
@@ -394,6 +443,9 @@ void Program::Data::build_program() {
   for (std::size_t i = 0; i < clfs.size(); ++i)
     if (L.delta_index[i] >= 0 && clfs[i].delta_weight != 0.0)
       ptrip.emplace_back(L.delta_index[i], L.delta_index[i], 2.0 * clfs[i].delta_weight);
+  for (std::size_t k = 0; k < cbfs.size(); ++k)
+    for (int v : {L.slack_index[k], L.invariance_slack_index[k]})
+      if (v >= 0) ptrip.emplace_back(v, v, 2.0 * cbfs[k].slack_weight);
   problem.P.resize(nv, nv);
   problem.P.setFromTriplets(ptrip.begin(), ptrip.end());
   problem.P.makeCompressed();
@@ -409,7 +461,7 @@ void Program::Data::build_program() {
   {
     // Constant orthant rows (bounds and input limits) come after the CLF and CBF rows.
     const Eigen::MatrixXd dense(problem.A);
-    const int first = static_cast<int>(clfs.size() + cbfs.size());
+    const int first = static_cast<int>(clfs.size() + cbfs.size()) + n_invariance;
     for (int i = first; i < n_nonneg; ++i)
       for (int j = i + 1; j < n_nonneg; ++j) {
         const double ni = dense.row(i).norm(), nj = dense.row(j).norm();

@@ -48,7 +48,9 @@ std::vector<std::string> run_csv_columns(const sim::SignalLayout& L) {
   add("delta", L.delta);
   add("c", L.rate);
   add("p", L.class_k);
-  for (const char* s : {"status", "policy", "iterations", "step_us", "distance"}) c.push_back(s);
+  for (const char* s :
+       {"status", "policy", "iterations", "step_us", "distance", "fallback", "slack"})
+    c.push_back(s);
   return c;
 }
 
@@ -87,6 +89,10 @@ std::string run_csv(const sim::SignalLayout& L, const sim::RunLog& log) {
     append_number(out, log.step_us(r));
     out += ',';
     append_number(out, log.distance(r));
+    out += ',';
+    out += std::to_string(log.fallback[ur]);
+    out += ',';
+    append_number(out, log.slack(r));
     out += '\n';
   }
   return out;
@@ -132,6 +138,18 @@ nlohmann::json run_summary_json(const RunInfo& info, const sim::SignalLayout& L,
         s.action_counts[static_cast<std::size_t>(i)];
   j["failure_policy"] = {{"policy", std::string(sim::to_string(settings.failure_policy))},
                          {"actions", actions}};
+  j["violated"] = s.violated;
+  if (s.first_failure.present())
+    j["first_failure"] = {{"time", num(s.first_failure.time)},
+                          {"status", std::string(sim::to_string(s.first_failure.status))},
+                          {"message", s.first_failure.message},
+                          {"fallback_level", s.first_failure.fallback_level}};
+  else
+    j["first_failure"] = nullptr;
+  j["fallback"] = {{"steps", s.fallback_steps},
+                   {"levels", s.fallback_levels},
+                   {"max_slack", num(s.max_slack)},
+                   {"max_slack_time", num(s.max_slack_time)}};
   j["step_time_us"] = {
       {"median", s.step_time.median_us}, {"p99", s.step_time.p99_us}, {"max", s.step_time.max_us}};
   j["settings"] = {{"dt", settings.dt},

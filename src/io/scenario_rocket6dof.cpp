@@ -136,6 +136,12 @@ models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReade
     G.omega_fraction = g.number_in("omega_fraction", G.omega_fraction, 0.0, 1.0);
     g.finish();
   }
+  {
+    TableReader f = controller.table("fallback");
+    s.fallback.enabled = f.boolean("enabled", s.fallback.enabled);
+    s.fallback.slack_weight = f.number("slack_weight", s.fallback.slack_weight, Check::Positive);
+    f.finish();
+  }
   read_rocket_clf_cbf_tables(controller, s);
   try {
     models::validate(s);
@@ -260,7 +266,8 @@ sim::OwnedLoopParts build_rocket6dof(const RocketModelSettings& settings) {
       models::Rocket6DoF(s.vehicle), rocket_plant_layout(), models::Rocket6DoF::kStateDim,
       models::Rocket6DoF::kInputDim);
   parts.law =
-      std::make_unique<sim::ControllerLaw>(models::make_rocket_controller(s, settings.x_nominal));
+      std::make_unique<sim::ControllerLaw>(models::make_rocket_controller(s, settings.x_nominal),
+                                           models::make_rocket_fallbacks(s, settings.x_nominal));
   parts.events = rocket_landing_event_rule(settings.landing, s.guidance.r_f);
   return parts;
 }

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -124,6 +125,7 @@ void validate(const RocketHoclbfSettings& s) {
   if (!(s.thrust_weight + s.tracking_weight > 0.0))
     throw SetupError("rocket settings: thrust_weight + tracking_weight must be > 0");
   check_nonnegative(s.theorem1_tolerance, "theorem1_tolerance");
+  check_positive(s.fallback.slack_weight, "fallback.slack_weight");
 }
 
 double glide_slope_h(const Eigen::Vector3d& r, double glide_slope) {
@@ -216,6 +218,9 @@ std::vector<control::CbfSpec> rocket_cbfs(const RocketHoclbfSettings& s) {
                        s.glide_slope));
     // Off until the vehicle is inside the cone (RocketGuidanceSource, docs/rocket.md §1).
     out.back().active = false;
+    // The p̃ of each step must keep the state inside that p̃'s invariant set (ḣ + λ₁h ≥ 0),
+    // or h crosses 0 through feasible steps (docs/rocket.md §1, "Invariance row").
+    out.back().hoclbf.invariance_row = true;
   }
   return out;
 }
@@ -255,12 +260,88 @@ control::Controller make_rocket_controller(const RocketHoclbfSettings& settings,
   return c;
 }
 
+std::vector<control::Controller> make_rocket_fallbacks(const RocketHoclbfSettings& settings,
+                                                       const Eigen::VectorXd& x_nominal) {
+  validate(settings);
+  std::vector<control::Controller> out;
+  if (!settings.fallback.enabled) return out;
+  if (x_nominal.size() != Rocket6DoF::kStateDim)
+    throw SetupError("rocket fallback: x_nominal has size " + std::to_string(x_nominal.size()) +
+                     ", expected 14");
+  const Rocket6DoF model(settings.vehicle);
+  control::ControllerSettings cs;
+  cs.mode = settings.mode;
+  cs.H = settings.thrust_weight * Eigen::Matrix3d::Identity();
+  if (settings.tracking_weight > 0.0) cs.W = settings.tracking_weight * Eigen::Matrix3d::Identity();
+  cs.fallback_input = model.hover_thrust(x_nominal);
+  cs.u_ref = cs.fallback_input;
+  cs.solver = settings.solver;
+  cs.theorem1_tolerance = settings.theorem1_tolerance;
+  // Level 1: the primary program with the glide-slope row softened (no row, no level 1).
+  std::vector<control::CbfSpec> cbfs = rocket_cbfs(settings);
+  if (cbfs.size() > static_cast<std::size_t>(kRocketCbfGlideSlope)) {
+    cbfs[kRocketCbfGlideSlope].slack_weight = settings.fallback.slack_weight;
+    out.emplace_back(rocket_system(model), rocket_clfs(settings), std::move(cbfs),
+                     rocket_input_limits(settings.vehicle), cs, x_nominal);
+  }
+  // Level 2: min ‖T − T_ref‖² over the thrust limits alone: never zero thrust (T_z ≥ T_min).
+  control::ControllerSettings limits_only = cs;
+  limits_only.mode = control::Mode::Base;
+  limits_only.H = Eigen::Matrix3d::Zero();
+  limits_only.W = Eigen::Matrix3d::Identity();
+  out.emplace_back(rocket_system(model), std::vector<control::ClfSpec>{},
+                   std::vector<control::CbfSpec>{}, rocket_input_limits(settings.vehicle),
+                   limits_only, x_nominal);
+  for (control::Controller& c : out) {
+    c.set_reference_source(std::make_unique<RocketGuidanceSource>(settings));
+    c.reset(x_nominal);
+  }
+  return out;
+}
+
 const RocketGuidanceSource* rocket_guidance_source(const control::Controller& c) noexcept {
   return dynamic_cast<const RocketGuidanceSource*>(c.reference_source());
 }
 
 bool inside_glide_slope(const Eigen::Vector3d& r, double glide_slope) noexcept {
   return r(2) > 0.0 && glide_slope_h(r, glide_slope) >= 0.0;
+}
+
+RocketViability rocket_viability(const Rocket6DoFParameters& p, const Eigen::VectorXd& x0) {
+  using R = Rocket6DoF;
+  RocketViability v;
+  if (!(p.glide_slope < std::numbers::pi / 2.0) || x0.size() != R::kStateDim) return v;
+  const Eigen::Vector3d r = x0.segment<3>(R::kPosition);
+  if (!inside_glide_slope(r, p.glide_slope)) return v;
+  v.checked = true;
+  const Eigen::Vector3d v_I = math::dcm(x0.segment<4>(R::kAttitude)) * x0.segment<3>(R::kVelocity);
+  // Azimuth of the nearest wall generator; on the axis, the one the velocity heads for.
+  Eigen::Vector2d dir = r.head<2>();
+  if (dir.norm() < 1e-12) dir = v_I.head<2>();
+  if (dir.norm() < 1e-12) dir = Eigen::Vector2d(1.0, 0.0);
+  dir.normalize();
+  const double cg = std::cos(p.glide_slope), sg = std::sin(p.glide_slope);
+  const Eigen::Vector3d n(-cg * dir(0), -cg * dir(1), sg);  // inward normal of the wall
+  v.wall_distance = n.dot(r);
+  v.closing_speed = -n.dot(v_I);
+  const double inf = std::numeric_limits<double>::infinity();
+  if (!(v.closing_speed > 0.0)) {
+    v.time_to_wall = inf;
+    v.braking = p.T_max / x0(R::kMass) + n.dot(p.g_I);
+    v.margin = v.wall_distance;
+    return v;
+  }
+  v.time_to_wall = v.wall_distance / v.closing_speed;
+  const double m_low = std::max(p.m_dry, x0(R::kMass) - p.alpha * p.T_max * v.time_to_wall);
+  v.braking = p.T_max / m_low + n.dot(p.g_I);
+  if (!(v.braking > 0.0)) {
+    v.time_to_stop = inf;
+    v.margin = -inf;
+    return v;
+  }
+  v.time_to_stop = v.closing_speed / v.braking;
+  v.margin = v.wall_distance - v.closing_speed * v.closing_speed / (2.0 * v.braking);
+  return v;
 }
 
 RocketGuidanceSource::RocketGuidanceSource(const RocketHoclbfSettings& settings)

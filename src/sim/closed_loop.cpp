@@ -38,6 +38,8 @@ std::string_view to_string(PolicyAction action) noexcept {
       return "zero_input";
     case PolicyAction::FallbackInput:
       return "fallback_input";
+    case PolicyAction::LawFallback:
+      return "law_fallback";
   }
   return "unknown";
 }
@@ -100,6 +102,14 @@ struct ClosedLoop::Impl {
   math::IntegratorStatus integrator_status = math::IntegratorStatus::Success;
   double end_time = 0.0;
   int event = -1;
+
+  // The first failed step, its message copied into a fixed buffer (the law's text is valid
+  // only until its next step).
+  double ff_time = std::numeric_limits<double>::quiet_NaN();
+  StepStatus ff_status = StepStatus::Ok;
+  int ff_level = 0;
+  std::array<char, 2048> ff_message{};
+  std::size_t ff_length = 0;
 
   // Sub-step bookkeeping for event location.
   double t_prev_sub = 0.0;
@@ -227,6 +237,8 @@ struct ClosedLoop::Impl {
     log.iterations[static_cast<std::size_t>(r)] = report.solver_iterations;
     log.step_us(r) = step_us;
     log.distance(r) = distance(x);
+    log.fallback[static_cast<std::size_t>(r)] = report.fallback_level;
+    log.slack(r) = report.slack;
     log.rows = r + 1;
   }
 
@@ -252,6 +264,8 @@ struct ClosedLoop::Impl {
     report.status = StepStatus::Ok;
     report.message = {};
     report.solver_iterations = 0;
+    report.fallback_level = 0;
+    report.slack = 0.0;
     const auto t0 = std::chrono::steady_clock::now();
     if (parts.sensing != nullptr) {
       parts.sensing->measure(t, x, x_est);
@@ -265,9 +279,22 @@ struct ClosedLoop::Impl {
       report.status = StepStatus::InvalidInput;
       report.message = "controller returned a non-finite input";
     }
+    // A law fallback counts only with a finite input; otherwise the failure policy acts.
+    if (is_ok(report.status) || !u_cmd.allFinite()) report.fallback_level = 0;
+    if (!is_ok(report.status) && std::isnan(ff_time)) {
+      ff_time = t;
+      ff_status = report.status;
+      ff_level = report.fallback_level;
+      const std::string_view msg = report.message.empty() ? law->latest_message() : report.message;
+      ff_length = std::min(msg.size(), ff_message.size() - 1);
+      std::copy_n(msg.data(), ff_length, ff_message.data());
+    }
 
     PolicyAction action = PolicyAction::None;
     if (is_ok(report.status)) {
+      u_applied = u_cmd;
+    } else if (report.fallback_level > 0) {
+      action = PolicyAction::LawFallback;
       u_applied = u_cmd;
     } else {
       switch (s.failure_policy) {
@@ -476,6 +503,8 @@ void ClosedLoop::setup(const LoopParts& parts, const LoopSettings& settings,
   log.iterations.assign(static_cast<std::size_t>(cap), 0);
   log.step_us = Eigen::VectorXd::Constant(cap, nan);
   log.distance = Eigen::VectorXd::Constant(cap, nan);
+  log.fallback.assign(static_cast<std::size_t>(cap), 0);
+  log.slack = Eigen::VectorXd::Constant(cap, nan);
   d.worst_steps.assign(static_cast<std::size_t>(nh), Extreme{});
   d.worst_sub.assign(static_cast<std::size_t>(nh), Extreme{});
 
@@ -541,6 +570,35 @@ RunSummary ClosedLoop::summary() const {
     ++out.action_counts[static_cast<std::size_t>(d.log.action[static_cast<std::size_t>(r)])];
   }
   out.step_time = step_time_stats(d.log.step_us, d.log.rows);
+  for (Eigen::Index r = 0; r < d.log.rows; ++r) {
+    const int level = d.log.fallback[static_cast<std::size_t>(r)];
+    if (level > 0) {
+      ++out.fallback_steps;
+      if (out.fallback_levels.size() < static_cast<std::size_t>(level))
+        out.fallback_levels.resize(static_cast<std::size_t>(level), 0);
+      ++out.fallback_levels[static_cast<std::size_t>(level - 1)];
+    }
+    if (d.log.slack(r) > out.max_slack) {
+      out.max_slack = d.log.slack(r);
+      out.max_slack_time = d.log.time(r);
+    }
+  }
+  if (!std::isnan(d.ff_time)) {
+    out.first_failure.time = d.ff_time;
+    out.first_failure.status = d.ff_status;
+    out.first_failure.fallback_level = d.ff_level;
+    out.first_failure.message.assign(d.ff_message.data(), d.ff_length);
+  }
+  std::string unsafe;  // "; safety violated: name min … at t = …, …"
+  for (const SafetyMargin& m : out.safety) {
+    const Extreme& w = m.at_substeps.value < m.at_steps.value || std::isnan(m.at_substeps.value)
+                           ? m.at_substeps
+                           : m.at_steps;
+    if (w.value >= 0.0) continue;
+    out.violated.push_back(m.name);
+    unsafe += (unsafe.empty() ? "; safety violated: " : ", ") + m.name + " min " + num(w.value) +
+              " at t = " + num(w.time);
+  }
   const std::string at = " at t = " + num(d.end_time);
   switch (d.end) {
     case EndKind::None:
@@ -578,6 +636,12 @@ RunSummary ClosedLoop::summary() const {
       out.reason = v.reason + at;
       break;
     }
+  }
+  // Reaching the goal through an unsafe state is not a success (docs/simulation.md §Outcomes).
+  if (!out.violated.empty()) {
+    if (out.outcome == Outcome::Landed) out.outcome = Outcome::LandedUnsafe;
+    if (out.outcome == Outcome::Converged) out.outcome = Outcome::ConvergedUnsafe;
+    out.reason += unsafe;
   }
   return out;
 }

@@ -1,7 +1,10 @@
 // A control::Controller as the closed loop's control law (docs/simulation.md §Control law).
 #include "hoclbf/sim/controller_law.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "hoclbf/control/controller.hpp"
 
@@ -27,6 +30,14 @@ StepStatus from_control(control::StepStatus s) noexcept {
   return StepStatus::SolverFailed;
 }
 
+// The largest relaxation σ of a solved step's soft CBF rows (0: none).
+double largest_slack(const control::StepResult& r) noexcept {
+  double slack = 0.0;
+  for (Eigen::Index k = 0; k < r.cbf_slack.size(); ++k)
+    if (std::isfinite(r.cbf_slack(k))) slack = std::max(slack, r.cbf_slack(k));
+  return slack;
+}
+
 }  // namespace
 
 ControllerLaw::ControllerLaw(control::Controller controller)
@@ -41,6 +52,23 @@ ControllerLaw::ControllerLaw(control::Controller controller)
       for (int k = 1; k <= c.relative_degree; ++k)
         layout_.class_k.push_back(c.name + "_" + std::to_string(k));
     }
+  }
+}
+
+ControllerLaw::ControllerLaw(control::Controller controller,
+                             std::vector<control::Controller> fallbacks)
+    : ControllerLaw(std::move(controller)) {
+  fallbacks_ = std::move(fallbacks);
+  const auto& cbfs = controller_->cbfs();
+  for (std::size_t i = 0; i < fallbacks_.size(); ++i) {
+    const control::Controller& f = fallbacks_[i];
+    if (f.system().state_dim() != controller_->system().state_dim() ||
+        f.system().input_dim() != controller_->system().input_dim())
+      throw std::invalid_argument("controller law: fallback level " + std::to_string(i + 1) +
+                                  " has other state/input dimensions than the primary");
+    std::vector<int> map;
+    for (const auto& c : cbfs) map.push_back(f.cbf_index(c.name));
+    shared_cbf_.push_back(std::move(map));
   }
 }
 
@@ -59,6 +87,29 @@ void ControllerLaw::control(double t, const Eigen::VectorXd& x, Eigen::VectorXd&
   report.delta = r.delta;
   report.rate = r.c;
   report.class_k = r.p;
+  report.fallback_level = 0;
+  report.slack = control::is_solved(r.status) ? largest_slack(r) : 0.0;
+  // InvalidState is a bad estimate, not a hard program: no fallback can do better.
+  if (control::is_solved(r.status) || r.status == control::StepStatus::InvalidState) return;
+  for (std::size_t i = 0; i < fallbacks_.size(); ++i) {
+    control::Controller& f = fallbacks_[i];
+    for (std::size_t k = 0; k < shared_cbf_[i].size(); ++k)
+      if (shared_cbf_[i][k] >= 0)
+        f.set_cbf_active(shared_cbf_[i][k], controller_->cbf_active(static_cast<int>(k)));
+    const control::StepResult& fr = f.step(t, x);
+    report.solver_iterations += fr.iterations;
+    if (!control::is_solved(fr.status) || !fr.u.allFinite()) continue;
+    u = fr.u;
+    report.fallback_level = static_cast<int>(i) + 1;
+    report.slack = largest_slack(fr);
+    // A fallback with the primary's rows reports its own δ, c and p̃ (same columns).
+    if (fr.delta.size() == report.delta.size() && fr.p.size() == report.class_k.size()) {
+      report.delta = fr.delta;
+      report.rate = fr.c;
+      report.class_k = fr.p;
+    }
+    return;
+  }
 }
 
 void ControllerLaw::safety(double, const Eigen::VectorXd& x, Eigen::VectorXd& h) noexcept {
@@ -72,6 +123,7 @@ void ControllerLaw::safety(double, const Eigen::VectorXd& x, Eigen::VectorXd& h)
 
 void ControllerLaw::reset(const Eigen::VectorXd& x0) {
   controller_->reset(x0);
+  for (control::Controller& f : fallbacks_) f.reset(x0);
 }
 
 int ControllerLaw::state_dim() const noexcept {

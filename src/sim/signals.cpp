@@ -37,6 +37,10 @@ std::string_view to_string(Outcome outcome) noexcept {
       return "time_limit";
     case Outcome::Failed:
       return "failed";
+    case Outcome::ConvergedUnsafe:
+      return "converged_unsafe";
+    case Outcome::LandedUnsafe:
+      return "landed_unsafe";
   }
   return "unknown";
 }

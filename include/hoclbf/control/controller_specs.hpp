@@ -77,6 +77,11 @@ struct CbfSpec {
     double p_min = 0.1;
     double p_max = 10.0;
     std::vector<double> reward_k{}, p_min_k{}, p_max_k{};
+    /// Relative degree 2 only: also the row ḣ + (p̃₁/2)·h ≥ 0, which keeps the state inside
+    /// the invariant set of the p̃ chosen at this step (docs/control.md §Invariance row).
+    /// Without it the program may pick a p̃ whose first intermediate barrier ḣ + λ₁h is
+    /// already negative, and h then crosses 0 although every step is feasible.
+    bool invariance_row = false;
   } hoclbf{};
   /// Base mode: p̃ fixed.
   struct Base {
@@ -84,6 +89,10 @@ struct CbfSpec {
     std::vector<double> p_fixed_k{};
   } base{};
   bool active = true;  ///< initial state of the row (Controller::set_cbf_active)
+  /// > 0: the row is softened by a slack σ ≥ 0, h⁽ᵐ⁾ + … + p̃ₘh + σ ≥ 0, with the cost
+  /// slack_weight·σ² (a fallback program's minimal relaxation, docs/control.md §Fallback
+  /// programs); 0 (default): a hard row with no slack variable.
+  double slack_weight = 0.0;
 };
 
 /// a u ≤ b; an `a` shorter than m_u is zero-padded.
@@ -140,7 +149,9 @@ struct StepResult {
   Eigen::VectorXd clf_margin;  ///< slack of the CLF row: δ − (V⁽ᵐ⁾ + … + cV) ≥ 0
   Eigen::VectorXd cbf_value;   ///< h_k(x)
   Eigen::VectorXd cbf_margin;  ///< slack of the CBF row: ψ_m ≥ 0
-  Eigen::VectorXd desired;     ///< planner s_d of all CLFs, concatenated (clf_desired_offset)
+  /// Per CBF: the largest relaxation σ of its rows (0 for hard rows; NaN on failure).
+  Eigen::VectorXd cbf_slack;
+  Eigen::VectorXd desired;  ///< planner s_d of all CLFs, concatenated (clf_desired_offset)
   /// Per CBF: 1 when s^m + p̃₁s^{m−1} + … + p̃ₘ has only real negative roots (the invariance
   /// argument of method.md §3 needs it; the program does not enforce it).
   std::vector<std::uint8_t> cbf_real_negative_roots;
@@ -152,14 +163,17 @@ struct StepResult {
 
 /// Where each decision variable and row lives in the conic Problem (for dumps / logs).
 struct ProgramLayout {
-  int u_offset = 0, atom_offset = 0, delta_offset = 0, c_offset = 0, p_offset = 0;
+  int u_offset = 0, atom_offset = 0, delta_offset = 0, c_offset = 0, p_offset = 0, slack_offset = 0;
   int variable_count = 0;
-  std::vector<int> delta_index;         ///< per CLF: variable index of δ, −1 for a hard CLF
-  std::vector<int> c_index;             ///< per CLF: variable index of c, −1 in Base mode
-  std::vector<int> cbf_p_offset;        ///< per CBF: first index in StepResult::p
-  std::vector<int> clf_desired_offset;  ///< per CLF: first index in StepResult::desired
-  std::vector<int> clf_row, cbf_row;    ///< row of each CLF/CBF in A
-  std::vector<std::string> row_names;   ///< per row of A
+  std::vector<int> delta_index;             ///< per CLF: variable index of δ, −1 for a hard CLF
+  std::vector<int> c_index;                 ///< per CLF: variable index of c, −1 in Base mode
+  std::vector<int> cbf_p_offset;            ///< per CBF: first index in StepResult::p
+  std::vector<int> slack_index;             ///< per CBF: variable index of σ, −1 for a hard row
+  std::vector<int> invariance_slack_index;  ///< per CBF: σ of its invariance row, or −1
+  std::vector<int> clf_desired_offset;      ///< per CLF: first index in StepResult::desired
+  std::vector<int> clf_row, cbf_row;        ///< row of each CLF/CBF in A
+  std::vector<int> invariance_row;          ///< per CBF: row of its invariance row, −1 for none
+  std::vector<std::string> row_names;       ///< per row of A
   std::vector<std::string> variable_names;
 };
 

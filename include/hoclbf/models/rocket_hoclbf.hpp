@@ -72,6 +72,15 @@ struct RocketGuidance {
   double omega_fraction = 0.8;  ///< … saturated to this fraction of ω_max
 };
 
+/// The fallback chain of a failed step (docs/rocket.md §Fallback): level 1 = the same program
+/// with a slack σ ≥ 0 on the glide-slope HOCBF row at cost slack_weight·σ² (only with a glide
+/// slope), level 2 = the thrust limits alone (the input closest to the guidance's thrust
+/// reference within ‖T‖ ≤ T_max, the gimbal cone and T_z ≥ T_min).
+struct RocketFallback {
+  bool enabled = true;
+  double slack_weight = 1.0;  ///< σ² cost; docs/rocket.md §Fallback gives the reason for 1
+};
+
 struct RocketHoclbfSettings {
   Rocket6DoFParameters vehicle;
   control::Mode mode = control::Mode::Hoclbf;
@@ -89,6 +98,7 @@ struct RocketHoclbfSettings {
   double tracking_weight = 1.0;  ///< W = tracking_weight·I in ‖T − T_ref‖²_W
   conic::Settings solver;
   double theorem1_tolerance = 1e-9;
+  RocketFallback fallback;
 };
 
 /// Checks every field; throws control::SetupError naming the field (and index) and value.
@@ -113,6 +123,26 @@ void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
 
 /// True when r is inside the glide-slope cone above the pad (r_z > 0, h(r) ≥ 0).
 bool inside_glide_slope(const Eigen::Vector3d& r, double glide_slope) noexcept;
+
+/// Whether a start inside the glide-slope cone can be kept there (docs/rocket.md §Viability):
+/// the cone lies in the half-space n·r ≥ 0 behind the wall's tangent plane at the start's
+/// azimuth (n the inward wall normal), so the vehicle leaves the cone if it leaves that
+/// half-space. Along n it closes at c = −n·v_I and can brake at most at
+/// a_n = T_max / m_low + n·g (full thrust along n, attitude freedom ignored; m_low = the mass
+/// after burning T_max until the wall is reached, ≥ m_dry): it cannot stop before the wall
+/// when c²/(2a_n) > d = n·r. A warning is therefore certain (no input keeps the vehicle
+/// inside); its absence is no guarantee.
+struct RocketViability {
+  bool checked = false;        ///< false: no glide slope, or the start is outside the cone
+  double wall_distance = 0.0;  ///< d = n·r
+  double closing_speed = 0.0;  ///< c = −n·v_I (≤ 0: moving away from the wall)
+  double braking = 0.0;        ///< a_n
+  double time_to_wall = 0.0;   ///< d / c (inf when c ≤ 0)
+  double time_to_stop = 0.0;   ///< c / a_n (0 when c ≤ 0; inf when a_n ≤ 0)
+  double margin = 0.0;         ///< d − c²/(2a_n) (d when c ≤ 0; −inf when a_n ≤ 0)
+  bool viable() const noexcept { return !checked || margin >= 0.0; }
+};
+RocketViability rocket_viability(const Rocket6DoFParameters& vehicle, const Eigen::VectorXd& x0);
 
 /// The rocket's guidance as the controller's per-step reference source (docs/rocket.md §3):
 /// before every step it sets the velocity, attitude and rate targets and the thrust
@@ -142,6 +172,14 @@ inline constexpr int kRocketCbfDryMass = 0, kRocketCbfRate = 1, kRocketCbfGlideS
 /// and the fallback (hover) thrust. Throws control::SetupError naming the field.
 control::Controller make_rocket_controller(const RocketHoclbfSettings& settings,
                                            const Eigen::VectorXd& x_nominal);
+/// The fallback levels of docs/rocket.md §Fallback, in order (empty when
+/// settings.fallback.enabled is false): the glide-slope-relaxed program (γ < 90° only), then
+/// the thrust limits alone. Each has its own RocketGuidanceSource. For
+/// sim::ControllerLaw(primary, fallbacks). Throws control::SetupError naming the field.
+std::vector<control::Controller> make_rocket_fallbacks(const RocketHoclbfSettings& settings,
+                                                       const Eigen::VectorXd& x_nominal);
+inline constexpr int kRocketFallbackRelaxed = 1, kRocketFallbackThrustLimits = 2;
+
 /// The guidance source of a controller made by make_rocket_controller (nullptr otherwise).
 const RocketGuidanceSource* rocket_guidance_source(const control::Controller& c) noexcept;
 

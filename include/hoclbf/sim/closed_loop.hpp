@@ -25,6 +25,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -53,10 +54,19 @@ enum class FailurePolicy : std::uint8_t {
 /// "stop", "hold_last_input", "zero_input", "fallback_input".
 std::string_view to_string(FailurePolicy policy) noexcept;
 
-/// The action recorded in a log row: None on an Ok step, else the policy that was applied.
-enum class PolicyAction : std::uint8_t { None, Stop, HoldLastInput, ZeroInput, FallbackInput };
-inline constexpr int kPolicyActionCount = 5;
-/// "none", "stop", "hold_last_input", "zero_input", "fallback_input".
+/// The action recorded in a log row: None on an Ok step, LawFallback when the step failed but
+/// the law's own fallback produced the input (StepReport::fallback_level), else the policy
+/// that was applied.
+enum class PolicyAction : std::uint8_t {
+  None,
+  Stop,
+  HoldLastInput,
+  ZeroInput,
+  FallbackInput,
+  LawFallback
+};
+inline constexpr int kPolicyActionCount = 6;
+/// "none", "stop", "hold_last_input", "zero_input", "fallback_input", "law_fallback".
 std::string_view to_string(PolicyAction action) noexcept;
 
 /// Plain values; defaults documented in docs/simulation.md.
@@ -88,8 +98,10 @@ struct RunLog {
   std::vector<StepStatus> status;
   std::vector<PolicyAction> action;
   std::vector<int> iterations;
-  Eigen::VectorXd step_us;   ///< wall time of the control step (derivatives + update + solve)
-  Eigen::VectorXd distance;  ///< stop-rule distance to the target at t_k (NaN: no target)
+  Eigen::VectorXd step_us;    ///< wall time of the control step (derivatives + update + solve)
+  Eigen::VectorXd distance;   ///< stop-rule distance to the target at t_k (NaN: no target)
+  std::vector<int> fallback;  ///< StepReport::fallback_level (0: the primary program)
+  Eigen::VectorXd slack;      ///< StepReport::slack of the program that produced the input
 };
 
 struct Extreme {
@@ -107,6 +119,15 @@ struct StepTimeStats {
   double median_us = 0.0, p99_us = 0.0, max_us = 0.0;
 };
 
+/// The first control step that was not Ok/ReducedAccuracy (time NaN: none).
+struct FirstFailure {
+  double time = std::numeric_limits<double>::quiet_NaN();
+  StepStatus status = StepStatus::Ok;
+  std::string message;     ///< the law's latest_message() at that step (truncated to 2047 bytes)
+  int fallback_level = 0;  ///< the law's fallback level that produced the input (0: none)
+  bool present() const noexcept { return !std::isnan(time); }
+};
+
 struct RunSummary {
   Outcome outcome = Outcome::Failed;
   std::string reason;
@@ -122,6 +143,13 @@ struct RunSummary {
   StepTimeStats step_time;
   int event = -1;  ///< index of the event that ended the run, or −1
   std::string event_name;
+  FirstFailure first_failure;
+  long fallback_steps = 0;            ///< steps whose input came from a law fallback level
+  std::vector<long> fallback_levels;  ///< [k−1]: steps of fallback level k
+  double max_slack = 0.0;             ///< largest StepReport::slack
+  double max_slack_time = std::numeric_limits<double>::quiet_NaN();
+  /// Safety functions that were < 0 (or NaN) at a step or sub-step, by name.
+  std::vector<std::string> violated;
 };
 
 /// Median, 99th percentile (nearest rank) and maximum of the first `rows` step times.

@@ -6,15 +6,26 @@
 // (Controller::set_cbf_active) is not a constraint yet: its h counts as a safety margin only
 // where it already holds (+inf elsewhere) and its p̃ columns are NaN.
 //
+// Fallback chain (docs/control.md §Fallback programs): optional further controllers, stepped
+// in order only when the primary step is not solved (infeasible, nonconvex, solver failure);
+// the first one solved gives the input (StepReport::fallback_level = its 1-based index,
+// StepReport::slack = its largest CbfSpec::slack_weight relaxation). The report keeps the
+// primary's status and message, so the failure stays visible; the closed loop applies the
+// fallback's input instead of its failure policy. Before a fallback step, every CBF that the
+// fallback shares with the primary (by name) is switched on or off as in the primary (the
+// latch state). The primary's program and its step are the same with or without fallbacks.
+//
 // Usage:
 //   control::Controller ctrl(sys, clfs, cbfs, limits, settings, x0);
 //   sim::ControllerLaw law(std::move(ctrl));
+//   sim::ControllerLaw safe(std::move(primary), {std::move(relaxed), std::move(limits_only)});
 //   sim::SystemPlant plant(sys, {.state = {"p", "v"}, .input = {"u"}});
 //   sim::ClosedLoop loop;  loop.setup(plant, law, loop_settings, x0);  loop.run();
 #pragma once
 
 #include <Eigen/Core>
 #include <memory>
+#include <vector>
 
 #include "hoclbf/sim/control_law.hpp"
 
@@ -27,6 +38,9 @@ namespace hoclbf::sim {
 class ControllerLaw : public ControlLaw, public ProgramSource {
  public:
   explicit ControllerLaw(control::Controller controller);
+  /// With a fallback chain (each must have the primary's state and input dimensions; throws
+  /// std::invalid_argument otherwise).
+  ControllerLaw(control::Controller controller, std::vector<control::Controller> fallbacks);
   ~ControllerLaw() override;
   ControllerLaw(ControllerLaw&&) noexcept;
   ControllerLaw& operator=(ControllerLaw&&) noexcept;
@@ -45,9 +59,14 @@ class ControllerLaw : public ControlLaw, public ProgramSource {
 
   control::Controller& controller() noexcept { return *controller_; }
   const control::Controller& controller() const noexcept { return *controller_; }
+  int fallback_count() const noexcept { return static_cast<int>(fallbacks_.size()); }
+  /// Fallback level k (1-based).
+  control::Controller& fallback(int level) noexcept { return fallbacks_[level - 1]; }
 
  private:
   std::unique_ptr<control::Controller> controller_;
+  std::vector<control::Controller> fallbacks_;
+  std::vector<std::vector<int>> shared_cbf_;  // [level − 1][primary CBF] → fallback CBF or −1
   LawLayout layout_;
 };
 

@@ -63,14 +63,35 @@ struct StepReport {
   std::string_view message;  ///< text explaining a non-Ok status, valid until the next step
   Eigen::VectorXd clf, delta, rate, class_k;
   int solver_iterations = 0;
+  /// 0: the law's primary program produced the input (or failed, see status). k ≥ 1: the
+  /// primary step failed with `status` and the law's fallback level k produced the (finite)
+  /// input, which the loop applies instead of its failure policy (docs/simulation.md).
+  int fallback_level = 0;
+  /// The largest relaxation of a safety row in the program that produced the input (0: none).
+  double slack = 0.0;
 
   void resize(const SignalLayout& layout);
 };
 
-/// How a run ended.
-enum class Outcome : std::uint8_t { Converged, Landed, Stopped, TimeLimit, Failed };
-/// "converged", "landed", "stopped", "time_limit", "failed".
+/// How a run ended. A run that would be Converged or Landed but in which some safety function
+/// was < 0 (or NaN) at a control step or integrator sub-step is ConvergedUnsafe /
+/// LandedUnsafe instead: a failure, never a success.
+enum class Outcome : std::uint8_t {
+  Converged,
+  Landed,
+  Stopped,
+  TimeLimit,
+  Failed,
+  ConvergedUnsafe,
+  LandedUnsafe
+};
+/// "converged", "landed", "stopped", "time_limit", "failed", "converged_unsafe",
+/// "landed_unsafe".
 std::string_view to_string(Outcome outcome) noexcept;
+/// Converged, Landed or Stopped: the run reached its goal (or an event of no verdict) safely.
+constexpr bool is_success(Outcome o) noexcept {
+  return o == Outcome::Converged || o == Outcome::Landed || o == Outcome::Stopped;
+}
 
 /// The meaning an event rule gives to one of its events firing (called after the run).
 struct EventVerdict {
