@@ -8,6 +8,7 @@
 #include "hoclbf/io/conic_json.hpp"
 #include "hoclbf/io/run_output.hpp"
 #include "hoclbf/io/scenario.hpp"
+#include "hoclbf/io/scenario_rocket6dof.hpp"
 #include "hoclbf/sim/closed_loop.hpp"
 
 namespace {
@@ -38,22 +39,46 @@ int dump_if_failed(const hoclbf::sim::ClosedLoop& loop, const hoclbf::sim::Contr
   return dumped + 1;
 }
 
+// Exit codes of `hoclbf run` (docs/simulation.md §Outputs); 1 stays bad input / I/O errors.
+int run_exit_code(hoclbf::sim::Outcome outcome) {
+  using hoclbf::sim::Outcome;
+  switch (outcome) {
+    case Outcome::Converged:
+    case Outcome::Landed:
+    case Outcome::Stopped:
+      return 0;
+    case Outcome::Failed:
+      return 2;
+    case Outcome::TimeLimit:
+      return 3;
+    case Outcome::ConvergedUnsafe:
+    case Outcome::LandedUnsafe:
+      return 4;
+  }
+  return 2;
+}
+
 int run(const std::string& file, const std::string& out_dir, const std::string& dump_dir,
         int max_dumps, bool quiet) {
   using namespace hoclbf;
   io::Scenario sc = io::load_scenario(file);
+  const auto* rocket = std::any_cast<io::RocketModelSettings>(&sc.model_settings);
+  if (rocket != nullptr) {
+    // A start inside the cone that no thrust can keep there (docs/rocket.md §Viability).
+    const models::RocketViability v = models::rocket_viability(rocket->controller.vehicle, sc.x0);
+    if (!v.viable())
+      std::cerr << "hoclbf: warning: " << sc.file
+                << ": the start cannot be kept inside the glide-slope cone: closing on the wall "
+                   "at "
+                << fmt(v.closing_speed) << " from " << fmt(v.wall_distance)
+                << " away (time to wall " << fmt(v.time_to_wall) << "), braking at most "
+                << fmt(v.braking) << " needs " << fmt(v.time_to_stop) << ": margin "
+                << fmt(v.margin) << "\n";
+  }
   sim::ClosedLoop loop;
   loop.setup(sc.parts.view(), sc.loop, sc.x0);
   int dumped = 0;
-  // The first failed step's explanation (which constraints conflict), kept for the summary.
-  std::string first_failure;
   while (loop.step()) {
-    const sim::RunLog& log = loop.log();
-    const auto k = static_cast<std::size_t>(log.rows - 1);
-    if (first_failure.empty() && !sim::is_ok(log.status[k]))
-      first_failure = "t = " + fmt(log.time(static_cast<Eigen::Index>(k))) + ": " +
-                      std::string(sim::to_string(log.status[k])) + " — " +
-                      std::string(sc.parts.law->latest_message());
     if (!dump_dir.empty())
       dumped = dump_if_failed(loop, *sc.parts.law, dump_dir, dumped, max_dumps);
   }
@@ -61,8 +86,12 @@ int run(const std::string& file, const std::string& out_dir, const std::string& 
   const std::filesystem::path dir =
       out_dir.empty() ? sc.output_dir : std::filesystem::path(out_dir);
   const io::RunInfo info{sc.name, sc.file, sc.model, sc.controller_mode, sc.description};
+  nlohmann::json extra = nlohmann::json::object();
+  if (rocket != nullptr)
+    extra["rocket"] =
+        io::rocket_summary_json(*rocket, sc.x0, loop.layout(), loop.log(), sum, loop.settings());
   const auto paths =
-      io::write_run_outputs(dir, info, loop.layout(), loop.log(), sum, loop.settings());
+      io::write_run_outputs(dir, info, loop.layout(), loop.log(), sum, loop.settings(), extra);
 
   if (!quiet) {
     std::cout << "scenario " << sc.name << " (model " << sc.model
@@ -82,9 +111,21 @@ int run(const std::string& file, const std::string& out_dir, const std::string& 
     for (int i = 0; i < sim::kStepStatusCount; ++i)
       if (const long c = sum.status_counts[static_cast<std::size_t>(i)]; c > 0)
         std::cout << " " << sim::to_string(static_cast<sim::StepStatus>(i)) << " " << c;
+    const long law_fallback =
+        sum.action_counts[static_cast<std::size_t>(sim::PolicyAction::LawFallback)];
     std::cout << "; failure policy " << sim::to_string(sc.loop.failure_policy) << " applied "
-              << sum.steps - sum.action_counts[0] << " times\n";
-    if (!first_failure.empty()) std::cout << "  first failed step: " << first_failure << "\n";
+              << sum.steps - sum.action_counts[0] - law_fallback << " times\n";
+    if (sum.fallback_steps > 0) {
+      std::cout << "  fallback: " << sum.fallback_steps << " steps (";
+      for (std::size_t i = 0; i < sum.fallback_levels.size(); ++i)
+        std::cout << (i ? ", " : "") << "level " << i + 1 << ": " << sum.fallback_levels[i];
+      std::cout << "), largest slack " << fmt(sum.max_slack)
+                << " at t = " << fmt(sum.max_slack_time) << "\n";
+    }
+    if (sum.first_failure.present())
+      std::cout << "  first failed step: t = " << fmt(sum.first_failure.time) << ": "
+                << sim::to_string(sum.first_failure.status) << " — " << sum.first_failure.message
+                << "\n";
     std::cout << "  step time (derivatives + update + solve): median "
               << fmt(sum.step_time.median_us) << " us, p99 " << fmt(sum.step_time.p99_us)
               << " us, max " << fmt(sum.step_time.max_us) << " us\n";
@@ -93,8 +134,8 @@ int run(const std::string& file, const std::string& out_dir, const std::string& 
       std::cout << "  dumped " << dumped << " failed step program(s) to " << dump_dir
                 << " (re-solve with: hoclbf solve FILE --verbose)\n";
   }
-  // A run that ended in failure is a result, not a usage error; it still gets its own code.
-  return sum.outcome == sim::Outcome::Failed ? 2 : 0;
+  // An unsuccessful run is a result, not a usage error; each kind gets its own code.
+  return run_exit_code(sum.outcome);
 }
 
 const hoclbf::app::CommandRegistrar registrar{

@@ -170,8 +170,8 @@ nlohmann::json run_summary_json(const RunInfo& info, const sim::SignalLayout& L,
 
 RunOutputPaths write_run_outputs(const std::filesystem::path& dir, const RunInfo& info,
                                  const sim::SignalLayout& layout, const sim::RunLog& log,
-                                 const sim::RunSummary& summary,
-                                 const sim::LoopSettings& settings) {
+                                 const sim::RunSummary& summary, const sim::LoopSettings& settings,
+                                 const nlohmann::json& extra) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw std::runtime_error(dir.string() + ": cannot create the folder: " + ec.message());
@@ -179,7 +179,9 @@ RunOutputPaths write_run_outputs(const std::filesystem::path& dir, const RunInfo
   // Render both documents before touching the disk, then write both temporaries, then
   // rename: an error at any point leaves no new file.
   const std::string csv = run_csv(layout, log);
-  const std::string json = run_summary_json(info, layout, summary, settings).dump(2) + "\n";
+  nlohmann::json doc = run_summary_json(info, layout, summary, settings);
+  if (extra.is_object()) doc.update(extra);
+  const std::string json = doc.dump(2) + "\n";
   StagedFile csv_file(p.csv, csv);
   StagedFile json_file(p.summary, json);
   csv_file.commit();

@@ -312,7 +312,60 @@ RocketRunMetrics rocket_run_metrics(const sim::SignalLayout& layout, const sim::
   }
   out.step_median_us = summary.step_time.median_us;
   out.step_p99_us = summary.step_time.p99_us;
+  out.fallback_steps = summary.fallback_steps;
+  out.max_slack = summary.max_slack;
   return out;
+}
+
+std::vector<RocketMissedThreshold> rocket_missed_thresholds(const models::RocketTouchdown& td,
+                                                            const models::RocketLandingRule& rule) {
+  std::vector<RocketMissedThreshold> out;
+  auto check = [&](const char* name, double value, double limit) {
+    // The negated test also reports a NaN figure as missed.
+    if (!(value <= limit)) out.push_back({name, value, limit, value - limit});
+  };
+  check("pad_radius", td.lateral, rule.pad_radius);
+  check("speed_max", td.speed, rule.speed_max);
+  check("tilt_max_deg", td.tilt / kDeg, rule.tilt_max / kDeg);
+  check("rate_max", td.rate, rule.rate_max);
+  return out;
+}
+
+nlohmann::json rocket_summary_json(const RocketModelSettings& settings, const Eigen::VectorXd& x0,
+                                   const sim::SignalLayout& layout, const sim::RunLog& log,
+                                   const sim::RunSummary& summary,
+                                   const sim::LoopSettings& loop_settings) {
+  using nlohmann::json;
+  auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  const RocketRunMetrics m = rocket_run_metrics(layout, log, summary, loop_settings);
+  const models::RocketTouchdown td =
+      models::rocket_touchdown(summary.final_state, settings.controller.guidance.r_f);
+  json missed = json::object();
+  for (const RocketMissedThreshold& t : rocket_missed_thresholds(td, settings.landing))
+    missed[t.name] = {{"value", num(t.value)}, {"limit", t.limit}, {"excess", num(t.excess)}};
+  const models::RocketViability v = models::rocket_viability(settings.controller.vehicle, x0);
+  json viability = nullptr;
+  if (v.checked)
+    viability = {{"viable", v.viable()},
+                 {"margin", num(v.margin)},
+                 {"wall_distance", num(v.wall_distance)},
+                 {"closing_speed", num(v.closing_speed)},
+                 {"braking", num(v.braking)},
+                 {"time_to_wall", num(v.time_to_wall)},
+                 {"time_to_stop", num(v.time_to_stop)}};
+  return {{"fuel_used", num(m.fuel_used)},
+          {"landing_error", num(m.landing_error)},
+          {"touchdown_speed", num(m.touchdown_speed)},
+          {"touchdown",
+           {{"lateral", num(td.lateral)},
+            {"speed", num(td.speed)},
+            {"tilt_deg", num(td.tilt / kDeg)},
+            {"rate", num(td.rate)}}},
+          {"missed_thresholds", missed},
+          {"min_glide_margin", num(m.min_glide_margin)},
+          {"fallback_steps", m.fallback_steps},
+          {"max_slack", num(m.max_slack)},
+          {"viability", viability}};
 }
 
 void register_rocket6dof_model() {

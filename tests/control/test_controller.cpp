@@ -348,4 +348,99 @@ TEST(Controller, ProgramDumpHasOneNamedRowPerConstraintRow) {
   EXPECT_EQ(L.variable_count, 5);
 }
 
+// ẋ = u.
+System single_integrator() {
+  return System(
+      1, 1, {}, [](const auto& x, auto& f) { f << 0.0 * x(0); },
+      [](const auto&, auto& B) { B << 1.0; });
+}
+
+// h = x, degree 1, base mode p = 1, |u| ≤ 1, H = 1. At x = −2 the row u − 2 ≥ 0 needs u ≥ 2:
+// infeasible. Softened, min u² + wσ² s.t. u + σ ≥ 2, u ≤ 1 has u = 1, σ = 1 (the multiplier
+// of u ≤ 1 is 2w − 2 ≥ 0 for w ≥ 1).
+Controller floor_controller(double slack_weight) {
+  CbfSpec cbf;
+  cbf.name = "floor";
+  cbf.h = ScalarField([](const auto& x) { return x(0); });
+  cbf.base.p_fixed = 1.0;
+  cbf.slack_weight = slack_weight;
+  InputLimits limits;
+  limits.box(0, -1.0, 1.0);
+  return Controller(single_integrator(), {}, {cbf}, limits, base_mode(), vec({0.0}));
+}
+
+TEST(Controller, HardCbfRowBeyondTheInputLimitIsInfeasible) {
+  Controller ctrl = floor_controller(0.0);
+  EXPECT_EQ(ctrl.step(0.0, vec({-2.0})).status, StepStatus::Infeasible);
+}
+
+TEST(Controller, SoftCbfRowTakesTheSmallestSlackTheInputLimitLeaves) {
+  Controller ctrl = floor_controller(1e4);
+  const StepResult& r = ctrl.step(0.0, vec({-2.0}));
+  ASSERT_TRUE(is_solved(r.status)) << r.message;
+  EXPECT_NEAR(r.u(0), 1.0, 1e-6);
+  EXPECT_NEAR(r.cbf_slack(0), 1.0, 1e-6);
+  EXPECT_GE(ctrl.layout().slack_index[0], 0);
+}
+
+TEST(Controller, SoftCbfRowWhereTheHardRowHoldsHasNoSlack) {
+  Controller ctrl = floor_controller(1e4);
+  const StepResult& r = ctrl.step(0.0, vec({2.0}));  // the row u + 2 ≥ 0 holds at u = 0
+  ASSERT_TRUE(is_solved(r.status)) << r.message;
+  EXPECT_NEAR(r.u(0), 0.0, 1e-6);
+  EXPECT_NEAR(r.cbf_slack(0), 0.0, 1e-6);
+}
+
+TEST(Controller, NegativeSlackWeightIsASetupErrorNamingTheCbf) {
+  try {
+    floor_controller(-1.0);
+    FAIL() << "expected a SetupError";
+  } catch (const SetupError& e) {
+    EXPECT_NE(std::string(e.what()).find("'floor': slack_weight"), std::string::npos) << e.what();
+  }
+}
+
+// Double integrator, h = p (degree 2), HOCLBF with p̃₁ ∈ [1, 4], p̃₂ ∈ [0.01, 1], reward −1 on
+// p̃₁ (the program prefers it small) and 0 on p̃₂, |u| ≤ 10, at p = 1, v = −1.5. The HOCBF row
+// u − 1.5p̃₁ + p̃₂ ≥ 0 alone is met with p̃₁ = 1 (the bound). The invariance row
+// ḣ + (p̃₁/2)h = −1.5 + p̃₁/2 ≥ 0 needs p̃₁ ≥ 3; then u ≥ 4.5 − p̃₂ = 3.5 with p̃₂ = 1.
+Controller wall_invariance_controller(bool row) {
+  CbfSpec cbf;
+  cbf.name = "ground";
+  cbf.relative_degree = 2;
+  cbf.h = ScalarField([](const auto& x) { return x(0); });
+  cbf.hoclbf.p_min_k = {1.0, 0.01};
+  cbf.hoclbf.p_max_k = {4.0, 1.0};
+  cbf.hoclbf.reward_k = {-1.0, 0.0};
+  cbf.hoclbf.invariance_row = row;
+  InputLimits limits;
+  limits.box(0, -10.0, 10.0);
+  return Controller(double_integrator(), {}, {cbf}, limits, {}, vec({1.0, 0.0}));
+}
+
+TEST(Controller, InvarianceRowRaisesP1UntilTheStateIsInsideTheInvariantSet) {
+  Controller ctrl = wall_invariance_controller(true);
+  const StepResult& r = ctrl.step(0.0, vec({1.0, -1.5}));
+  ASSERT_TRUE(is_solved(r.status)) << r.message;
+  EXPECT_NEAR(r.p(0), 3.0, 1e-5);
+  EXPECT_NEAR(r.p(1), 1.0, 1e-5);
+  EXPECT_NEAR(r.u(0), 3.5, 1e-5);
+  EXPECT_EQ(ctrl.layout().row_names[ctrl.layout().invariance_row[0]], "ground HOCBF invariance");
+}
+
+TEST(Controller, WithoutTheInvarianceRowTheProgramPicksAP1OutsideTheInvariantSet) {
+  Controller ctrl = wall_invariance_controller(false);
+  const StepResult& r = ctrl.step(0.0, vec({1.0, -1.5}));
+  ASSERT_TRUE(is_solved(r.status)) << r.message;
+  EXPECT_NEAR(r.p(0), 1.0, 1e-5);  // ḣ + λ₁h ≤ −1.5 + 1 < 0: h will cross 0
+}
+
+TEST(Controller, InvarianceRowOnADegreeOneCbfIsASetupError) {
+  CbfSpec cbf;
+  cbf.name = "floor";
+  cbf.h = ScalarField([](const auto& x) { return x(0); });
+  cbf.hoclbf.invariance_row = true;
+  EXPECT_THROW(Controller(single_integrator(), {}, {cbf}, {}, {}, vec({0.0})), SetupError);
+}
+
 }  // namespace

@@ -93,7 +93,7 @@ TEST(RunCsv, HeaderNamesEveryColumnGroup) {
   const std::string header = csv.substr(0, csv.find('\n'));
   EXPECT_EQ(header,
             "t,x.x,u.u,V.V,h.wall,delta.V,c.V,p.wall_1,p.wall_2,status,policy,iterations,"
-            "step_us,distance");
+            "step_us,distance,fallback,slack");
 }
 
 TEST(RunCsv, OneRowPerControlStepWithExactValues) {
@@ -104,7 +104,7 @@ TEST(RunCsv, OneRowPerControlStepWithExactValues) {
   int rows = 0;
   while (std::getline(in, line)) {
     const auto cells = split(line);
-    ASSERT_EQ(cells.size(), 14u) << line;
+    ASSERT_EQ(cells.size(), 16u) << line;
     const double t = std::strtod(cells[0].c_str(), nullptr);
     EXPECT_EQ(t, run.loop.log().time(rows));  // shortest round-trip text: exact
     EXPECT_EQ(std::strtod(cells[1].c_str(), nullptr), run.loop.log().state(0, rows));
@@ -112,9 +112,23 @@ TEST(RunCsv, OneRowPerControlStepWithExactValues) {
     EXPECT_EQ(cells[11], "7");
     EXPECT_EQ(cells[9], t > 0.5 ? "infeasible" : "ok");
     EXPECT_EQ(cells[10], t > 0.5 ? "hold_last_input" : "none");
+    EXPECT_EQ(cells[14], "0");  // no law fallback
     ++rows;
   }
   EXPECT_EQ(rows, 4);
+}
+
+TEST(RunSummaryJson, CarriesTheFirstFailedStepAndTheFallbackCounts) {
+  RampRun run;
+  RunInfo info{"ramp", "scenarios/ramp.toml", "ramp", "hoclbf", ""};
+  const auto j = run_summary_json(info, run.loop.layout(), run.summary, run.loop.settings());
+  ASSERT_TRUE(j["first_failure"].is_object()) << j.dump(2);
+  EXPECT_EQ(j["first_failure"]["status"], "infeasible");
+  EXPECT_GT(j["first_failure"]["time"].get<double>(), 0.5);
+  EXPECT_EQ(j["first_failure"]["fallback_level"], 0);
+  EXPECT_EQ(j["fallback"]["steps"], 0);
+  EXPECT_TRUE(j["fallback"]["levels"].empty());
+  EXPECT_TRUE(j["violated"].is_array());
 }
 
 TEST(RunSummaryJson, CarriesOutcomeMarginsCountsAndTimes) {

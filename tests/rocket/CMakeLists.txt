@@ -5,14 +5,16 @@
 # §8.1-§8.2, the glide-slope row switching, allocation-free stepping and setup errors.
 foreach(t rocket_scenarios_test rocket_controller_test rocket_closed_loop_test)
   hoclbf_add_test(${t} SOURCES ${t}.cpp DEPENDS hoclbf::io hoclbf::models hoclbf::sim)
-  target_compile_definitions(${t} PRIVATE HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+  target_compile_definitions(${t} PRIVATE HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+                                          HOCLBF_ROCKET_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 endforeach()
 # `hoclbf run` / `hoclbf compare` on rocket scenarios, through the real program.
 if(TARGET hoclbf_cli)
   hoclbf_add_test(rocket_cli_test SOURCES rocket_cli_test.cpp DEPENDS nlohmann_json::nlohmann_json)
   add_dependencies(rocket_cli_test hoclbf_cli)
   target_compile_definitions(rocket_cli_test PRIVATE
-    HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios" HOCLBF_CLI="$<TARGET_FILE:hoclbf_cli>")
+    HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios" HOCLBF_CLI="$<TARGET_FILE:hoclbf_cli>"
+    HOCLBF_ROCKET_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
   add_test(NAME rocket_cli.dump_failed_step_resolves_as_primal_infeasible
     COMMAND ${CMAKE_COMMAND} -DHOCLBF=$<TARGET_FILE:hoclbf_cli>
             -DSCENARIO=${CMAKE_CURRENT_SOURCE_DIR}/data/base_infeasible_60deg.toml

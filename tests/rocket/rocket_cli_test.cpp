@@ -3,9 +3,12 @@
 // violation; `hoclbf compare` tabulates one row per scenario with the documented columns.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -155,6 +158,97 @@ TEST(RocketCli, SweepWritesOneCellPerGridPoint) {
   // at t = 0; for (1, 1) it is 2 (hover already gives 4.5).
   EXPECT_EQ(rows[2][2], "0");
   EXPECT_EQ(rows[1][2], "1");
+  fs::remove_all(out);
+}
+
+std::string data_file(const char* name) {
+  return std::string(HOCLBF_ROCKET_DATA_DIR) + "/" + name;
+}
+
+// The exit status of `hoclbf ARGS` with stderr captured into `err`.
+int run_cli_capturing_stderr(const std::string& args, const fs::path& err) {
+  const std::string cmd =
+      std::string("\"") + HOCLBF_CLI + "\" " + args + " > /dev/null 2> \"" + err.string() + "\"";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+TEST(RocketCli, TimeLimitExitsThree) {
+  const fs::path out = fresh_dir("time_limit");
+  fs::create_directories(out);
+  EXPECT_EQ(
+      run_cli_capturing_stderr("run --quiet \"" + scenario("rocket_high_velocity_60deg_base.toml") +
+                                   "\" --out \"" + out.string() + "\"",
+                               out / "err.txt"),
+      3);
+  fs::remove_all(out);
+}
+
+TEST(RocketCli, LandedThroughALeftConeExitsFourWithFallbackAndFirstFailureInTheSummary) {
+  const fs::path out = fresh_dir("unsafe");
+  fs::create_directories(out);
+  EXPECT_EQ(run_cli_capturing_stderr("run --quiet \"" + data_file("infeasible_start_45deg.toml") +
+                                         "\" --out \"" + out.string() + "/run\"",
+                                     out / "err.txt"),
+            4);
+  const std::string err = read_text(out / "err.txt");
+  EXPECT_NE(err.find("warning:"), std::string::npos) << err;
+  EXPECT_NE(err.find("margin -"), std::string::npos) << err;
+  std::ifstream in(out / "run" / "summary.json");
+  ASSERT_TRUE(in);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["outcome"], "landed_unsafe") << j["reason"];
+  EXPECT_EQ(j["violated"], nlohmann::json::array({"glide_slope"}));
+  ASSERT_TRUE(j["first_failure"].is_object());
+  EXPECT_EQ(j["first_failure"]["time"], 0.0);
+  EXPECT_EQ(j["first_failure"]["status"], "infeasible");
+  EXPECT_NE(j["first_failure"]["message"].get<std::string>().find("glide_slope HOCBF"),
+            std::string::npos);
+  EXPECT_GT(j["fallback"]["steps"].get<long>(), 0);
+  EXPECT_GT(j["fallback"]["max_slack"].get<double>(), 0.0);
+  EXPECT_EQ(j["failure_policy"]["actions"]["law_fallback"], j["fallback"]["steps"]);
+  const auto& r = j["rocket"];
+  EXPECT_GT(r["fuel_used"].get<double>(), 0.0);
+  EXPECT_EQ(r["fallback_steps"], j["fallback"]["steps"]);
+  EXPECT_FALSE(r["viability"]["viable"].get<bool>());
+  EXPECT_LT(r["viability"]["margin"].get<double>(), 0.0);
+  EXPECT_TRUE(r["missed_thresholds"].empty());
+  fs::remove_all(out);
+}
+
+TEST(RocketCli, ArrivalOffAShrunkPadExitsTwoAndNamesTheMissedThreshold) {
+  const fs::path out = fresh_dir("off_pad");
+  fs::create_directories(out);
+  std::string text = read_text(scenario("rocket_high_velocity_60deg.toml"));
+  const std::string key = "pad_radius = 0.5";
+  ASSERT_NE(text.find(key), std::string::npos);
+  text.replace(text.find(key), key.size(), "pad_radius = 0.01");
+  {
+    std::ofstream f(out / "small_pad.toml");
+    f << text;
+  }
+  EXPECT_EQ(run_cli_capturing_stderr("run --quiet \"" + (out / "small_pad.toml").string() +
+                                         "\" --out \"" + out.string() + "/run\"",
+                                     out / "err.txt"),
+            2);
+  std::ifstream in(out / "run" / "summary.json");
+  ASSERT_TRUE(in);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["outcome"], "failed");
+  const auto& missed = j["rocket"]["missed_thresholds"];
+  ASSERT_EQ(missed.size(), 1u) << missed;
+  ASSERT_TRUE(missed.contains("pad_radius")) << missed;
+  const double lateral = j["rocket"]["touchdown"]["lateral"].get<double>();
+  EXPECT_EQ(missed["pad_radius"]["limit"], 0.01);
+  EXPECT_NEAR(missed["pad_radius"]["excess"].get<double>(), lateral - 0.01, 1e-12);
+  EXPECT_NEAR(j["rocket"]["landing_error"].get<double>(), lateral, 1e-12);
+  EXPECT_TRUE(j["first_failure"].is_null());
+  EXPECT_TRUE(j["rocket"]["viability"]["viable"].get<bool>());
   fs::remove_all(out);
 }
 

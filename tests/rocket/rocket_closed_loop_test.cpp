@@ -286,4 +286,131 @@ TEST(RocketDisturbance, SteadyLateralWindChangesTheLanding) {
   for (const auto& m : sum.safety) EXPECT_GE(m.at_substeps.value, 0.0) << m.name;
 }
 
+// Starts from a dispersed campaign (tests/rocket/data, docs/rocket.md §Fallback).
+io::Scenario load_data(const std::string& name) {
+  return io::load_scenario(std::string(HOCLBF_ROCKET_DATA_DIR) + "/" + name);
+}
+
+TEST(RocketFallback, InfeasibleStartKeepsTheThrustOnThroughTheFallback) {
+  io::Scenario sc = load_data("infeasible_start_45deg.toml");
+  sim::ClosedLoop loop;
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
+  const sim::RunSummary sum = loop.run();
+  const sim::RunLog& log = loop.log();
+  ASSERT_EQ(log.status[0], sim::StepStatus::Infeasible);
+  EXPECT_EQ(log.action[0], sim::PolicyAction::LawFallback);
+  EXPECT_GE(log.fallback[0], models::kRocketFallbackRelaxed);
+  EXPECT_GT(log.slack(0), 0.0);
+  const double T_min =
+      rocket_test::read_file_settings("rocket_glide_slope_60deg.toml").settings.vehicle.T_min;
+  for (Eigen::Index k = 0; k < log.rows; ++k)
+    ASSERT_GE(log.input(2, k), T_min - 1e-6) << "engine off at t = " << log.time(k);
+  EXPECT_GT(sum.fallback_steps, 0);
+  EXPECT_EQ(sum.action_counts[static_cast<int>(sim::PolicyAction::HoldLastInput)], 0);
+  // It leaves the cone (no input could keep it inside) but lands: honestly "landed_unsafe".
+  EXPECT_EQ(sum.outcome, sim::Outcome::LandedUnsafe) << sum.reason;
+  ASSERT_TRUE(sum.first_failure.present());
+  EXPECT_EQ(sum.first_failure.time, 0.0);
+  EXPECT_NE(sum.first_failure.message.find("glide_slope HOCBF"), std::string::npos)
+      << sum.first_failure.message;
+}
+
+TEST(RocketFallback, WithoutTheFallbackTheSameStartHoldsTheHoverThrust) {
+  io::Scenario sc = load_data("infeasible_start_45deg.toml");
+  auto& settings = std::any_cast<io::RocketModelSettings&>(sc.model_settings);
+  settings.controller.fallback.enabled = false;
+  io::rebuild(sc);
+  sim::ClosedLoop loop;
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
+  loop.step();
+  EXPECT_EQ(loop.log().action[0], sim::PolicyAction::HoldLastInput);
+  EXPECT_EQ(loop.log().fallback[0], 0);
+}
+
+TEST(RocketFallback, SteppingOnTheFallbackPathAllocatesNothing) {
+  io::Scenario sc = load_data("infeasible_start_45deg.toml");
+  sim::ClosedLoop loop;
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
+  hoclbf::testing::AllocationCounter counter;
+  for (int k = 0; k < 100 && loop.step(); ++k) {
+  }
+  EXPECT_EQ(counter.count(), 0u);
+  EXPECT_EQ(loop.log().action[50], sim::PolicyAction::LawFallback);
+}
+
+TEST(RocketFallback, LevelTwoGivesTheGuidanceThrustReferenceWithinTheLimits) {
+  io::Scenario sc = load_data("infeasible_start_45deg.toml");
+  auto& law = dynamic_cast<sim::ControllerLaw&>(*sc.parts.law);
+  ASSERT_EQ(law.fallback_count(), 2);
+  control::Controller& limits_only = law.fallback(models::kRocketFallbackThrustLimits);
+  EXPECT_TRUE(limits_only.clfs().empty());
+  EXPECT_TRUE(limits_only.cbfs().empty());
+  const auto& settings = std::any_cast<const io::RocketModelSettings&>(sc.model_settings);
+  models::RocketGuidanceOutput g;
+  models::rocket_guidance(settings.controller, sc.x0, g);
+  const control::StepResult& r = limits_only.step(0.0, sc.x0);
+  ASSERT_TRUE(control::is_solved(r.status)) << r.message;
+  // The reference (0, 0, T_z) with T_min ≤ T_z ≤ T_max is inside the limits: it is the answer.
+  EXPECT_NEAR((r.u - g.thrust_B).norm(), 0.0, 1e-5);
+  EXPECT_GE(r.u(2), settings.controller.vehicle.T_min - 1e-7);
+}
+
+TEST(RocketFallback, StartOutsideTheInvariantSetOfItsPStaysInsideTheCone) {
+  // Without the invariance row this start left the cone (h = −0.15 at t = 1.23) through
+  // feasible steps only and was reported landed.
+  io::Scenario sc = load_data("outside_invariant_set_45deg.toml");
+  sim::ClosedLoop loop;
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
+  const sim::RunSummary sum = loop.run();
+  EXPECT_EQ(sum.outcome, sim::Outcome::Landed) << sum.reason;
+  for (const auto& m : sum.safety) {
+    EXPECT_GE(m.at_steps.value, 0.0) << m.name;
+    EXPECT_GE(m.at_substeps.value, 0.0) << m.name;
+  }
+}
+
+// γ = 45°, r = (1, 0, 2), upright, m = 2, T_max = 5, g = (0, 0, −1), α = 0.01: the wall's
+// inward normal is n = (−1, 0, 1)/√2, so d = n·r = 1/√2. With v = (s, 0, 0): c = s/√2,
+// t_wall = d/c = 1/s, m_low = 2 − 0.05/s, a_n = 5/m_low − 1/√2, margin = d − c²/(2a_n).
+TEST(RocketViability, MarginIsTheWallDistanceLessTheBrakingDistance) {
+  models::Rocket6DoFParameters p;
+  p.glide_slope = std::numbers::pi / 4.0;
+  p.T_max = 5.0;
+  p.alpha = 0.01;
+  p.m_dry = 1.0;
+  p.g_I = Eigen::Vector3d(0.0, 0.0, -1.0);
+  for (double speed : {2.0, 4.0}) {
+    const Eigen::VectorXd x0 = models::Rocket6DoF::make_state(
+        2.0, Eigen::Vector3d(1.0, 0.0, 2.0), Eigen::Vector3d(speed, 0.0, 0.0),
+        Eigen::Vector4d(1.0, 0.0, 0.0, 0.0), Eigen::Vector3d::Zero());
+    const models::RocketViability v = models::rocket_viability(p, x0);
+    ASSERT_TRUE(v.checked);
+    const double d = 1.0 / std::sqrt(2.0), c = speed / std::sqrt(2.0);
+    const double a_n = 5.0 / (2.0 - 0.05 / speed) - 1.0 / std::sqrt(2.0);
+    EXPECT_NEAR(v.wall_distance, d, 1e-12);
+    EXPECT_NEAR(v.closing_speed, c, 1e-12);
+    EXPECT_NEAR(v.time_to_wall, 1.0 / speed, 1e-12);
+    EXPECT_NEAR(v.braking, a_n, 1e-12);
+    EXPECT_NEAR(v.margin, d - c * c / (2.0 * a_n), 1e-12);
+  }
+}
+
+TEST(RocketViability, FastApproachToTheWallIsNotViableAndTheNominalStartIs) {
+  const auto nominal = rocket_test::read_file_settings("rocket_high_velocity_60deg.toml");
+  io::Scenario sc = load("rocket_high_velocity_60deg.toml");
+  EXPECT_TRUE(models::rocket_viability(nominal.settings.vehicle, sc.x0).viable());
+  io::Scenario bad = load_data("infeasible_start_45deg.toml");
+  const auto& s = std::any_cast<const io::RocketModelSettings&>(bad.model_settings);
+  const models::RocketViability v = models::rocket_viability(s.controller.vehicle, bad.x0);
+  EXPECT_TRUE(v.checked);
+  EXPECT_FALSE(v.viable());
+  EXPECT_LT(v.margin, 0.0);
+}
+
+TEST(RocketViability, StartOutsideTheConeIsNotChecked) {
+  io::Scenario sc = load("rocket_glide_slope_45deg.toml");  // starts outside its cone
+  const auto& s = std::any_cast<const io::RocketModelSettings&>(sc.model_settings);
+  EXPECT_FALSE(models::rocket_viability(s.controller.vehicle, sc.x0).checked);
+}
+
 }  // namespace

@@ -17,7 +17,11 @@ def main():
         print("matplotlib is not installed: skipping")
         return 77
     shutil.rmtree(out_dir, ignore_errors=True)
-    subprocess.run([hoclbf, "run", scenario, "--out", out_dir, "--quiet"], check=True)
+    # 0 = goal reached, 3 = time limit (a scenario that ends at t_max, e.g. the cruise);
+    # anything else (failed, unsafe, bad input) is an error here.
+    rc = subprocess.run([hoclbf, "run", scenario, "--out", out_dir, "--quiet"]).returncode
+    if rc not in (0, 3):
+        raise SystemExit(f"hoclbf run {scenario} exited {rc}")
     csv = os.path.join(out_dir, "run.csv")
     png = os.path.join(out_dir, "plot.png")
     subprocess.run([sys.executable, script, csv, "-o", png], check=True)

@@ -16,11 +16,14 @@ namespace hoclbf::sim {
 namespace {
 
 using testing::BlowUp;
+using testing::Descent;
 using testing::DipBetweenSteps;
 using testing::Example1ClosedForm;
 using testing::Example1Plant;
 using testing::FailingIntegrator;
+using testing::FallbackLaw;
 using testing::FreeFall;
+using testing::IntegratorPlant;
 
 // Exact sampled-data solution of Example 1 under zero-order hold: over a period the input
 // is fixed at u = (2x_k + 2)², so ẋ = 10x² − b x with b = 5(2x_k + 2), a Bernoulli equation:
@@ -260,6 +263,123 @@ TEST(ClosedLoop, NonFiniteInputIsTreatedAsAFailedStep) {
   EXPECT_EQ(loop.log().status[1], StepStatus::InvalidInput);
   EXPECT_DOUBLE_EQ(loop.log().input(0, 1), 1.0);  // held from step 0
   EXPECT_TRUE(loop.state().allFinite());
+}
+
+TEST(ClosedLoop, LawFallbackInputIsAppliedInsteadOfThePolicyAndCounted) {
+  IntegratorPlant plant;
+  FallbackLaw law(1, 2);
+  LoopSettings s;
+  s.dt = 0.1;
+  s.t_max = 0.5;
+  s.failure_policy = FailurePolicy::ZeroInput;  // must not act: the law has an input
+  ClosedLoop loop;
+  loop.setup(plant, law, s, vec({0.0}));
+  const RunSummary sum = loop.run();
+  const RunLog& log = loop.log();
+  EXPECT_EQ(log.action[1], PolicyAction::LawFallback);
+  EXPECT_EQ(log.action[2], PolicyAction::LawFallback);
+  EXPECT_EQ(log.action[3], PolicyAction::None);
+  EXPECT_DOUBLE_EQ(log.input(0, 1), -2.0);
+  EXPECT_DOUBLE_EQ(log.input(0, 2), -3.0);
+  EXPECT_EQ(log.status[1], StepStatus::Infeasible);  // the primary's failure stays visible
+  EXPECT_EQ(log.fallback[1], 2);
+  EXPECT_EQ(log.fallback[3], 0);
+  EXPECT_DOUBLE_EQ(log.slack(2), 0.2);
+  EXPECT_EQ(sum.fallback_steps, 2);
+  ASSERT_EQ(sum.fallback_levels.size(), 2u);
+  EXPECT_EQ(sum.fallback_levels[0], 0);
+  EXPECT_EQ(sum.fallback_levels[1], 2);
+  EXPECT_DOUBLE_EQ(sum.max_slack, 0.2);
+  EXPECT_NEAR(sum.max_slack_time, 0.2, 1e-12);
+  EXPECT_EQ(sum.action_counts[static_cast<int>(PolicyAction::ZeroInput)], 0);
+  EXPECT_NEAR(sum.final_state(0), 0.1 * (1 - 2 - 3 + 4 + 5), 1e-12);
+}
+
+TEST(ClosedLoop, FirstFailureKeepsTheMessageOfItsOwnStep) {
+  IntegratorPlant plant;
+  FallbackLaw law(2, 4);  // its message buffer is rewritten on every later step
+  LoopSettings s;
+  s.dt = 0.1;
+  s.t_max = 0.7;
+  ClosedLoop loop;
+  loop.setup(plant, law, s, vec({0.0}));
+  const RunSummary sum = loop.run();
+  ASSERT_TRUE(sum.first_failure.present());
+  EXPECT_NEAR(sum.first_failure.time, 0.2, 1e-12);
+  EXPECT_EQ(sum.first_failure.status, StepStatus::Infeasible);
+  EXPECT_EQ(sum.first_failure.message, "2 wall vs u_limit");
+  EXPECT_EQ(sum.first_failure.fallback_level, 2);
+}
+
+TEST(ClosedLoop, RunWithoutAFailedStepHasNoFirstFailure) {
+  IntegratorPlant plant;
+  FallbackLaw law(100, 100);
+  LoopSettings s;
+  s.dt = 0.1;
+  s.t_max = 0.3;
+  ClosedLoop loop;
+  loop.setup(plant, law, s, vec({0.0}));
+  const RunSummary sum = loop.run();
+  EXPECT_FALSE(sum.first_failure.present());
+  EXPECT_EQ(sum.fallback_steps, 0);
+  EXPECT_TRUE(sum.fallback_levels.empty());
+}
+
+TEST(ClosedLoop, SteppingThroughLawFallbacksAllocatesNothing) {
+  IntegratorPlant plant;
+  FallbackLaw law(0, 1000);
+  LoopSettings s;
+  s.dt = 0.01;
+  s.t_max = 1.0;
+  ClosedLoop loop;
+  loop.setup(plant, law, s, vec({0.0}));
+  hoclbf::testing::AllocationCounter counter;
+  while (loop.step()) {
+  }
+  EXPECT_EQ(counter.count(), 0u);
+  EXPECT_EQ(loop.log().action[50], PolicyAction::LawFallback);
+}
+
+TEST(ClosedLoop, LandingThroughAViolatedSafetyFunctionIsLandedUnsafe) {
+  Descent sys(0.5);  // h = x − 0.5 < 0 over the last half of the descent
+  LoopSettings s;
+  s.dt = 0.1;
+  s.t_max = 5.0;
+  ClosedLoop loop;
+  loop.setup(sys.plant, sys.law, s, vec({1.0}), &sys.events);
+  const RunSummary sum = loop.run();
+  EXPECT_EQ(sum.outcome, Outcome::LandedUnsafe);
+  EXPECT_FALSE(is_success(sum.outcome));
+  EXPECT_EQ(to_string(sum.outcome), "landed_unsafe");
+  ASSERT_EQ(sum.violated.size(), 1u);
+  EXPECT_EQ(sum.violated[0], "floor");
+  EXPECT_NE(sum.reason.find("touchdown"), std::string::npos) << sum.reason;
+  EXPECT_NE(sum.reason.find("safety violated: floor"), std::string::npos) << sum.reason;
+}
+
+TEST(ClosedLoop, LandingWithEverySafetyFunctionNonNegativeIsLanded) {
+  Descent sys(-0.5);
+  LoopSettings s;
+  s.dt = 0.1;
+  s.t_max = 5.0;
+  ClosedLoop loop;
+  loop.setup(sys.plant, sys.law, s, vec({1.0}), &sys.events);
+  const RunSummary sum = loop.run();
+  EXPECT_EQ(sum.outcome, Outcome::Landed);
+  EXPECT_TRUE(sum.violated.empty());
+}
+
+TEST(ClosedLoop, ConvergingThroughAViolatedSafetyFunctionIsConvergedUnsafe) {
+  Descent sys(0.5);
+  LoopSettings s;
+  s.dt = 0.1;
+  s.t_max = 5.0;
+  s.stop_epsilon = 0.25;  // converges at x = 0.2 (target 0), after h < 0
+  ClosedLoop loop;
+  loop.setup(sys.plant, sys.law, s, vec({1.0}));
+  const RunSummary sum = loop.run();
+  EXPECT_EQ(sum.outcome, Outcome::ConvergedUnsafe);
+  EXPECT_EQ(to_string(sum.outcome), "converged_unsafe");
 }
 
 TEST(ClosedLoop, SubstepCheckCatchesAViolationBetweenControlSteps) {

@@ -142,6 +142,65 @@ struct FailingIntegrator {
   FailingLaw law;
 };
 
+// A law for ẋ = u whose primary step fails on steps fail_from … fail_to, where its fallback
+// level 2 supplies u = −(k + 1) with the slack 0.1·k (other steps: Ok, u = k + 1). The failure
+// message names the step and is overwritten on every call, so a copy must be taken at once.
+class FallbackLaw final : public NamedLaw {
+ public:
+  FallbackLaw(int fail_from, int fail_to)
+      : NamedLaw({}, 1, 1), fail_from_(fail_from), fail_to_(fail_to) {}
+  void control(double, const Eigen::VectorXd&, Eigen::VectorXd& u,
+               StepReport& r) noexcept override {
+    const int k = calls_++;
+    message_[0] = static_cast<char>('0' + k % 10);
+    if (k >= fail_from_ && k <= fail_to_) {
+      r.status = StepStatus::Infeasible;
+      r.message = std::string_view(message_, sizeof message_ - 1);
+      r.fallback_level = 2;
+      r.slack = 0.1 * k;
+      u(0) = -(k + 1.0);
+      return;
+    }
+    u(0) = k + 1.0;
+  }
+  std::string_view latest_message() const noexcept override {
+    return std::string_view(message_, sizeof message_ - 1);
+  }
+  void reset(const Eigen::VectorXd&) override { calls_ = 0; }
+
+ private:
+  int fail_from_, fail_to_;
+  int calls_ = 0;
+  char message_[18] = "? wall vs u_limit";
+};
+
+// ẋ = −1 from x = 1 with the ground event g = x, classified as a landing, and the safety
+// function h = x − x_unsafe: negative before touchdown when x_unsafe > 0.
+class DescentLaw final : public NamedLaw {
+ public:
+  explicit DescentLaw(double x_unsafe) : NamedLaw(law_layout({}, {"floor"}), 1, 1), x_(x_unsafe) {}
+  void control(double, const Eigen::VectorXd&, Eigen::VectorXd& u, StepReport&) noexcept override {
+    u(0) = -1.0;
+  }
+  void safety(double, const Eigen::VectorXd& x, Eigen::VectorXd& h) noexcept override {
+    h(0) = x(0) - x_;
+  }
+
+ private:
+  double x_;
+};
+
+struct Descent {
+  explicit Descent(double x_unsafe) : law(x_unsafe) {}
+  IntegratorPlant plant;
+  DescentLaw law;
+  FunctionEvents events{{"ground"},
+                        [](double, const Eigen::VectorXd& x, Eigen::VectorXd& g) { g(0) = x(0); },
+                        [](int, double, const Eigen::VectorXd&) {
+                          return EventVerdict{Outcome::Landed, "touchdown"};
+                        }};
+};
+
 // ẋ = 1 with the safety function h(x) = (x − 0.015)² − 1e-6: positive at every control
 // step of dt = 0.01 (x = 0, 0.01, 0.02, …) and negative only for x ∈ (0.014, 0.016), i.e.
 // between two control steps; its minimum −1e-6 is at t = 0.015.

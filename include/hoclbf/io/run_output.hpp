@@ -49,8 +49,10 @@ nlohmann::json run_summary_json(const RunInfo& info, const sim::SignalLayout& la
 
 /// Creates `dir` and writes run.csv and summary.json (both or neither). Throws
 /// std::runtime_error naming the path on an I/O error.
+/// `extra` (an object) is merged into summary.json's top level (e.g. a model's own figures).
 RunOutputPaths write_run_outputs(const std::filesystem::path& dir, const RunInfo& info,
                                  const sim::SignalLayout& layout, const sim::RunLog& log,
-                                 const sim::RunSummary& summary, const sim::LoopSettings& settings);
+                                 const sim::RunSummary& summary, const sim::LoopSettings& settings,
+                                 const nlohmann::json& extra = nlohmann::json::object());
 
 }  // namespace hoclbf::io

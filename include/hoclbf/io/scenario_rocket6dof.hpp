@@ -19,7 +19,9 @@
 #include <any>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "hoclbf/io/scenario.hpp"
 #include "hoclbf/io/scenario_reader.hpp"
@@ -84,7 +86,28 @@ struct RocketRunMetrics {
   double first_failure_time = 0.0;  ///< t of the first such step (NaN: none)
   bool substep_violation = false;   ///< some safety function < 0 at a sub-step
   double step_median_us = 0.0, step_p99_us = 0.0;
+  long fallback_steps = 0;  ///< steps whose input came from a fallback level (docs/rocket.md)
+  double max_slack = 0.0;   ///< largest glide-slope relaxation σ of those steps
 };
+
+/// One landing threshold the final state misses: its name in [model.landing], the value, the
+/// limit and value − limit.
+struct RocketMissedThreshold {
+  std::string name;  ///< "pad_radius", "speed_max", "tilt_max_deg" or "rate_max"
+  double value = 0.0, limit = 0.0, excess = 0.0;
+};
+/// The thresholds of `rule` that the touchdown figures miss (empty: all met).
+std::vector<RocketMissedThreshold> rocket_missed_thresholds(const models::RocketTouchdown& td,
+                                                            const models::RocketLandingRule& rule);
+
+/// The "rocket" object of a rocket run's summary.json (docs/rocket.md §7): fuel_used,
+/// landing_error, touchdown_speed, touchdown {lateral, speed, tilt_deg, rate} of the final
+/// state, missed thresholds {name: {value, limit, excess}}, fallback_steps, max_slack and the
+/// viability check of the initial state x0 (models::rocket_viability).
+nlohmann::json rocket_summary_json(const RocketModelSettings& settings, const Eigen::VectorXd& x0,
+                                   const sim::SignalLayout& layout, const sim::RunLog& log,
+                                   const sim::RunSummary& summary,
+                                   const sim::LoopSettings& loop_settings);
 
 /// Computes the figures from the loop's layout, log and summary (state groups m, r, v).
 RocketRunMetrics rocket_run_metrics(const sim::SignalLayout& layout, const sim::RunLog& log,
