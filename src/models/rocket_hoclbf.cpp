@@ -269,10 +269,12 @@ std::vector<control::Controller> make_rocket_fallbacks(const RocketHoclbfSetting
     throw SetupError("rocket fallback: x_nominal has size " + std::to_string(x_nominal.size()) +
                      ", expected 14");
   const Rocket6DoF model(settings.vehicle);
+  const Eigen::Index m_u = Rocket6DoF::kInputDim;
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(m_u, m_u);
   control::ControllerSettings cs;
   cs.mode = settings.mode;
-  cs.H = settings.thrust_weight * Eigen::Matrix3d::Identity();
-  if (settings.tracking_weight > 0.0) cs.W = settings.tracking_weight * Eigen::Matrix3d::Identity();
+  cs.H = settings.thrust_weight * I;
+  if (settings.tracking_weight > 0.0) cs.W = settings.tracking_weight * I;
   cs.fallback_input = model.hover_thrust(x_nominal);
   cs.u_ref = cs.fallback_input;
   cs.solver = settings.solver;
@@ -287,8 +289,8 @@ std::vector<control::Controller> make_rocket_fallbacks(const RocketHoclbfSetting
   // Level 2: min ‖T − T_ref‖² over the thrust limits alone: never zero thrust (T_z ≥ T_min).
   control::ControllerSettings limits_only = cs;
   limits_only.mode = control::Mode::Base;
-  limits_only.H = Eigen::Matrix3d::Zero();
-  limits_only.W = Eigen::Matrix3d::Identity();
+  limits_only.H = Eigen::MatrixXd::Zero(m_u, m_u);
+  limits_only.W = I;
   out.emplace_back(rocket_system(model), std::vector<control::ClfSpec>{},
                    std::vector<control::CbfSpec>{}, rocket_input_limits(settings.vehicle),
                    limits_only, x_nominal);

@@ -351,7 +351,7 @@ TEST(RocketFallback, LevelTwoGivesTheGuidanceThrustReferenceWithinTheLimits) {
   const control::StepResult& r = limits_only.step(0.0, sc.x0);
   ASSERT_TRUE(control::is_solved(r.status)) << r.message;
   // The reference (0, 0, T_z) with T_min ≤ T_z ≤ T_max is inside the limits: it is the answer.
-  EXPECT_NEAR((r.u - g.thrust_B).norm(), 0.0, 1e-5);
+  EXPECT_NEAR((r.u.head<3>() - g.thrust_B).norm(), 0.0, 1e-5);
   EXPECT_GE(r.u(2), settings.controller.vehicle.T_min - 1e-7);
 }
 
