@@ -117,6 +117,8 @@ models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReade
                     "(H = thrust_weight·I)");
   read_controller_mode(controller, s.mode);
   s.thrust_weight = controller.number("thrust_weight", s.thrust_weight, Check::NonNegative);
+  s.roll_torque_weight =
+      controller.number("roll_torque_weight", s.roll_torque_weight, Check::Positive);
   s.tracking_weight = controller.number("tracking_weight", s.tracking_weight, Check::NonNegative);
   read_solver_table(controller, s.solver);
   {
@@ -204,7 +206,7 @@ sim::PlantLayout rocket_plant_layout() {
                     {"v", R::kVelocity, 3},
                     {"q", R::kAttitude, 4},
                     {"omega", R::kRate, 3}};
-  L.input = {"T.x", "T.y", "T.z"};
+  L.input = {"T.x", "T.y", "T.z", "tau_roll"};
   L.disturbance = {"F.x", "F.y", "F.z", "tau.x", "tau.y", "tau.z"};
   return L;
 }

@@ -120,6 +120,7 @@ void validate(const RocketHoclbfSettings& s) {
   check_cbf(s.rate_limit, "rate_limit", 1);
   check_cbf(s.glide_slope, "glide_slope", 2);
   check_nonnegative(s.thrust_weight, "thrust_weight");
+  check_positive(s.roll_torque_weight, "roll_torque_weight");
   check_nonnegative(s.tracking_weight, "tracking_weight");
   if (!(s.thrust_weight + s.tracking_weight > 0.0))
     throw SetupError("rocket settings: thrust_weight + tracking_weight must be > 0");
@@ -223,12 +224,18 @@ std::vector<control::CbfSpec> rocket_cbfs(const RocketHoclbfSettings& s) {
 control::InputLimits rocket_input_limits(const Rocket6DoFParameters& p) {
   control::InputLimits L;
   // ‖T‖ ≤ T_max and cos δ_max ‖T‖ ≤ T_z (method.md §8.3), both second-order cones on T.
-  L.cones.push_back({"thrust_max", Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(),
-                     Eigen::RowVector3d::Zero(), p.T_max});
-  L.cones.push_back({"gimbal", std::cos(p.gimbal_max) * Eigen::Matrix3d::Identity(),
-                     Eigen::Vector3d::Zero(), Eigen::RowVector3d(0.0, 0.0, 1.0), 0.0});
+  // G = [I₃ 0] picks T out of u = (T, τ_roll).
+  const Eigen::MatrixXd pick_T = Eigen::MatrixXd::Identity(3, Rocket6DoF::kInputDim);
+  L.cones.push_back({"thrust_max", pick_T, Eigen::Vector3d::Zero(),
+                     Eigen::RowVectorXd::Zero(Rocket6DoF::kInputDim), p.T_max});
+  Eigen::RowVectorXd e_Tz = Eigen::RowVectorXd::Zero(Rocket6DoF::kInputDim);
+  e_Tz(2) = 1.0;
+  L.cones.push_back(
+      {"gimbal", std::cos(p.gimbal_max) * pick_T, Eigen::Vector3d::Zero(), e_Tz, 0.0});
   // T_z ≥ T_min: the convex inner approximation of ‖T‖ ≥ T_min (method.md §8.3).
   L.box(2, p.T_min, std::numeric_limits<double>::infinity(), "thrust_z");
+  // |τ_roll| ≤ τ_max (a zero limit is the box 0 ≤ τ ≤ 0: no roll control).
+  L.box(Rocket6DoF::kRollTorque, -p.roll_torque_max, p.roll_torque_max, "roll_torque");
   return L;
 }
 
@@ -238,13 +245,22 @@ control::Controller make_rocket_controller(const RocketHoclbfSettings& settings,
   const Rocket6DoF model(settings.vehicle);
   control::ControllerSettings cs;
   cs.mode = settings.mode;
-  cs.H = settings.thrust_weight * Eigen::Matrix3d::Identity();
-  if (settings.tracking_weight > 0.0) cs.W = settings.tracking_weight * Eigen::Matrix3d::Identity();
+  // u = (T, τ_roll): H = diag(thrust_weight I₃, roll_torque_weight); the thrust tracking term
+  // leaves τ out (its reference, 0, is what the effort term already pulls it to).
+  constexpr int kT = Rocket6DoF::kRollTorque;
+  cs.H = Eigen::MatrixXd::Zero(Rocket6DoF::kInputDim, Rocket6DoF::kInputDim);
+  cs.H.topLeftCorner<3, 3>().diagonal().setConstant(settings.thrust_weight);
+  cs.H(kT, kT) = settings.roll_torque_weight;
+  if (settings.tracking_weight > 0.0) {
+    cs.W = Eigen::MatrixXd::Zero(Rocket6DoF::kInputDim, Rocket6DoF::kInputDim);
+    cs.W.topLeftCorner<3, 3>().diagonal().setConstant(settings.tracking_weight);
+  }
   if (x_nominal.size() != Rocket6DoF::kStateDim)
     throw SetupError("rocket controller: x_nominal has size " + std::to_string(x_nominal.size()) +
                      ", expected 14");
-  // Before the first solved step (a failed first step), hold the hover thrust at x_nominal.
-  cs.fallback_input = model.hover_thrust(x_nominal);
+  // Before the first solved step (a failed first step), hold the hover thrust at x_nominal
+  // and no roll torque.
+  cs.fallback_input = model.hover_input(x_nominal);
   cs.u_ref = cs.fallback_input;
   cs.solver = settings.solver;
   cs.theorem1_tolerance = settings.theorem1_tolerance;
@@ -267,6 +283,7 @@ RocketGuidanceSource::RocketGuidanceSource(const RocketHoclbfSettings& settings)
     : settings_(settings) {
   target3_ = Eigen::VectorXd::Zero(3);
   target4_ = Eigen::VectorXd::Zero(4);
+  u_ref_ = Eigen::VectorXd::Zero(Rocket6DoF::kInputDim);
   g_.v_d.setZero();
   g_.a_cmd.setZero();
   g_.thrust_I.setZero();
@@ -298,8 +315,9 @@ void RocketGuidanceSource::update(double, const Eigen::VectorXd& x,
   c.set_target(kRocketClfAttitude, target4_);
   target3_ = g_.omega_d;
   c.set_target(kRocketClfRate, target3_);
-  target3_ = g_.thrust_B;
-  c.set_reference_input(target3_);
+  u_ref_.head<3>() = g_.thrust_B;
+  u_ref_(R::kRollTorque) = 0.0;
+  c.set_reference_input(u_ref_);
 }
 
 void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
@@ -330,8 +348,10 @@ void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
   saturate(T, P.T_max);
   out.thrust_I = T;
   const Eigen::Vector3d b = T.normalized();
-  // q_d = swing(e_z → b) ⊗ twist(q): body z along the thrust, the current (uncontrollable)
-  // roll about body z kept, so the attitude CLF asks nothing of roll.
+  // q_d = swing(e_z → b) ⊗ twist(q): body z along the thrust, the current roll about body z
+  // kept, so the attitude CLF asks nothing of roll: the heading does not matter to an
+  // axisymmetric vehicle or to the landing rule, and holding one would spend reaction-control
+  // torque. Roll is damped by the rate CLF instead (ω_d,z = 0 below).
   Eigen::Vector4d swing(1.0 + b(2), -b(1), b(0), 0.0);
   swing.normalize();
   Eigen::Vector4d twist(q(0), 0.0, 0.0, q(3));
@@ -345,7 +365,7 @@ void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
   // Body-rate target toward q_d (small-angle: ω ≈ 2 vec(q* ⊗ q_d) per unit time).
   const Eigen::Vector4d q_err = math::product(math::conjugate(q), out.q_d);
   out.omega_d = 2.0 * G.k_q * q_err.tail<3>();
-  out.omega_d(2) = 0.0;
+  out.omega_d(2) = 0.0;  // null the roll rate with the roll torque (docs/rocket.md §3)
   saturate(out.omega_d, G.omega_fraction * P.omega_max);
   // Thrust reference along the CURRENT body z only: a lateral (gimbal) reference would
   // torque the vehicle away from the direction it should tilt to (for translation the

@@ -132,7 +132,7 @@ void Solver::initial_guess(Eigen::MatrixXd& X, Eigen::MatrixXd& U, double& sigma
     auto q = x.segment<4>(models::Rocket6DoF::kAttitude);
     q.normalize();
     X.col(k) = x;
-    U.col(k) = d.model.hover_thrust(x);  // depends on mass and attitude only
+    U.col(k) = d.model.hover_input(x);  // depends on mass and attitude only; no roll torque
   }
   sigma = p.t_f_guess;
 }

@@ -42,17 +42,18 @@ struct Solver::Impl {
 
   int K = 0, n = 0, m = 0;
   // Variable offsets.
-  int ix(int k) const { return 17 * k; }
-  int iu(int k) const { return 17 * k + kNx; }
-  int isigma() const { return 17 * K; }
-  int inup(int k) const { return 17 * K + 1 + kNx * k; }
-  int inum(int k) const { return 17 * K + 1 + kNx * (K - 1) + kNx * k; }
+  static constexpr int kNode = kNx + kNu;  // (x_k, u_k) per node: 18
+  int ix(int k) const { return kNode * k; }
+  int iu(int k) const { return kNode * k + kNx; }
+  int isigma() const { return kNode * K; }
+  int inup(int k) const { return kNode * K + 1 + kNx * k; }
+  int inum(int k) const { return kNode * K + 1 + kNx * (K - 1) + kNx * k; }
 
   // Positions in A's valuePtr of the entries rewritten every iteration.
   std::vector<int> pos_A, pos_Bm, pos_Bp, pos_S;  // per interval, column-major blocks
   std::vector<int> pos_tmin;                      // per node, 3 entries
   int row_dyn = 0;                                // first dynamics row (b = z_k)
-  // Adaptive trust region: the two σ rows and the first row of the per-node SOC(18)s; the
+  // Adaptive trust region: the two σ rows and the first row of the per-node SOC(19)s; the
   // radius enters b only, so the pattern never changes.
   bool adaptive = false;  // ρ test on (Adaptive, AdaptiveRadius)
   bool hard = false;      // radius as cones (AdaptiveRadius), else as the penalty weight

@@ -1,8 +1,9 @@
 // The per-iteration SOCP of SCvx for free-final-time 6-DoF powered landing (docs/method.md
 // §10, docs/scvx.md §3): its pattern, built once, and the values written every iteration.
 //
-// Decision vector of the per-iteration SOCP (n = 17K + 1 + 28(K − 1)):
+// Decision vector of the per-iteration SOCP (n = 18K + 1 + 28(K − 1)):
 //   [x_0 u_0 | x_1 u_1 | … | x_{K−1} u_{K−1} | σ | ν⁺_0 … ν⁺_{K−2} | ν⁻_0 … ν⁻_{K−2}]
+// with u_k = (T_k, τ_roll,k) (models/rocket6dof.hpp)
 // with ν = ν⁺ − ν⁻, ν± ≥ 0, so ‖ν‖₁ = Σ(ν⁺ + ν⁻) at the optimum.
 // Objective ½zᵀPz + qᵀz:
 //   w_trust Σ_k ‖[x_k − x̄_k; u_k − ū_k]‖² + w_trust_sigma (σ − σ̄)² + w_virtual Σ(ν⁺ + ν⁻)
@@ -11,7 +12,7 @@
 // written directly as the quadratic term (η_k = ‖·‖² at the optimum), which the conic solver
 // handles natively: P is constant, only q moves with the reference.
 // Rows (Az + s = b): zero cone = x_0 = x(0), imposed x_{K−1} entries, dynamics;
-// nonnegative = m_k ≥ m_dry, linearised ‖T_k‖ ≥ T_min, σ bounds, ν± ≥ 0;
+// nonnegative = m_k ≥ m_dry, linearised ‖T_k‖ ≥ T_min, |τ_roll,k| ≤ τ_max, σ bounds, ν± ≥ 0;
 // SOCs per node = glide slope, ‖ω‖ ≤ ω_max, ‖T‖ ≤ T_max, gimbal, (tilt).
 #include <Eigen/SparseCore>
 #include <algorithm>
@@ -38,10 +39,14 @@ void Solver::Impl::build() {
         (problem.x_initial - problem.x_final).segment<3>(models::Rocket6DoF::kPosition).norm());
     inv_scale(models::Rocket6DoF::kMass) = 1.0 / M;
     inv_scale.segment<6>(models::Rocket6DoF::kPosition).setConstant(1.0 / L);
-    inv_scale.tail<kNu>().setConstant(1.0 / (M * L));
+    inv_scale.segment<3>(kNx + models::Rocket6DoF::kThrust).setConstant(1.0 / (M * L));
+    // The roll torque by its limit (it is 10³ times smaller than the thrust; unscaled, the
+    // trust region would not hold it at all).
+    if (par.roll_torque_max > 0.0)
+      inv_scale(kNx + models::Rocket6DoF::kRollTorque) = 1.0 / par.roll_torque_max;
   }
   inv_scale2 = inv_scale.cwiseAbs2();
-  n = 17 * K + 1 + 2 * kNx * (K - 1);
+  n = kNode * K + 1 + 2 * kNx * (K - 1);
 
   using Triplet = Eigen::Triplet<double, int>;
   std::vector<Triplet> trip;
@@ -97,9 +102,15 @@ void Solver::Impl::build() {
     b.push_back(-par.m_dry);
   }
   for (int k = 0; k < K; ++k) {  // ûᵀ u_k ≥ T_min, û = ū_k/‖ū_k‖ (the linearised ‖T‖ ≥ T_min)
-    for (int j = 0; j < kNu; ++j) tid_tmin.push_back(add(row, iu(k) + j, 0.0));
+    for (int j = 0; j < 3; ++j) tid_tmin.push_back(add(row, iu(k) + j, 0.0));
     b.push_back(-par.T_min);
     ++row;
+  }
+  for (int k = 0; k < K; ++k) {  // −τ_max ≤ τ_roll,k ≤ τ_max
+    add(row++, iu(k) + models::Rocket6DoF::kRollTorque, 1.0);
+    b.push_back(par.roll_torque_max);
+    add(row++, iu(k) + models::Rocket6DoF::kRollTorque, -1.0);
+    b.push_back(par.roll_torque_max);
   }
   add(row++, isigma(), -1.0);  // σ ≥ σ_min
   b.push_back(-settings.sigma_min);
@@ -188,7 +199,7 @@ void Solver::Impl::build() {
     }
   }
   if (hard) {
-    // Per-node trust region ‖S⁻¹[x_k − x̄_k; u_k − ū_k]‖₂ ≤ r as SOC(18):
+    // Per-node trust region ‖S⁻¹[x_k − x̄_k; u_k − ū_k]‖₂ ≤ r as SOC(19):
     // s = (r, S⁻¹x̄_k − S⁻¹x_k, S⁻¹ū_k − S⁻¹u_k), i.e. A = +S⁻¹ on (x_k, u_k).
     row_tr = row;
     for (int k = 0; k < K; ++k) {
@@ -293,10 +304,10 @@ void Solver::Impl::write_iteration_data() {
   }
   // Linearised minimum thrust about ū_k (Szmuk & Açıkmeşe 2018): ûᵀu_k ≥ T_min.
   for (int k = 0; k < K; ++k) {
-    Eigen::Vector3d u_hat = U_ref.col(k);
+    Eigen::Vector3d u_hat = U_ref.col(k).segment<3>(models::Rocket6DoF::kThrust);
     const double norm = u_hat.norm();
     u_hat = norm > 1e-9 ? Eigen::Vector3d(u_hat / norm) : Eigen::Vector3d::UnitZ();
-    for (int j = 0; j < kNu; ++j)
+    for (int j = 0; j < 3; ++j)
       A_values[static_cast<std::size_t>(pos_tmin[static_cast<std::size_t>(3 * k + j)])] = -u_hat(j);
   }
 }
@@ -318,8 +329,8 @@ void Solver::Impl::write_trust_region() {
     // P is diagonal over (x_k, u_k)_k then σ: CSC value order = variable order.
     for (int k = 0; k < K; ++k)
       for (int i = 0; i < kNx + kNu; ++i)
-        P_values[static_cast<std::size_t>(17 * k + i)] = 2.0 * w * inv_scale2(i);
-    P_values[static_cast<std::size_t>(17 * K)] = 2.0 * ws;
+        P_values[static_cast<std::size_t>(kNode * k + i)] = 2.0 * w * inv_scale2(i);
+    P_values[static_cast<std::size_t>(kNode * K)] = 2.0 * ws;
     return;
   }
   const double rs = radius * sigma_scale;

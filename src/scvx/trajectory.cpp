@@ -170,7 +170,7 @@ Trajectory reintegrate(const LandingProblem& problem, const Result& result,
 
 double ConstraintReport::worst() const noexcept {
   return std::min({mass.value, glide_slope.value, rate.value, thrust_max.value, thrust_min.value,
-                   gimbal.value, tilt.value});
+                   gimbal.value, roll_torque.value, tilt.value});
 }
 
 ConstraintReport check_constraints(const LandingProblem& p, const Trajectory& tr) {
@@ -183,7 +183,7 @@ ConstraintReport check_constraints(const LandingProblem& p, const Trajectory& tr
   for (Eigen::Index i = 0; i < tr.t.size(); ++i) {
     const double t = tr.t(i);
     const auto x = tr.x.col(i);
-    const Eigen::Vector3d T = tr.u.col(i);
+    const Eigen::Vector3d T = tr.u.col(i).segment<3>(R::kThrust);
     update(rep.mass, x(R::kMass) - v.m_dry, t);
     // At an imposed landing site the last sample is the apex itself (margin 0 ± defect):
     // it is checked by terminal_error, not here.
@@ -193,6 +193,7 @@ ConstraintReport check_constraints(const LandingProblem& p, const Trajectory& tr
     update(rep.thrust_max, v.T_max - T.norm(), t);
     update(rep.thrust_min, T.norm() - v.T_min, t);
     update(rep.gimbal, T(2) - std::cos(v.gimbal_max) * T.norm(), t);
+    update(rep.roll_torque, v.roll_torque_max - std::abs(tr.u(R::kRollTorque, i)), t);
     if (tilt)
       update(rep.tilt, std::cos(tilt_angle(x.segment<4>(R::kAttitude))) - std::cos(p.tilt_max), t);
   }
@@ -216,10 +217,10 @@ TerminalError terminal_error(const LandingProblem& p, const Trajectory& tr) {
 }
 
 std::vector<std::string> trajectory_csv_columns() {
-  return {"t",           "x.m",        "x.r_x",    "x.r_y",        "x.r_z", "x.v_x",
-          "x.v_y",       "x.v_z",      "x.q_0",    "x.q_1",        "x.q_2", "x.q_3",
-          "x.w_x",       "x.w_y",      "x.w_z",    "u.T_x",        "u.T_y", "u.T_z",
-          "thrust_norm", "gimbal_deg", "tilt_deg", "glide_margin", "node"};
+  return {"t",          "x.m",         "x.r_x",      "x.r_y",    "x.r_z",        "x.v_x",
+          "x.v_y",      "x.v_z",       "x.q_0",      "x.q_1",    "x.q_2",        "x.q_3",
+          "x.w_x",      "x.w_y",       "x.w_z",      "u.T_x",    "u.T_y",        "u.T_z",
+          "u.tau_roll", "thrust_norm", "gimbal_deg", "tilt_deg", "glide_margin", "node"};
 }
 
 std::string trajectory_csv(const Trajectory& tr, const LandingProblem& p) {
@@ -241,7 +242,7 @@ std::string trajectory_csv(const Trajectory& tr, const LandingProblem& p) {
       out += ',';
       append_number(out, tr.u(j, i));
     }
-    const Eigen::Vector3d T = tr.u.col(i);
+    const Eigen::Vector3d T = tr.u.col(i).segment<3>(R::kThrust);
     out += ',';
     append_number(out, T.norm());
     out += ',';
@@ -310,6 +311,7 @@ std::string summary_json(const LandingProblem& p, const Settings& s, const Resul
     number("thrust_max", cr.thrust_max.value, false, 4);
     number("thrust_min", cr.thrust_min.value, false, 4);
     number("gimbal", cr.gimbal.value, false, 4);
+    number("roll_torque", cr.roll_torque.value, false, 4);
     number("tilt", cr.tilt.value, true, 4);
     o += "  },\n";
   }

@@ -1,8 +1,10 @@
 // hoclbf::models::Rocket6DoF — the 6-DoF powered-descent rocket of docs/method.md §8,
-// in the augmented-affine form ẋ = f(x) + B(x)·w, w = (T_B, ‖T_B‖) ∈ ℝ⁴ (method.md §1).
+// in the augmented-affine form ẋ = f(x) + B(x)·w, w = (T_B, τ_roll, ‖T_B‖) ∈ ℝ⁵ (method.md §1).
 //
 // State x = (m, r_I, v_B, q, ω_B) ∈ ℝ¹⁴ (indices kMass, kPosition, kVelocity, kAttitude,
-// kRate), input T_B ∈ ℝ³ (body-frame thrust). Inertial frame z-up; q scalar-first Hamilton,
+// kRate), input u = (T_B, τ_roll) ∈ ℝ⁴: the body-frame thrust of the gimballed main engine and
+// the reaction-control roll torque about body z, |τ_roll| ≤ roll_torque_max (kThrust,
+// kRollTorque). Inertial frame z-up; q scalar-first Hamilton,
 // body → inertial (math/quaternion.hpp). Every function is a template on the scalar, so the
 // controller differentiates it with nested forward-mode duals; only + − * / and sqrt (by
 // argument-dependent lookup) are used, with no branches on values.
@@ -10,13 +12,16 @@
 // Usage:
 //   hoclbf::models::Rocket6DoF rocket;                        // Szmuk nondimensional set
 //   auto x = Rocket6DoF::make_state(2.0, r0, v0_B, q0, w0);    // 14-vector
-//   Eigen::Matrix<double, 14, 1> f;  Eigen::Matrix<double, 14, 4> B;
-//   rocket.drift(x, f);  rocket.input_matrix(x, B);            // ẋ = f + B (T, ‖T‖)
-//   Eigen::Matrix<double, 14, 1> x_dot = rocket.dynamics(x, T_B);   // for simulation
+//   Eigen::Matrix<double, 14, 1> f;  Eigen::Matrix<double, 14, 5> B;
+//   rocket.drift(x, f);  rocket.input_matrix(x, B);            // ẋ = f + B (T, τ_roll, ‖T‖)
+//   Eigen::Vector4d u;  u << T_B, tau_roll;
+//   Eigen::Matrix<double, 14, 1> x_dot = rocket.dynamics(x, u);     // for simulation
 //
-// drift()/input_matrix() write into presized outputs (fixed 14 / 14×4, or dynamic of that
+// drift()/input_matrix() write into presized outputs (fixed 14 / 14×5, or dynamic of that
 // size, as control::System::from_model passes them) and allocate nothing. The ‖T‖ column
-// carries the mass flow −α‖T‖; it is the SOC atom (epigraph τ ≥ ‖T‖) of the dry-mass CBF.
+// carries the mass flow −α‖T‖; it is the SOC atom (epigraph t ≥ ‖T‖) of the dry-mass CBF.
+// The roll torque does not enter ṁ: reaction-control propellant is a separate, small system
+// (docs/rocket.md), and the dry-mass floor guards the main-engine propellant.
 #pragma once
 
 #include <Eigen/Cholesky>
@@ -49,6 +54,12 @@ struct Rocket6DoFParameters {
   /// Glide-slope cone half-angle from vertical, γ ∈ (0, π/2]; π/2 = no constraint (§8.2).
   /// Default 70° = the published 20° from horizontal.
   double glide_slope = 70.0 * std::numbers::pi / 180.0;
+  /// τ_max: |τ_roll| ≤ τ_max, the reaction-control roll torque about body z (0: no roll
+  /// control, the box 0 ≤ τ ≤ 0). Default 2e-3: with J_zz = 0.01 the roll acceleration is at
+  /// most 0.2 rad/UT², so a roll rate of 0.1 is nulled in 2 time units at a quarter of the
+  /// limit (0.5 at full), while the torque stays under a third of what the gimbal gives at
+  /// hover (‖r_T‖ m g sin δ_max ≈ 6.8e-3) — a small RCS, as landers carry (docs/rocket.md).
+  double roll_torque_max = 2e-3;
 };
 
 /// Checks every field; throws std::invalid_argument naming the field (and index) and value.
@@ -57,15 +68,17 @@ inline void validate(const Rocket6DoFParameters& p);
 class Rocket6DoF {
  public:
   static constexpr int kStateDim = 14;
-  static constexpr int kInputDim = 3;
-  static constexpr int kAugmentedInputDim = 4;  ///< w = (T_x, T_y, T_z, ‖T‖)
+  static constexpr int kInputDim = 4;           ///< u = (T_x, T_y, T_z, τ_roll)
+  static constexpr int kAugmentedInputDim = 5;  ///< w = (T_x, T_y, T_z, τ_roll, ‖T‖)
+  static constexpr int kThrust = 0;             ///< u.segment<3>(kThrust) = T_B
+  static constexpr int kRollTorque = 3;         ///< u(kRollTorque) = τ_roll
   // State layout x = (m, r_I, v_B, q, ω_B).
   static constexpr int kMass = 0;
   static constexpr int kPosition = 1;
   static constexpr int kVelocity = 4;
   static constexpr int kAttitude = 7;
   static constexpr int kRate = 11;
-  static constexpr int kThrustNormColumn = 3;  ///< column of B multiplying ‖T‖
+  static constexpr int kThrustNormColumn = 4;  ///< column of B multiplying ‖T‖
 
   template <class S>
   using State = Eigen::Matrix<S, kStateDim, 1>;
@@ -73,12 +86,15 @@ class Rocket6DoF {
   using InputMatrix = Eigen::Matrix<S, kStateDim, kAugmentedInputDim>;
   template <class S>
   using AugmentedInput = Eigen::Matrix<S, kAugmentedInputDim, 1>;
+  template <class S>
+  using Input = Eigen::Matrix<S, kInputDim, 1>;
 
   /// Validates the parameters (std::invalid_argument naming the field) and precomputes J⁻¹.
   explicit Rocket6DoF(const Rocket6DoFParameters& params = {}) : params_(params) {
     validate(params_);
     J_inv_ = params_.J.inverse();
     J_inv_r_T_skew_ = J_inv_ * math::skew(params_.r_T);
+    J_inv_e_z_ = J_inv_.col(2);
   }
 
   const Rocket6DoFParameters& parameters() const noexcept { return params_; }
@@ -109,8 +125,8 @@ class Rocket6DoF {
     f.template segment<3>(kRate) = -(J_inv * gyro);
   }
 
-  /// B(x), 14×4, columns for w = (T_B, ‖T_B‖) (method.md §8):
-  ///   v̇_B += T/m,  ω̇ += J⁻¹ [r_T×] T,  ṁ += −α ‖T‖;  every other entry zero.
+  /// B(x), 14×5, columns for w = (T_B, τ_roll, ‖T_B‖) (method.md §8):
+  ///   v̇_B += T/m,  ω̇ += J⁻¹ ([r_T×] T + e_z τ_roll),  ṁ += −α ‖T‖;  every other entry zero.
   template <class DX, class DB>
   void input_matrix(const Eigen::MatrixBase<DX>& x, Eigen::MatrixBase<DB>& B_out) const {
     using S = typename DX::Scalar;
@@ -125,33 +141,39 @@ class Rocket6DoF {
     const S inv_m = S(1) / x(kMass);
     for (int i = 0; i < 3; ++i) B(kVelocity + i, i) = inv_m;
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) B(kRate + i, j) = S(J_inv_r_T_skew_(i, j));
+      for (int j = 0; j < 3; ++j) B(kRate + i, kThrust + j) = S(J_inv_r_T_skew_(i, j));
+    for (int i = 0; i < 3; ++i) B(kRate + i, kRollTorque) = S(J_inv_e_z_(i));
     B(kMass, kThrustNormColumn) = S(-params_.alpha);
   }
 
-  /// w(T) = (T, ‖T‖). The norm goes through ADL sqrt; its derivative is undefined at T = 0.
-  template <class DT>
-  static AugmentedInput<typename DT::Scalar> augmented_input(const Eigen::MatrixBase<DT>& T) {
-    using S = typename DT::Scalar;
+  /// w(u) = (T, τ_roll, ‖T‖) for u = (T, τ_roll). The norm goes through ADL sqrt; its
+  /// derivative is undefined at T = 0.
+  template <class DU>
+  static AugmentedInput<typename DU::Scalar> augmented_input(const Eigen::MatrixBase<DU>& u) {
+    using S = typename DU::Scalar;
     using std::sqrt;
+    check_input_size(u);
     AugmentedInput<S> w;
-    w << T(0), T(1), T(2), sqrt(T(0) * T(0) + T(1) * T(1) + T(2) * T(2));
+    w << u(0), u(1), u(2), u(kRollTorque), sqrt(u(0) * u(0) + u(1) * u(1) + u(2) * u(2));
     return w;
   }
 
-  /// ẋ = f(x) + B(x) w(T), written out without forming B (the simulator's right-hand side).
-  template <class DX, class DT, class DF>
-  void dynamics(const Eigen::MatrixBase<DX>& x, const Eigen::MatrixBase<DT>& T,
+  /// ẋ = f(x) + B(x) w(u), u = (T_B, τ_roll), written out without forming B (the simulator's
+  /// right-hand side).
+  template <class DX, class DU, class DF>
+  void dynamics(const Eigen::MatrixBase<DX>& x, const Eigen::MatrixBase<DU>& u,
                 Eigen::MatrixBase<DF>& x_dot_out) const {
     using S = typename DX::Scalar;
-    static_assert(std::is_same_v<S, typename DT::Scalar>, "x and T need the same scalar");
+    static_assert(std::is_same_v<S, typename DU::Scalar>, "x and u need the same scalar");
     drift(x, x_dot_out);
     auto& x_dot = x_dot_out.derived();
-    const AugmentedInput<S> w = augmented_input(T);
+    const AugmentedInput<S> w = augmented_input(u);
     const math::Vec3<S> thrust = w.template head<3>();
+    const S tau = w(kRollTorque);
     x_dot(kMass) = x_dot(kMass) - S(params_.alpha) * w(kThrustNormColumn);
     x_dot.template segment<3>(kVelocity) += thrust / x(kMass);
-    x_dot.template segment<3>(kRate) += J_inv_r_T_skew_.template cast<S>() * thrust;
+    x_dot.template segment<3>(kRate) +=
+        J_inv_r_T_skew_.template cast<S>() * thrust + J_inv_e_z_.template cast<S>() * tau;
   }
 
   // Value-returning forms (fixed size, no allocation).
@@ -167,12 +189,19 @@ class Rocket6DoF {
     input_matrix(x, B);
     return B;
   }
-  template <class DX, class DT>
+  template <class DX, class DU>
   State<typename DX::Scalar> dynamics(const Eigen::MatrixBase<DX>& x,
-                                      const Eigen::MatrixBase<DT>& T) const {
+                                      const Eigen::MatrixBase<DU>& u) const {
     State<typename DX::Scalar> x_dot;
-    dynamics(x, T, x_dot);
+    dynamics(x, u, x_dot);
     return x_dot;
+  }
+
+  /// u = (T_B, τ_roll).
+  static Input<double> make_input(const Eigen::Vector3d& T_B, double tau_roll = 0.0) {
+    Input<double> u;
+    u << T_B, tau_roll;
+    return u;
   }
 
   /// The thrust that cancels gravity at state x: T_B = −m C_BI(q) g_I (hover, v̇ = 0 at v = 0).
@@ -182,6 +211,8 @@ class Rocket6DoF {
     const math::Mat3<S> c_ib = math::dcm(x.template segment<4>(kAttitude));
     return -(c_ib.transpose() * params_.g_I.template cast<S>()) * x(kMass);
   }
+  /// The hover input u = (hover_thrust(x), 0): gravity cancelled, no roll torque.
+  Input<double> hover_input(const State<double>& x) const { return make_input(hover_thrust(x)); }
 
   /// Assembles x = (m, r_I, v_B, q, ω_B).
   static State<double> make_state(double m, const Eigen::Vector3d& r_I, const Eigen::Vector3d& v_B,
@@ -229,6 +260,15 @@ class Rocket6DoF {
     return c;
   }
 
+  template <class DU>
+  static void check_input_size(const Eigen::MatrixBase<DU>& u) {
+    static_assert(DU::ColsAtCompileTime == 1);
+    static_assert(DU::RowsAtCompileTime == kInputDim || DU::RowsAtCompileTime == Eigen::Dynamic,
+                  "the rocket's input is u = (T_B, tau_roll), 4 entries");
+    eigen_assert(u.size() == kInputDim);
+    (void)u;
+  }
+
   template <class DX, class DF>
   static void check_sizes(const Eigen::MatrixBase<DX>& x, const Eigen::MatrixBase<DF>& f) {
     static_assert(DX::ColsAtCompileTime == 1 && DF::ColsAtCompileTime == 1);
@@ -244,6 +284,7 @@ class Rocket6DoF {
   Rocket6DoFParameters params_;
   Eigen::Matrix3d J_inv_;
   Eigen::Matrix3d J_inv_r_T_skew_;  // J⁻¹ [r_T×]: the torque column block of B
+  Eigen::Vector3d J_inv_e_z_;       // J⁻¹ e_z: the roll-torque column of B
 };
 
 inline void validate(const Rocket6DoFParameters& p) {
@@ -286,6 +327,8 @@ inline void validate(const Rocket6DoFParameters& p) {
     fail("omega_max", num(p.omega_max), "must be > 0 rad per time unit");
   if (!(p.glide_slope > 0.0 && p.glide_slope <= half_pi))
     fail("glide_slope", num(p.glide_slope), "must lie in (0, pi/2] rad (pi/2: no constraint)");
+  if (!(std::isfinite(p.roll_torque_max) && p.roll_torque_max >= 0.0))
+    fail("roll_torque_max", num(p.roll_torque_max), "must be finite and >= 0 (0: no roll control)");
 }
 
 }  // namespace hoclbf::models

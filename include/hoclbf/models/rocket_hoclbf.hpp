@@ -7,11 +7,13 @@
 //   CBFs  dry mass h = m − m_dry (m=1, atom ‖T‖ → SOC), glide slope h = rᵀMr (m=2, a row
 //         switched on once the vehicle is inside the cone), angular rate h = ω_max² − ‖ω‖²
 //         (m=1);
-//   limits ‖T‖ ≤ T_max (SOC), cos δ_max ‖T‖ ≤ T_z (SOC), T_z ≥ T_min.
+//   limits ‖T‖ ≤ T_max (SOC), cos δ_max ‖T‖ ≤ T_z (SOC), T_z ≥ T_min, |τ_roll| ≤ τ_max.
+// The input is u = (T_B, τ_roll) (models/rocket6dof.hpp).
 // Each step a guidance law (docs/rocket.md §3) turns the position/velocity errors into a
 // desired inertial acceleration; from it come the velocity target v_d (rotated into the body
-// frame), the attitude target q_d (body z along the desired thrust, current roll kept: roll is
-// uncontrollable), the rate target ω_d and the thrust reference of the tracking term. The PID
+// frame), the attitude target q_d (body z along the desired thrust, current roll kept), the
+// rate target ω_d (roll rate 0, nulled by the roll torque) and the thrust reference of the
+// tracking term. The PID
 // planner of method.md §5 then forms s_d from these targets.
 //
 // Usage:
@@ -20,7 +22,7 @@
 //   control::Controller ctrl = hoclbf::models::make_rocket_controller(s, x0);
 //   ctrl.reset(x0);                                      // latch from the initial state
 //   const auto& r = ctrl.step(t, x);                     // allocation-free, noexcept
-//   apply(r.u);                                          // body-frame thrust T_B
+//   apply(r.u);                                          // u = (T_B, τ_roll)
 #pragma once
 
 #include <Eigen/Core>
@@ -85,8 +87,11 @@ struct RocketHoclbfSettings {
   /// p̃₁ ∈ [3, 6], p̃₂ ∈ [0.01, 2.25]: p̃₁,min² ≥ 4 p̃₂,max, so every pair the program may
   /// pick has real negative roots (method.md §3). Base: p₁ = p₂ = 1 → p̃ = (2, 1).
   RocketCbfTuning glide_slope{{0.01, 1.0}, {3.0, 0.01}, {6.0, 2.25}, {2.0, 1.0}};
-  double thrust_weight = 0.01;   ///< H = thrust_weight·I in uᵀHu
-  double tracking_weight = 1.0;  ///< W = tracking_weight·I in ‖T − T_ref‖²_W
+  double thrust_weight = 0.01;  ///< H = diag(thrust_weight·I₃, roll_torque_weight) in uᵀHu
+  /// H entry of τ_roll (> 0: the only cost on τ). 1e4 makes the limit torque 2e-3 cost what
+  /// the wet hover thrust (2) costs at thrust_weight 0.01: 1e4·(2e-3)² = 0.01·2².
+  double roll_torque_weight = 1e4;
+  double tracking_weight = 1.0;  ///< W = diag(tracking_weight·I₃, 0) in ‖u − u_ref‖²_W
   conic::Settings solver;
   double theorem1_tolerance = 1e-9;
 };
@@ -128,7 +133,7 @@ class RocketGuidanceSource final : public control::ReferenceSource {
  private:
   RocketHoclbfSettings settings_;
   RocketGuidanceOutput g_;
-  Eigen::VectorXd target3_, target4_;
+  Eigen::VectorXd target3_, target4_, u_ref_;
 };
 
 // Fixed order of the rocket controller's CLFs and CBFs (log columns).
@@ -145,7 +150,7 @@ control::Controller make_rocket_controller(const RocketHoclbfSettings& settings,
 /// The guidance source of a controller made by make_rocket_controller (nullptr otherwise).
 const RocketGuidanceSource* rocket_guidance_source(const control::Controller& c) noexcept;
 
-/// The control::System of the rocket (w = (T_B, ‖T_B‖), atom "thrust_norm").
+/// The control::System of the rocket (u = (T_B, τ_roll), w = (u, ‖T_B‖), atom "thrust_norm").
 control::System rocket_system(const Rocket6DoF& model);
 /// CLF/CBF specs and input limits, as the controller builds them (for tests and dumps).
 std::vector<control::ClfSpec> rocket_clfs(const RocketHoclbfSettings& s);

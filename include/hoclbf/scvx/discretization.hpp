@@ -18,7 +18,7 @@
 //   hoclbf::models::Rocket6DoF rocket;
 //   hoclbf::scvx::Discretization disc(rocket, /*K=*/50, /*rk4_substeps=*/6,
 //                                     hoclbf::scvx::VelocityFrame::Inertial);
-//   double defect = disc.compute(X, U, sigma);     // X 14×K, U 3×K; allocation-free
+//   double defect = disc.compute(X, U, sigma);     // X 14×K, U 4×K; allocation-free
 //   const auto& A0 = disc.A(0);                      // 14×14, also Bm(k), Bp(k), S(k), z(k)
 //   auto x1 = disc.propagate(X.col(0), U.col(0), U.col(1), sigma);   // nonlinear, one interval
 #pragma once
@@ -32,7 +32,7 @@
 namespace hoclbf::scvx {
 
 inline constexpr int kNx = models::Rocket6DoF::kStateDim;  ///< 14
-inline constexpr int kNu = models::Rocket6DoF::kInputDim;  ///< 3
+inline constexpr int kNu = models::Rocket6DoF::kInputDim;  ///< 4: u = (T_B, τ_roll)
 
 using StateVector = Eigen::Matrix<double, kNx, 1>;
 using InputVector = Eigen::Matrix<double, kNu, 1>;
@@ -75,7 +75,7 @@ class Discretization {
   int nodes() const noexcept { return K_; }
   int substeps() const noexcept { return substeps_; }
 
-  /// Discretises about the reference (X 14×K, U 3×K, sigma). Returns the largest nodal
+  /// Discretises about the reference (X 14×K, U 4×K, sigma). Returns the largest nodal
   /// defect max_k ‖x̄(τ_{k+1}) − X_{k+1}‖∞ of the reference (0 for a dynamically consistent
   /// one), or +∞ when the integration produced a non-finite value. Allocation-free.
   double compute(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U, double sigma) noexcept;
@@ -96,9 +96,9 @@ class Discretization {
   double defect(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U, double sigma) noexcept;
 
  private:
-  // Augmented vector [x (14) | Φ (14×14) | B⁻ (14×3) | B⁺ (14×3) | Σ (14)], column-major.
-  static constexpr int kSens = kNx + 2 * kNu + 1;  // 21 columns of sensitivities
-  static constexpr int kAug = kNx + kNx * kSens;   // 308
+  // Augmented vector [x (14) | Φ (14×14) | B⁻ (14×4) | B⁺ (14×4) | Σ (14)], column-major.
+  static constexpr int kSens = kNx + 2 * kNu + 1;  // 23 columns of sensitivities
+  static constexpr int kAug = kNx + kNx * kSens;   // 336
   using Augmented = Eigen::Matrix<double, kAug, 1>;
 
   models::Rocket6DoF model_;

@@ -250,10 +250,11 @@ struct ConstraintReport {
   ConstraintMargin mass;         ///< m − m_dry
   ConstraintMargin glide_slope;  ///< tan γ (r_z − r_f,z) − ‖(r − r_f)_xy‖ (∞ if γ = 90°)
   ConstraintMargin rate;         ///< ω_max − ‖ω‖
-  ConstraintMargin thrust_max;  ///< T_max − ‖T‖
-  ConstraintMargin thrust_min;  ///< ‖T‖ − T_min (the non-convex bound, exact)
-  ConstraintMargin gimbal;      ///< T_z − cos δ_max ‖T‖
-  ConstraintMargin tilt;        ///< cos θ − cos θ_max (∞ when inactive)
+  ConstraintMargin thrust_max;   ///< T_max − ‖T‖
+  ConstraintMargin thrust_min;   ///< ‖T‖ − T_min (the non-convex bound, exact)
+  ConstraintMargin gimbal;       ///< T_z − cos δ_max ‖T‖
+  ConstraintMargin roll_torque;  ///< τ_max − |τ_roll|
+  ConstraintMargin tilt;         ///< cos θ − cos θ_max (∞ when inactive)
   double worst() const noexcept;
 };
 ConstraintReport check_constraints(const LandingProblem& problem, const Trajectory& trajectory);
