@@ -45,6 +45,7 @@ void read_settings(TableReader& t, scvx::Settings& s, scvx::LandingProblem& p, i
   s.w_virtual = t.number("w_virtual", s.w_virtual, Check::Positive);
   s.w_trust = t.number("w_trust", s.w_trust, Check::Positive);
   s.w_trust_sigma = t.number("w_trust_sigma", s.w_trust_sigma, Check::Positive);
+  s.w_roll_torque = t.number("w_roll_torque", s.w_roll_torque, Check::NonNegative);
   s.nu_tol = t.number("nu_tol", s.nu_tol, Check::Positive);
   s.delta_tol = t.number("delta_tol", s.delta_tol, Check::Positive);
   constexpr scvx::TrustRegion kRules[] = {scvx::TrustRegion::Penalty, scvx::TrustRegion::Adaptive,

@@ -12,11 +12,14 @@ namespace hoclbf::scvx {
 using detail::Clock;
 using detail::seconds_since;
 
-// The original objective of the SOCP without penalties (docs/scvx.md §3).
-double Solver::Impl::objective(const Eigen::MatrixXd& X, double sigma) const {
-  return settings.objective == Objective::MinimumTime
-             ? settings.w_time * sigma
-             : -settings.w_fuel * X(models::Rocket6DoF::kMass, K - 1);
+// The original objective of the SOCP without penalties (docs/scvx.md §3), with the
+// roll-torque effort term.
+double Solver::Impl::objective(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U,
+                               double sigma) const {
+  const double phi = settings.objective == Objective::MinimumTime
+                         ? settings.w_time * sigma
+                         : -settings.w_fuel * X(models::Rocket6DoF::kMass, K - 1);
+  return phi + roll_weight * U.row(models::Rocket6DoF::kRollTorque).squaredNorm();
 }
 
 // Σ_k ‖S⁻¹(x_{k+1} − F(x_k, u_k, u_{k+1}, σ))‖₁: the nonlinear counterpart of the scaled
@@ -110,7 +113,7 @@ const Result& Solver::Impl::run(const Eigen::MatrixXd& X0, const Eigen::MatrixXd
         double pen = 0.0;
         for (int k = 0; k + 1 < K; ++k)
           pen += (X_ref.col(k + 1) - disc->propagated(k)).cwiseAbs().dot(inv_scale.head<kNx>());
-        J_ref = objective(X_ref, sigma_ref) + settings.w_virtual * pen;
+        J_ref = objective(X_ref, U_ref, sigma_ref) + settings.w_virtual * pen;
       }
       discretised = adaptive;  // Penalty: every iteration moves the reference
     }
@@ -161,7 +164,7 @@ const Result& Solver::Impl::run(const Eigen::MatrixXd& X0, const Eigen::MatrixXd
       // dynamics deliver.
       double defect_inf = 0.0;
       const double pen = nonlinear_penalty(X_new, U_new, sigma_new, defect_inf);
-      const double phi = objective(X_new, sigma_new);
+      const double phi = objective(X_new, U_new, sigma_new);
       const double dL = J_ref - (phi + settings.w_virtual * nu1);
       const double dJ = J_ref - (phi + settings.w_virtual * pen);
       info.defect = defect_inf;

@@ -82,6 +82,7 @@ void validate(const Settings& s) {
   positive("w_virtual", s.w_virtual);
   positive("w_trust", s.w_trust);
   positive("w_trust_sigma", s.w_trust_sigma);
+  nonneg("w_roll_torque", s.w_roll_torque);
   positive("nu_tol", s.nu_tol);
   positive("delta_tol", s.delta_tol);
   positive("sigma_min", s.sigma_min);

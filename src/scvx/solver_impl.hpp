@@ -60,6 +60,7 @@ struct Solver::Impl {
   std::vector<double> P_values;
   int row_tr_sigma = -1, row_tr = -1;
   double radius = 0.0, sigma_scale = 1.0;
+  double roll_weight = 0.0;  // w_roll_torque/τ_max² (0 without roll control)
   std::vector<double> A_values, b_values, q_values;
   Eigen::VectorXd q_base;  // the constant part of q
   StateVector x0_f, xf_f;  // boundary values in the convexification coordinates
@@ -77,7 +78,7 @@ struct Solver::Impl {
   void write_iteration_data();
   void write_trust_region();
   // iteration.cpp: the SCvx loop and what it measures.
-  double objective(const Eigen::MatrixXd& X, double sigma) const;
+  double objective(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U, double sigma) const;
   double nonlinear_penalty(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U, double sigma,
                            double& defect_inf) noexcept;
   void extract(const Eigen::VectorXd& z, double& nu1, double& trust, double& sigma_new);

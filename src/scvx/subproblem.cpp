@@ -7,7 +7,8 @@
 // with ν = ν⁺ − ν⁻, ν± ≥ 0, so ‖ν‖₁ = Σ(ν⁺ + ν⁻) at the optimum.
 // Objective ½zᵀPz + qᵀz:
 //   w_trust Σ_k ‖[x_k − x̄_k; u_k − ū_k]‖² + w_trust_sigma (σ − σ̄)² + w_virtual Σ(ν⁺ + ν⁻)
-//   + w_time σ  (minimum time)   or   − w_fuel m_{K−1}  (minimum fuel).
+//   + w_time σ  (minimum time)   or   − w_fuel m_{K−1}  (minimum fuel)
+//   + w_roll_torque Σ_k (τ_roll,k/τ_max)².
 // The squared per-node trust region ‖[Δx_k; Δu_k]‖² ≤ η_k with w_trust Σ η_k in the cost is
 // written directly as the quadratic term (η_k = ‖·‖² at the optimum), which the conic solver
 // handles natively: P is constant, only q moves with the reference.
@@ -242,13 +243,22 @@ void Solver::Impl::build() {
   socp.b = Eigen::Map<const Eigen::VectorXd>(b.data(), static_cast<Eigen::Index>(b.size()));
   socp.cones = cones;
 
-  // P: diagonal, constant; the penalised trust region only (the adaptive one is a cone).
+  // P: diagonal, constant; the penalised trust region (the adaptive one is a cone) and the
+  // roll-torque effort.
+  roll_weight = par.roll_torque_max > 0.0
+                    ? settings.w_roll_torque / (par.roll_torque_max * par.roll_torque_max)
+                    : 0.0;
+  constexpr int kTau = kNx + models::Rocket6DoF::kRollTorque;
   std::vector<Triplet> ptrip;
   if (!hard) {
     for (int k = 0; k < K; ++k)
       for (int i = 0; i < kNx + kNu; ++i)
-        ptrip.emplace_back(ix(k) + i, ix(k) + i, 2.0 * settings.w_trust / radius * inv_scale2(i));
+        ptrip.emplace_back(ix(k) + i, ix(k) + i,
+                           2.0 * settings.w_trust / radius * inv_scale2(i) +
+                               (i == kTau ? 2.0 * roll_weight : 0.0));
     ptrip.emplace_back(isigma(), isigma(), 2.0 * settings.w_trust_sigma / radius);
+  } else if (roll_weight > 0.0) {
+    for (int k = 0; k < K; ++k) ptrip.emplace_back(ix(k) + kTau, ix(k) + kTau, 2.0 * roll_weight);
   }
   socp.P.resize(n, n);
   socp.P.setFromTriplets(ptrip.begin(), ptrip.end());
@@ -329,7 +339,9 @@ void Solver::Impl::write_trust_region() {
     // P is diagonal over (x_k, u_k)_k then σ: CSC value order = variable order.
     for (int k = 0; k < K; ++k)
       for (int i = 0; i < kNx + kNu; ++i)
-        P_values[static_cast<std::size_t>(kNode * k + i)] = 2.0 * w * inv_scale2(i);
+        P_values[static_cast<std::size_t>(kNode * k + i)] =
+            2.0 * w * inv_scale2(i) +
+            (i == kNx + models::Rocket6DoF::kRollTorque ? 2.0 * roll_weight : 0.0);
     P_values[static_cast<std::size_t>(kNode * K)] = 2.0 * ws;
     return;
   }

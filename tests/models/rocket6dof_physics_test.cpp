@@ -1,7 +1,7 @@
 // Physics of the 6-DoF rocket (docs/method.md §8) checked against closed-form motion and
 // conservation laws, integrated with the adaptive Dormand–Prince integrator at tight
 // tolerance: free fall, hover, mass depletion, r̈_I = C_IB T/m + g, torque-free rigid body,
-// constant-torque spin-up, and the drift of ‖q‖ under integration.
+// constant-torque spin-up (gimbal and roll torque), and the drift of ‖q‖ under integration.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -36,7 +36,7 @@ State propagate(const Rocket6DoF& rocket, State x, double t1, const ThrustLaw& t
   s.atol = atol;
   hm::Dopri5<State> ode(Rocket6DoF::kStateDim, s);
   const auto rhs = [&](double t, const State& xs, State& dx) {
-    rocket.dynamics(xs, thrust(t, xs), dx);
+    rocket.dynamics(xs, Rocket6DoF::make_input(thrust(t, xs)), dx);
   };
   const auto r = ode.integrate(rhs, 0.0, t1, x);
   EXPECT_EQ(r.status, hm::IntegratorStatus::Success) << hm::to_string(r.status);
@@ -87,7 +87,7 @@ TEST(Rocket6DoFPhysics, HoverThrustGivesZeroAccelerationsWhenUpright) {
         Rocket6DoF::make_state(1.7, Vector3d(1, 2, 3), Vector3d::Zero(), q, Vector3d::Zero());
     const Vector3d T = rocket.hover_thrust(x);
     EXPECT_LT((T - Vector3d(0, 0, 1.7)).norm(), 1e-15);
-    const State dx = rocket.dynamics(x, T);
+    const State dx = rocket.dynamics(x, Rocket6DoF::make_input(T));
     EXPECT_LT(dx.segment<3>(kR).norm(), 1e-15);
     EXPECT_LT(dx.segment<3>(kV).norm(), 1e-15);
     EXPECT_LT(dx.segment<4>(kQ).norm(), 1e-15);
@@ -208,6 +208,30 @@ TEST(Rocket6DoFPhysics, OffsetThrustSpinsUpAboutPitchAxisAsAnalytic) {
   EXPECT_LT((x.segment<4>(kQ) - q_exact).norm(), 1e-10);
 }
 
+TEST(Rocket6DoFPhysics, RollTorqueSpinsUpAboutBodyZAsAnalytic) {
+  // Zero thrust, constant τ_roll, ω0 = 0, J diagonal: ω̇ = (0, 0, τ/J_zz) exactly (no
+  // gyroscopic term while ω ∥ e_z), so ω_z(t) = τt/J_zz and the attitude is q0 ⊗ a rotation
+  // about body z by ½(τ/J_zz)t²; the mass does not change (no main-engine flow).
+  Rocket6DoFParameters p;
+  p.J = Vector3d(0.01, 0.02, 0.015).asDiagonal();
+  const Rocket6DoF rocket(p);
+  const double tau = 2e-3, w_dot = tau / 0.015, t1 = 1.5;
+  const Vector4d q0 = tilted_attitude();
+  State x = Rocket6DoF::make_state(2.0, Vector3d::Zero(), Vector3d::Zero(), q0, Vector3d::Zero());
+  hm::Dopri5Settings s;
+  s.rtol = 1e-12;
+  s.atol = 1e-13;
+  hm::Dopri5<State> ode(Rocket6DoF::kStateDim, s);
+  const auto u = Rocket6DoF::make_input(Vector3d::Zero(), tau);
+  const auto rhs = [&](double, const State& xs, State& dx) { rocket.dynamics(xs, u, dx); };
+  ASSERT_EQ(ode.integrate(rhs, 0.0, t1, x).status, hm::IntegratorStatus::Success);
+  EXPECT_LT((x.segment<3>(kW) - Vector3d(0.0, 0.0, w_dot * t1)).norm(), 1e-11);
+  const Vector4d q_exact =
+      hm::product(q0, hm::from_axis_angle(Vector3d::UnitZ(), 0.5 * w_dot * t1 * t1));
+  EXPECT_LT((x.segment<4>(kQ) - q_exact).norm(), 1e-10);
+  EXPECT_EQ(x(kM), 2.0);
+}
+
 TEST(Rocket6DoFPhysics, QuaternionNormDriftUnderIntegrationIsSmallAndRenormalisable) {
   // q̇ = ½Ξω preserves ‖q‖ exactly; numerically it drifts. Measure the drift without any
   // renormalisation over a long tumbling, thrusting run, for the closed loop's two
@@ -217,7 +241,7 @@ TEST(Rocket6DoFPhysics, QuaternionNormDriftUnderIntegrationIsSmallAndRenormalisa
                                           tilted_attitude(), Vector3d(1.5, -0.8, 2.0));
   const ThrustLaw thrust = [](double t, const State&) { return growing_rotating_thrust(0.1 * t); };
   const auto rhs = [&](double t, const State& xs, State& dx) {
-    rocket.dynamics(xs, thrust(t, xs), dx);
+    rocket.dynamics(xs, Rocket6DoF::make_input(thrust(t, xs)), dx);
   };
   const double t1 = 30.0;
 

@@ -66,7 +66,7 @@ TEST(Rocket6DoFSystem, GlideSlopeBarrierDerivativesMatchSection8_2) {
   });
   const Eigen::Matrix3d M = Vector3d(-cot2, -cot2, 1.0).asDiagonal();
   LieDerivativeEngine eng(sys);
-  LieDerivatives d(2, 4);
+  LieDerivatives d(2, Rocket6DoF::kAugmentedInputDim);
   for (const VectorXd& x : random_states(10, 3)) {
     const Vector3d r = x.segment<3>(kR);
     const Eigen::Matrix3d C = hm::dcm(x.segment<4>(kQ));
@@ -78,7 +78,8 @@ TEST(Rocket6DoFSystem, GlideSlopeBarrierDerivativesMatchSection8_2) {
     EXPECT_NEAR(d.a0, 2.0 * r_dot.dot(M * r_dot) + 2.0 * r.dot(M * rocket.parameters().g_I), 1e-11);
     const Vector3d a_T = 2.0 * C.transpose() * M * r / x(kM);
     EXPECT_LT((d.a.head<3>() - a_T).norm(), 1e-11);
-    EXPECT_NEAR(d.a(3), 0.0, 1e-14);
+    EXPECT_NEAR(d.a(Rocket6DoF::kRollTorque), 0.0, 1e-14);  // roll torque: relative degree 3
+    EXPECT_NEAR(d.a(Rocket6DoF::kThrustNormColumn), 0.0, 1e-14);
   }
 }
 
@@ -89,17 +90,19 @@ TEST(Rocket6DoFSystem, DryMassBarrierHasOnlyTheNormAtomCoefficient) {
   const double m_dry = rocket.parameters().m_dry;
   const ScalarField h([m_dry](const auto& x) { return x(kM) - m_dry; });
   LieDerivativeEngine eng(sys);
-  LieDerivatives d(1, 4);
+  LieDerivatives d(1, Rocket6DoF::kAugmentedInputDim);
   const VectorXd x = random_states(1, 5)[0];
   eng.set_state(x);
   eng.evaluate(h, d);
   EXPECT_NEAR(d.psi(0), x(kM) - m_dry, 1e-15);
   EXPECT_NEAR(d.a0, 0.0, 1e-15);
-  EXPECT_LT((d.a - Eigen::Vector4d(0, 0, 0, -rocket.parameters().alpha)).norm(), 1e-15);
+  VectorXd a_expected = VectorXd::Zero(Rocket6DoF::kAugmentedInputDim);
+  a_expected(Rocket6DoF::kThrustNormColumn) = -rocket.parameters().alpha;  // no RCS mass flow
+  EXPECT_LT((d.a - a_expected).norm(), 1e-15);
 }
 
 TEST(Rocket6DoFSystem, AttitudeClfSecondDerivativeMatchesSection8_1) {
-  // V = ½‖q − q_d‖²: V̈ = ‖q̇‖² + e_qᵀ(½Ξ(q)ω̇ + ½Ξ(q̇)ω), ω̇ = J⁻¹(r_T×T − ω×Jω).
+  // V = ½‖q − q_d‖²: V̈ = ‖q̇‖² + e_qᵀ(½Ξ(q)ω̇ + ½Ξ(q̇)ω), ω̇ = J⁻¹(r_T×T + e_zτ − ω×Jω).
   const Rocket6DoF rocket(asymmetric_parameters());
   const System sys = rocket_system(rocket);
   const Vector4d q_d = hm::from_axis_angle(Vector3d(0.2, 1.0, 0.0), 0.1);
@@ -110,7 +113,7 @@ TEST(Rocket6DoFSystem, AttitudeClfSecondDerivativeMatchesSection8_1) {
   });
   const Eigen::Matrix3d J = rocket.parameters().J, J_inv = J.inverse();
   LieDerivativeEngine eng(sys);
-  LieDerivatives d(2, 4);
+  LieDerivatives d(2, Rocket6DoF::kAugmentedInputDim);
   for (const VectorXd& x : random_states(10, 7)) {
     const Vector4d q = x.segment<4>(kQ), e_q = q - q_d;
     const Vector3d w = x.segment<3>(kW);
@@ -125,7 +128,9 @@ TEST(Rocket6DoFSystem, AttitudeClfSecondDerivativeMatchesSection8_1) {
     const Eigen::RowVector3d a_T =
         0.5 * e_q.transpose() * hm::xi(q) * J_inv * hm::skew(rocket.parameters().r_T);
     EXPECT_LT((d.a.head<3>().transpose() - a_T).norm(), 1e-12);
-    EXPECT_NEAR(d.a(3), 0.0, 1e-14);
+    // The roll torque enters ω̇ through J⁻¹e_z: a_τ = ½ e_qᵀ Ξ(q) J⁻¹ e_z.
+    EXPECT_NEAR(d.a(Rocket6DoF::kRollTorque), 0.5 * e_q.dot(hm::xi(q) * J_inv.col(2)), 1e-12);
+    EXPECT_NEAR(d.a(Rocket6DoF::kThrustNormColumn), 0.0, 1e-14);
   }
 }
 

@@ -30,15 +30,15 @@ using R = models::Rocket6DoF;
 using State = Eigen::Matrix<double, 14, 1>;
 using rocket_test::load;
 
-// One control period of the zero-order-hold input T: `steps` classical RK4 steps of size
-// dt / substeps on the model's own right-hand side, then the attitude renormalised (as the
+// One control period of the zero-order-hold input u = (T, τ_roll): `steps` classical RK4 steps of
+// size dt / substeps on the model's own right-hand side, then the attitude renormalised (as the
 // loop's plant projection does). steps < substeps models a loop that drops sub-steps.
-State replay_period(const R& model, State x, const Eigen::Vector3d& T, double dt, int substeps,
+State replay_period(const R& model, State x, const R::Input<double>& u, double dt, int substeps,
                     int steps) {
   const double h = dt / substeps;
   auto f = [&](const State& y) {
     State d;
-    model.dynamics(y, T, d);
+    model.dynamics(y, u, d);
     return d;
   };
   for (int i = 0; i < steps; ++i) {

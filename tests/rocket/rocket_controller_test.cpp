@@ -41,7 +41,7 @@ TEST(RocketDerivatives, GlideSlopeHocbfMatchesClosedForm) {
   control::LieDerivativeEngine eng(sys);
   const Eigen::VectorXd x = sample_state();
   eng.set_state(x);
-  control::LieDerivatives d(2, 4);
+  control::LieDerivatives d(2, Rocket6DoF::kAugmentedInputDim);
   eng.evaluate(glide.h, d);
   // method.md §8.2: ḣ = 2rᵀMṙ, ḧ = 2ṙᵀMṙ + 2rᵀM(C_IB T/m + g).
   const double k = 1.0 / std::pow(std::tan(s.vehicle.glide_slope), 2);
@@ -54,7 +54,8 @@ TEST(RocketDerivatives, GlideSlopeHocbfMatchesClosedForm) {
   EXPECT_NEAR(d.a0, 2.0 * r_dot.dot(M * r_dot) + 2.0 * r.dot(M * s.vehicle.g_I), 1e-10);
   const Eigen::Vector3d aT = 2.0 * (C.transpose() * (M * r)) / x(0);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(d.a(i), aT(i), 1e-10) << "T_" << i;
-  EXPECT_NEAR(d.a(3), 0.0, 1e-12);  // no ‖T‖ dependence
+  EXPECT_NEAR(d.a(Rocket6DoF::kRollTorque), 0.0, 1e-12);
+  EXPECT_NEAR(d.a(Rocket6DoF::kThrustNormColumn), 0.0, 1e-12);  // no ‖T‖ dependence
 }
 
 TEST(RocketDerivatives, PositionHoclfMatchesClosedForm) {
@@ -71,7 +72,7 @@ TEST(RocketDerivatives, PositionHoclfMatchesClosedForm) {
   control::LieDerivativeEngine eng(sys);
   const Eigen::VectorXd x = sample_state();
   eng.set_state(x);
-  control::LieDerivatives d(2, 4);
+  control::LieDerivatives d(2, Rocket6DoF::kAugmentedInputDim);
   eng.evaluate(V, d);
   // method.md §8.1: V̇ = eᵀṙ, V̈ = ‖ṙ‖² + eᵀ(C_IB T/m + g).
   const Eigen::Vector3d e = x.segment<3>(1) - r_d;
@@ -91,12 +92,12 @@ TEST(RocketDerivatives, DryMassCbfHasNegativeThrustNormCoefficient) {
   const auto cbfs = models::rocket_cbfs(s);
   const Eigen::VectorXd x = sample_state();
   eng.set_state(x);
-  control::LieDerivatives d(1, 4);
+  control::LieDerivatives d(1, Rocket6DoF::kAugmentedInputDim);
   eng.evaluate(cbfs[models::kRocketCbfDryMass].h, d);
   // method.md §8.2: ḣ = −α‖T‖ — concave in T, as a ≥ row needs (Theorem 1).
   EXPECT_NEAR(d.psi(0), x(0) - s.vehicle.m_dry, 1e-12);
-  EXPECT_NEAR(d.a(3), -s.vehicle.alpha, 1e-12);
-  EXPECT_NEAR(d.a.head<3>().norm(), 0.0, 1e-12);
+  EXPECT_NEAR(d.a(Rocket6DoF::kThrustNormColumn), -s.vehicle.alpha, 1e-12);
+  EXPECT_NEAR(d.a.head<4>().norm(), 0.0, 1e-12);  // neither T nor τ_roll
 }
 
 TEST(RocketGuidance, AttitudeTargetPointsBodyZAlongDesiredThrustAndKeepsRoll) {
@@ -315,6 +316,7 @@ TEST(RocketScenarioFile, EveryVehicleNumberReachesThePlantAndTheControllersBarri
   expect("gimbal_max_deg", P.gimbal_max, deg);
   expect("omega_max_deg", P.omega_max, deg);
   expect("glide_slope_deg", P.glide_slope, deg);
+  expect("roll_torque_max", P.roll_torque_max);
   EXPECT_EQ(checked, changed);
 
   const auto& cbfs = rocket_test::controller_of(sc).cbfs();
@@ -325,6 +327,15 @@ TEST(RocketScenarioFile, EveryVehicleNumberReachesThePlantAndTheControllersBarri
   EXPECT_NEAR(cbfs[models::kRocketCbfGlideSlope].h(x),
               models::glide_slope_h(x.segment<3>(1), P.glide_slope), 1e-13);
   EXPECT_GT(std::abs(P.m_dry - 1.0), 0.1);  // really off the defaults
+  // ... and τ_max in the controller's input box |τ_roll| ≤ τ_max.
+  int roll_rows = 0;
+  for (const control::LinearInputLimit& l :
+       rocket_test::controller_of(sc).program()->limits().linear)
+    if (l.a(Rocket6DoF::kRollTorque) != 0.0) {
+      EXPECT_NEAR(l.b, P.roll_torque_max, 1e-18) << l.name;
+      ++roll_rows;
+    }
+  EXPECT_EQ(roll_rows, 2);
 }
 
 TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
@@ -337,7 +348,7 @@ TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
     changed += mutate_numbers(*ctl["clf"][t].as_table());
   for (const char* t : {"dry_mass", "rate_limit", "glide_slope"})
     changed += mutate_numbers(*ctl["cbf"][t].as_table());
-  changed += mutate_numbers(ctl);  // thrust_weight, tracking_weight
+  changed += mutate_numbers(ctl);  // thrust_weight, roll_torque_weight, tracking_weight
   ctl["solver"].as_table()->insert_or_assign("max_iter", 77);
   io::Scenario sc = io::parse_scenario(to_text(root), "mutated.toml");
   const control::Controller& ctrl = rocket_test::controller_of(sc);
@@ -403,6 +414,8 @@ TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
   }
   const control::ControllerSettings& cs = ctrl.settings();
   expect("thrust_weight", cs.H(0, 0), orig["thrust_weight"].value<double>().value());
+  expect("roll_torque_weight", cs.H(Rocket6DoF::kRollTorque, Rocket6DoF::kRollTorque),
+         orig["roll_torque_weight"].value<double>().value());
   expect("tracking_weight", cs.W(0, 0), orig["tracking_weight"].value<double>().value());
   EXPECT_EQ(cs.solver.max_iter, 77);
   EXPECT_EQ(cs.mode, control::Mode::Hoclbf);

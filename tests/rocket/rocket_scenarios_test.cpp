@@ -6,7 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <numbers>
+#include <sstream>
 #include <string>
 
 #include "hoclbf/math/quaternion.hpp"
@@ -22,11 +25,25 @@ struct ScenarioRun {
   io::Scenario sc;
   sim::ClosedLoop loop;
   sim::RunSummary sum;
-  explicit ScenarioRun(const std::string& file) : sc(rocket_test::load(file)) {
+  explicit ScenarioRun(const std::string& file) : ScenarioRun(rocket_test::load(file)) {}
+  explicit ScenarioRun(io::Scenario scenario) : sc(std::move(scenario)) {
     loop.setup(sc.parts.view(), sc.loop, sc.x0);
     sum = loop.run();
   }
 };
+
+// A shipped scenario's text with one exact line replaced (the line must be there).
+std::string edited_scenario(const std::string& file, const std::string& line,
+                            const std::string& replacement) {
+  std::ifstream in(rocket_test::scenario_path(file));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const auto at = text.find(line);
+  EXPECT_NE(at, std::string::npos) << line;
+  if (at != std::string::npos) text.replace(at, line.size(), replacement);
+  return text;
+}
 
 const sim::SafetyMargin* margin(const sim::RunSummary& sum, const std::string& name) {
   for (const auto& m : sum.safety)
@@ -99,10 +116,12 @@ TEST_P(RocketScenarioTest, HoclbfLandsSafelyWithEveryStepFeasible) {
   constexpr double kTol = 1e-7;  // interior-point solution accuracy
   const double cos_gimbal = std::cos(P.gimbal_max);
   for (Eigen::Index k = 0; k < log.rows; ++k) {
-    const Eigen::Vector3d T = log.input.col(k);
+    const Eigen::Vector3d T = log.input.col(k).head<3>();
     ASSERT_LE(T.norm() - P.T_max, kTol) << "t = " << log.time(k);
     ASSERT_LE(cos_gimbal * T.norm() - T(2), kTol) << "t = " << log.time(k);
     ASSERT_LE(P.T_min - T(2), kTol) << "t = " << log.time(k);
+    ASSERT_LE(std::abs(log.input(Rocket6DoF::kRollTorque, k)) - P.roll_torque_max, kTol)
+        << "t = " << log.time(k);
   }
 }
 
@@ -121,6 +140,65 @@ TEST(RocketScenario, FortyFiveDegreeStartIsOutsideTheConeAndEntersIt) {
   const Eigen::Vector3d r0 = run.sc.x0.segment<3>(Rocket6DoF::kPosition);
   EXPECT_LT(models::glide_slope_h(r0, std::numbers::pi / 4.0), 0.0);
   EXPECT_TRUE(rocket_test::controller_of(run.sc).cbf_active(models::kRocketCbfGlideSlope));
+}
+
+// The 60° reference start with a roll-rate dispersion ω₀,z = 0.1 (docs/rocket.md §3): the
+// rate CLF drives ω_z to its target 0 through the roll torque.
+io::Scenario roll_rate_start(const std::string& roll_torque_line) {
+  std::string text = edited_scenario("rocket_glide_slope_60deg.toml", "omega = [0.0, 0.0, 0.0]",
+                                     "omega = [0.0, 0.0, 0.1]");
+  const std::string key = "roll_torque_max = 0.002";
+  const auto at = text.find(key);
+  EXPECT_NE(at, std::string::npos);
+  if (at != std::string::npos) text.replace(at, key.size(), roll_torque_line);
+  return io::parse_scenario(text, "roll_rate_start.toml");
+}
+
+TEST(RocketRoll, RollRateDispersionIsNulledAndTheRunLandsWithinTheRateThreshold) {
+  const rocket_test::FileSettings file =
+      rocket_test::read_file_settings("rocket_glide_slope_60deg.toml");
+  const ScenarioRun run(roll_rate_start("roll_torque_max = 0.002"));
+  ASSERT_EQ(run.sc.x0(Rocket6DoF::kRate + 2), 0.1);
+  EXPECT_EQ(run.sum.outcome, sim::Outcome::Landed) << run.sum.reason;
+  std::printf("  omega0_z = 0.1: %s at t_f = %.4f\n",
+              std::string(sim::to_string(run.sum.outcome)).c_str(), run.sum.final_time);
+  const models::RocketTouchdown td =
+      models::rocket_touchdown(run.sum.final_state, file.settings.guidance.r_f);
+  EXPECT_LE(td.rate, file.landing.rate_max);
+  // Nulled early, not just by touchdown: at τ_max = 2e-3 (J_zz = 0.01) ω_z = 0.1 needs 0.5
+  // time units at the limit; allow 3.
+  const sim::RunLog& log = run.loop.log();
+  for (Eigen::Index k = 0; k < log.rows; ++k)
+    if (log.time(k) >= 3.0) {
+      EXPECT_LT(std::abs(log.state(Rocket6DoF::kRate + 2, k)), 1e-3) << "t = " << log.time(k);
+      break;
+    }
+}
+
+TEST(RocketRoll, RollTorqueStaysWithinItsLimitAtEveryStepOfTheRollRateRun) {
+  const ScenarioRun run(roll_rate_start("roll_torque_max = 0.002"));
+  const sim::RunLog& log = run.loop.log();
+  ASSERT_GT(log.rows, 0);
+  double largest = 0.0;
+  for (Eigen::Index k = 0; k < log.rows; ++k) {
+    const double tau = std::abs(log.input(Rocket6DoF::kRollTorque, k));
+    ASSERT_LE(tau, 0.002 + 1e-9) << "t = " << log.time(k);
+    largest = std::max(largest, tau);
+  }
+  EXPECT_GT(largest, 0.5 * 0.002);  // the dispersion really calls on the actuator
+}
+
+TEST(RocketRoll, WithoutRollTorqueTheRollRateStaysAndTheLandingRuleFails) {
+  // τ_max = 0 (the box 0 ≤ τ ≤ 0) is the vehicle without roll control: every step still
+  // solves, ω_z keeps its initial value, and ‖ω‖ ≤ rate_max fails at touchdown.
+  const ScenarioRun run(roll_rate_start("roll_torque_max = 0.0"));
+  const sim::RunLog& log = run.loop.log();
+  for (Eigen::Index k = 0; k < log.rows; ++k) {
+    ASSERT_TRUE(sim::is_ok(log.status[static_cast<std::size_t>(k)])) << "t = " << log.time(k);
+    ASSERT_LE(std::abs(log.input(Rocket6DoF::kRollTorque, k)), 1e-9) << "t = " << log.time(k);
+  }
+  EXPECT_NEAR(run.sum.final_state(Rocket6DoF::kRate + 2), 0.1, 2e-2);
+  EXPECT_EQ(run.sum.outcome, sim::Outcome::Failed) << run.sum.reason;
 }
 
 }  // namespace

@@ -47,6 +47,8 @@ const Solved& solved(const std::string& name) {
   if (it != cache.end()) return it->second;
   Solved s;
   s.problem = name == "paper60" ? paper60_case() : szmuk_case();
+  // A roll-rate dispersion: the imposed final ω = 0 is reachable only with the roll torque.
+  if (name == "szmuk_roll") s.problem.x_initial(hoclbf::models::Rocket6DoF::kRate + 2) = 0.1;
   if (name == "szmuk_fuel") s.settings.objective = Objective::MinimumFuel;
   if (name == "szmuk_body") s.settings.velocity_frame = VelocityFrame::Body;
   if (name == "szmuk_adaptive" || name == "szmuk_adaptive_radius") {
@@ -90,6 +92,7 @@ void expect_constraints_hold(const LandingProblem& p, const Trajectory& tr) {
   EXPECT_GT(c.rate.value, -kConstraintTol) << "at t = " << c.rate.time;
   EXPECT_GT(c.thrust_max.value, -kConstraintTol) << "at t = " << c.thrust_max.time;
   EXPECT_GT(c.gimbal.value, -kConstraintTol) << "at t = " << c.gimbal.time;
+  EXPECT_GT(c.roll_torque.value, -kConstraintTol) << "at t = " << c.roll_torque.time;
   EXPECT_GT(c.tilt.value, -kConstraintTol) << "at t = " << c.tilt.time;
   EXPECT_GT(c.thrust_min.value, -kThrustMinTol) << "at t = " << c.thrust_min.time;
 }
@@ -133,6 +136,26 @@ TEST(ScvxConvergence, Paper60ReintegrationReachesTheTarget) {
 TEST(ScvxConvergence, Paper60ConstraintsHoldBetweenTheNodes) {
   const Solved& s = solved("paper60");
   expect_constraints_hold(s.problem, reintegrate(s.problem, s.result, 10));
+}
+
+TEST(ScvxConvergence, RollRateStartConvergesWithinTheIterationLimit) {
+  // ω₀,z = 0.1: without a roll actuator the virtual control cannot vanish (final ω = 0 and
+  // the upright final attitude are unreachable); the roll torque makes the problem feasible.
+  expect_converged(solved("szmuk_roll"));
+}
+
+TEST(ScvxConvergence, RollRateStartReintegrationNullsTheRollRateAtTheTarget) {
+  expect_reaches_target(solved("szmuk_roll"));
+}
+
+TEST(ScvxConvergence, RollRateStartUsesTheRollTorqueWithinItsLimit) {
+  const Solved& s = solved("szmuk_roll");
+  expect_constraints_hold(s.problem, reintegrate(s.problem, s.result, 10));
+  const double tau_max = s.problem.vehicle.roll_torque_max;
+  const Eigen::VectorXd tau = s.result.U.row(hoclbf::models::Rocket6DoF::kRollTorque);
+  EXPECT_LE(tau.cwiseAbs().maxCoeff(), tau_max * (1.0 + 1e-6));
+  // Nulling ω_z = 0.1 with J_zz = 0.01 takes an angular impulse of 1e-3: the torque is used.
+  EXPECT_GT(tau.cwiseAbs().maxCoeff(), 0.1 * tau_max);
 }
 
 TEST(ScvxConvergence, MinimumFuelConvergesWithinTheIterationLimit) {

@@ -31,7 +31,8 @@ Reference make_reference(int K) {
     const double s = static_cast<double>(k) / (K - 1);
     ref.X.col(k) = Rocket6DoF::make_state(2.0 - 0.3 * s, {4.0 - 3 * s, 0.5 * s, 4.0 - 3.5 * s},
                                           {-1.0, -2.0 + s, -0.5}, q, {0.2, -0.3 + s, 0.1});
-    ref.U.col(k) = Eigen::Vector3d(0.3 * std::sin(3.0 * s), -0.2 + 0.4 * s, 2.0 + s);
+    ref.U.col(k) = Eigen::Vector4d(0.3 * std::sin(3.0 * s), -0.2 + 0.4 * s, 2.0 + s,
+                                   1.5e-3 * std::cos(2.0 * s));
   }
   return ref;
 }
@@ -45,7 +46,7 @@ StateVector sample_state() {
 void expect_jacobians_match_finite_differences(VelocityFrame frame) {
   const Rocket6DoF model;
   const StateVector x = to_frame(frame, sample_state());
-  const InputVector u(0.4, -0.3, 2.5);
+  const InputVector u(0.4, -0.3, 2.5, 1e-3);
   StateVector f;
   StateMatrix fx;
   InputMatrix fu;
@@ -93,7 +94,7 @@ TEST(ScvxDiscretization, InertialFrameDynamicsAreTheTimeDerivativeOfTheModelsIne
   // both ways and difference v_I(t) = C_IB(q(t)) v_B(t) centrally.
   const Rocket6DoF model;
   const StateVector x = sample_state();
-  const InputVector u(0.4, -0.3, 2.5);
+  const InputVector u(0.4, -0.3, 2.5, 1e-3);
   const double h = 1e-4;
   auto rhs = [&](double, const StateVector& xs, StateVector& dx) { model.dynamics(xs, u, dx); };
   hoclbf::math::Rk4<StateVector> rk4;
@@ -112,7 +113,8 @@ TEST(ScvxDiscretization, InertialFrameDynamicsAreTheTimeDerivativeOfTheModelsIne
   EXPECT_LT((fd - f).cwiseAbs().maxCoeff(), 1e-7);
   // r̈ = C_IB T/m + g (method.md §8): the inertial velocity derivative in closed form.
   const Eigen::Vector3d a =
-      hoclbf::math::dcm(Eigen::Vector4d(x.segment<4>(7))) * u / x(0) + model.parameters().g_I;
+      hoclbf::math::dcm(Eigen::Vector4d(x.segment<4>(7))) * u.head<3>() / x(0) +
+      model.parameters().g_I;
   EXPECT_LT((f.segment<3>(Rocket6DoF::kVelocity) - a).cwiseAbs().maxCoeff(), 1e-12);
 }
 
@@ -182,13 +184,17 @@ TEST(ScvxDiscretization, InputMatricesWeightTheCurrentAndNextInputCorrectly) {
   for (int j = 0; j < kNu; ++j) {
     InputVector du = InputVector::Zero();
     du(j) = eps;
-    const StateVector base = disc.propagate(ref.X.col(1), ref.U.col(1), ref.U.col(2), ref.sigma);
+    // Central differences: the flow is strongly curved in the roll torque (ω̇_z = τ/J_zz).
+    const auto flow = [&](const InputVector& u1, const InputVector& u2) {
+      return disc.propagate(ref.X.col(1), u1, u2, ref.sigma);
+    };
     const StateVector d_cur =
-        (disc.propagate(ref.X.col(1), ref.U.col(1) + du, ref.U.col(2), ref.sigma) - base) / eps;
+        (flow(ref.U.col(1) + du, ref.U.col(2)) - flow(ref.U.col(1) - du, ref.U.col(2))) / (2 * eps);
     const StateVector d_next =
-        (disc.propagate(ref.X.col(1), ref.U.col(1), ref.U.col(2) + du, ref.sigma) - base) / eps;
-    EXPECT_LT((d_cur - disc.Bm(1).col(j)).cwiseAbs().maxCoeff(), 1e-5) << "column " << j;
-    EXPECT_LT((d_next - disc.Bp(1).col(j)).cwiseAbs().maxCoeff(), 1e-5) << "column " << j;
+        (flow(ref.U.col(1), ref.U.col(2) + du) - flow(ref.U.col(1), ref.U.col(2) - du)) / (2 * eps);
+    const double tol = 1e-5;
+    EXPECT_LT((d_cur - disc.Bm(1).col(j)).cwiseAbs().maxCoeff(), tol) << "column " << j;
+    EXPECT_LT((d_next - disc.Bp(1).col(j)).cwiseAbs().maxCoeff(), tol) << "column " << j;
     EXPECT_GT((disc.Bm(1).col(j) - disc.Bp(1).col(j)).norm(), 1e-4) << "column " << j;
   }
 }

@@ -51,7 +51,7 @@ TEST(ScvxOutput, CsvHeaderUsesTheRunLayoutColumnNames) {
   const std::string header = csv.substr(0, csv.find('\n'));
   EXPECT_EQ(header,
             "t,x.m,x.r_x,x.r_y,x.r_z,x.v_x,x.v_y,x.v_z,x.q_0,x.q_1,x.q_2,x.q_3,x.w_x,x.w_y,x.w_z,"
-            "u.T_x,u.T_y,u.T_z,thrust_norm,gimbal_deg,tilt_deg,glide_margin,node");
+            "u.T_x,u.T_y,u.T_z,u.tau_roll,thrust_norm,gimbal_deg,tilt_deg,glide_margin,node");
 }
 
 TEST(ScvxOutput, CsvRowsReadBackToTheTrajectory) {
@@ -71,7 +71,8 @@ TEST(ScvxOutput, CsvRowsReadBackToTheTrajectory) {
       EXPECT_EQ(std::strtod(cells[1 + i].c_str(), nullptr), tr.x(i, row));
     for (int i = 0; i < kNu; ++i)
       EXPECT_EQ(std::strtod(cells[15 + i].c_str(), nullptr), tr.u(i, row));
-    EXPECT_NEAR(std::strtod(cells[18].c_str(), nullptr), tr.u.col(row).norm(), 1e-15);
+    EXPECT_NEAR(std::strtod(cells[15 + kNu].c_str(), nullptr), tr.u.col(row).head<3>().norm(),
+                1e-15);
     EXPECT_EQ(std::stoi(cells.back()), row);
     ++row;
   }

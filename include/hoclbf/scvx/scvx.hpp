@@ -93,8 +93,12 @@ struct Settings {
   double w_virtual = 1e5;      ///< ℓ₁ weight of ν (Szmuk & Açıkmeşe 2018)
   double w_trust = 50.0;       ///< weight of Σ_k η_k, η_k = ‖[Δx_k; Δu_k]‖²
   double w_trust_sigma = 1.0;  ///< weight of (σ − σ̄)²
-  double nu_tol = 1e-5;        ///< converged when ‖ν‖₁ < nu_tol …
-  double delta_tol = 1e-3;     ///< … and Σ η < delta_tol (Penalty)
+  /// Weight of Σ_k (τ_roll,k/τ_max)² (τ_max > 0): the time or fuel optimum is indifferent to
+  /// how the roll is nulled, and this small effort term makes the roll torque unique (without
+  /// it the hard trust region's subproblems lose accuracy on that flat face).
+  double w_roll_torque = 1e-3;
+  double nu_tol = 1e-5;     ///< converged when ‖ν‖₁ < nu_tol …
+  double delta_tol = 1e-3;  ///< … and Σ η < delta_tol (Penalty)
   TrustRegion trust_region = TrustRegion::Penalty;
   // Adaptive trust region (docs/scvx.md §3.1); defaults are SCpp's SCvx.info values.
   double rho0 = 0.0;            ///< ρ < rho0: reject the step, shrink
