@@ -361,6 +361,7 @@ std::string summary_json(const LandingProblem& p, const Settings& s, const Resul
   number("w_virtual", s.w_virtual, false, 4);
   number("w_trust", s.w_trust, false, 4);
   number("w_trust_sigma", s.w_trust_sigma, false, 4);
+  number("w_roll_torque", s.w_roll_torque, false, 4);
   number("nu_tol", s.nu_tol, false, 4);
   number("delta_tol", s.delta_tol, false, 4);
   text("trust_region", to_string(s.trust_region), false, 4);
