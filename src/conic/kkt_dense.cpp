@@ -159,10 +159,10 @@ KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const Co
   soc_H_.assign(layout.soc_dense_size, 0.0);
 
   // The blocked factor kernel reads up to 3 entries past M and keeps L and U in Lt with a
-  // padded leading dimension (≤ 16 for N ≤ kFixedMax): 2·16² entries.
+  // padded leading dimension (≤ kFixedMaxLd for N ≤ kFixedMax): 2·kFixedMaxLd² entries.
   M_.setZero(N_ * N_ + 4);
   P_image_.setZero(N_, N_);
-  Lt_.setZero(std::max(N_ * N_, 2 * 16 * 16));
+  Lt_.setZero(std::max(N_ * N_, 2 * kFixedMaxLd * kFixedMaxLd));
   D_.setZero(N_);
   Dinv_.setZero(N_);
   y_.setZero(N_);

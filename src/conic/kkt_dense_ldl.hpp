@@ -8,8 +8,8 @@
 //   k.solve(N, M, Lt, Dinv, v);                      // v ← L⁻ᵀ D⁻¹ L⁻¹ v
 //   k.solve2(N, M, Lt, Dinv, v, w);                  // the same for v and w, in one sweep
 //
-// M must be readable 3 entries past its end and Lt hold max(N², 2·16²) entries (the blocked
-// kernel's padded L and U); D, Dinv, acc and pert have N entries (kkt_dense_ldl.cpp).
+// M must be readable 3 entries past its end and Lt hold max(N², 2·kFixedMaxLd²) entries (the
+// blocked kernel's padded L and U); D, Dinv, acc and pert have N entries (kkt_dense_ldl.cpp).
 #pragma once
 
 namespace hoclbf::conic::detail {
@@ -21,8 +21,11 @@ struct LdlParams {
   double dyn_eps, dyn_delta;
 };
 
-/// Largest reduced size with a fully unrolled factor/solve kernel.
-inline constexpr int kFixedMax = 16;
+/// Largest reduced size with a fully unrolled factor/solve kernel: 20 covers the 6-DoF
+/// rocket's control step (17 variables with the roll torque) with room for a few more rows.
+inline constexpr int kFixedMax = 20;
+/// The blocked kernel's leading dimension at kFixedMax (padded to a multiple of four).
+inline constexpr int kFixedMaxLd = (kFixedMax + 3) / 4 * 4;
 
 using LdlFactorFn = bool (*)(int, double*, double*, double*, double*, double*, double*,
                              const LdlParams&) noexcept;

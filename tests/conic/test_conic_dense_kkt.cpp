@@ -129,6 +129,15 @@ TEST(ConicDenseKkt, UnrolledKernelSizeSolvesUnregularisedSystem) {
   EXPECT_LT(worst_error(c, KktSettings{}), 1e-10);
 }
 
+TEST(ConicDenseKkt, UnrolledKernelSizesAboveSixteenSolveUnregularisedSystems) {
+  // Reduced sizes 17 … kFixedMax (the rocket's control step is 17): unrolled kernels whose
+  // padded leading dimension (20) exceeds the size, and which read M past its last column.
+  for (int n = 17; n <= 20; ++n) {
+    const Case c = make_case(n, 0, n + 8, {4, 4}, static_cast<unsigned>(n));
+    EXPECT_LT(worst_error(c, KktSettings{}), 1e-10) << "n = " << n;
+  }
+}
+
 TEST(ConicDenseKkt, RunTimeKernelSizeSolvesUnregularisedSystem) {
   // Reduced size 20 + 2 = 22 > kFixedMax: the run-time-size kernel.
   const Case c = make_case(20, 2, 25, {4, 4, 3}, 2);
