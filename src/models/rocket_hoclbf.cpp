@@ -86,6 +86,31 @@ void saturate(V& v, double limit) {
   if (n > limit && n > 0.0) v *= limit / n;
 }
 
+// The controller settings every level of the rocket controller shares (docs/rocket.md §4).
+control::ControllerSettings rocket_controller_settings(const RocketHoclbfSettings& settings,
+                                                       const Rocket6DoF& model,
+                                                       const Eigen::VectorXd& x_nominal) {
+  control::ControllerSettings cs;
+  cs.mode = settings.mode;
+  // u = (T, τ_roll): H = diag(thrust_weight I₃, roll_torque_weight); the thrust tracking term
+  // leaves τ out (its reference, 0, is what the effort term already pulls it to).
+  constexpr int kT = Rocket6DoF::kRollTorque;
+  cs.H = Eigen::MatrixXd::Zero(Rocket6DoF::kInputDim, Rocket6DoF::kInputDim);
+  cs.H.topLeftCorner<3, 3>().diagonal().setConstant(settings.thrust_weight);
+  cs.H(kT, kT) = settings.roll_torque_weight;
+  if (settings.tracking_weight > 0.0) {
+    cs.W = Eigen::MatrixXd::Zero(Rocket6DoF::kInputDim, Rocket6DoF::kInputDim);
+    cs.W.topLeftCorner<3, 3>().diagonal().setConstant(settings.tracking_weight);
+  }
+  // Before the first solved step (a failed first step), hold the hover thrust at x_nominal
+  // and no roll torque.
+  cs.fallback_input = model.hover_input(x_nominal);
+  cs.u_ref = cs.fallback_input;
+  cs.solver = settings.solver;
+  cs.theorem1_tolerance = settings.theorem1_tolerance;
+  return cs;
+}
+
 }  // namespace
 
 void validate(const RocketHoclbfSettings& s) {
@@ -248,27 +273,10 @@ control::Controller make_rocket_controller(const RocketHoclbfSettings& settings,
                                            const Eigen::VectorXd& x_nominal) {
   validate(settings);
   const Rocket6DoF model(settings.vehicle);
-  control::ControllerSettings cs;
-  cs.mode = settings.mode;
-  // u = (T, τ_roll): H = diag(thrust_weight I₃, roll_torque_weight); the thrust tracking term
-  // leaves τ out (its reference, 0, is what the effort term already pulls it to).
-  constexpr int kT = Rocket6DoF::kRollTorque;
-  cs.H = Eigen::MatrixXd::Zero(Rocket6DoF::kInputDim, Rocket6DoF::kInputDim);
-  cs.H.topLeftCorner<3, 3>().diagonal().setConstant(settings.thrust_weight);
-  cs.H(kT, kT) = settings.roll_torque_weight;
-  if (settings.tracking_weight > 0.0) {
-    cs.W = Eigen::MatrixXd::Zero(Rocket6DoF::kInputDim, Rocket6DoF::kInputDim);
-    cs.W.topLeftCorner<3, 3>().diagonal().setConstant(settings.tracking_weight);
-  }
   if (x_nominal.size() != Rocket6DoF::kStateDim)
     throw SetupError("rocket controller: x_nominal has size " + std::to_string(x_nominal.size()) +
                      ", expected 14");
-  // Before the first solved step (a failed first step), hold the hover thrust at x_nominal
-  // and no roll torque.
-  cs.fallback_input = model.hover_input(x_nominal);
-  cs.u_ref = cs.fallback_input;
-  cs.solver = settings.solver;
-  cs.theorem1_tolerance = settings.theorem1_tolerance;
+  const control::ControllerSettings cs = rocket_controller_settings(settings, model, x_nominal);
   control::Controller c(rocket_system(model), rocket_clfs(settings), rocket_cbfs(settings),
                         rocket_input_limits(settings.vehicle), cs, x_nominal);
   c.set_reference_source(std::make_unique<RocketGuidanceSource>(settings));
@@ -286,15 +294,7 @@ std::vector<control::Controller> make_rocket_fallbacks(const RocketHoclbfSetting
                      ", expected 14");
   const Rocket6DoF model(settings.vehicle);
   const Eigen::Index m_u = Rocket6DoF::kInputDim;
-  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(m_u, m_u);
-  control::ControllerSettings cs;
-  cs.mode = settings.mode;
-  cs.H = settings.thrust_weight * I;
-  if (settings.tracking_weight > 0.0) cs.W = settings.tracking_weight * I;
-  cs.fallback_input = model.hover_thrust(x_nominal);
-  cs.u_ref = cs.fallback_input;
-  cs.solver = settings.solver;
-  cs.theorem1_tolerance = settings.theorem1_tolerance;
+  const control::ControllerSettings cs = rocket_controller_settings(settings, model, x_nominal);
   // Level 1: the primary program with the glide-slope row softened (no row, no level 1).
   std::vector<control::CbfSpec> cbfs = rocket_cbfs(settings);
   if (cbfs.size() > static_cast<std::size_t>(kRocketCbfGlideSlope)) {
@@ -306,7 +306,8 @@ std::vector<control::Controller> make_rocket_fallbacks(const RocketHoclbfSetting
   control::ControllerSettings limits_only = cs;
   limits_only.mode = control::Mode::Base;
   limits_only.H = Eigen::MatrixXd::Zero(m_u, m_u);
-  limits_only.W = I;
+  // Every input entry tracked: the thrust toward the guidance reference, τ_roll toward 0.
+  limits_only.W = Eigen::MatrixXd::Identity(m_u, m_u);
   out.emplace_back(rocket_system(model), std::vector<control::ClfSpec>{},
                    std::vector<control::CbfSpec>{}, rocket_input_limits(settings.vehicle),
                    limits_only, x_nominal);

@@ -49,7 +49,9 @@ struct Truth {
 };
 
 // ẋ by hand: ṁ = −α‖T'‖, ṙ = C v, v̇ = Cᵀg + T'/(m + Δm) − ω×v, q̇ = ½ q ⊗ (0, ω),
-// ω̇ = J⁻¹(r_T × T' − ω × Jω).
+// ω̇ = J⁻¹(r_T × T' + e_z τ_roll − ω × Jω); the roll torque passes through unchanged.
+constexpr double kRollTorque = 1.5e-3;
+
 Eigen::VectorXd by_hand(const Eigen::VectorXd& x, const V3& T_cmd, const Truth& t) {
   const double m = x(0);
   const V3 v = x.segment<3>(4), w = x.segment<3>(11);
@@ -64,7 +66,8 @@ Eigen::VectorXd by_hand(const Eigen::VectorXd& x, const V3& T_cmd, const Truth& 
   f(8) = 0.5 * (q(0) * w(0) + q(2) * w(2) - q(3) * w(1));
   f(9) = 0.5 * (q(0) * w(1) + q(3) * w(0) - q(1) * w(2));
   f(10) = 0.5 * (q(0) * w(2) + q(1) * w(1) - q(2) * w(0));
-  f.segment<3>(11) = t.J.inverse() * (t.r_T.cross(T) - w.cross(t.J * w));
+  f.segment<3>(11) =
+      t.J.inverse() * (t.r_T.cross(T) + V3(0.0, 0.0, kRollTorque) - w.cross(t.J * w));
   return f;
 }
 
@@ -73,11 +76,12 @@ Eigen::VectorXd state() {
   return R::make_state(1.6, V3(1, 2, 3), V3(0.3, -0.2, -1.1), q, V3(0.05, -0.1, 0.02));
 }
 const V3 kThrust(0.2, -0.1, 1.7);
+const Eigen::VectorXd kInput = R::make_input(kThrust, kRollTorque);
 
 Eigen::VectorXd plant_xdot(const RocketMismatch& mis) {
   const MismatchedRocket plant(Rocket6DoFParameters{}, mis);
   Eigen::VectorXd xdot(14);
-  plant.dynamics(state(), Eigen::VectorXd(kThrust), xdot);
+  plant.dynamics(state(), kInput, xdot);
   return xdot;
 }
 
@@ -90,7 +94,7 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 
 TEST(MismatchedRocket, DefaultsAreTheModelExactly) {
   const Rocket6DoF model;
-  EXPECT_EQ(plant_xdot({}), Eigen::VectorXd(model.dynamics(state(), kThrust)));
+  EXPECT_EQ(plant_xdot({}), Eigen::VectorXd(model.dynamics(state(), kInput)));
   expect_near(plant_xdot({}), by_hand(state(), kThrust, Truth{}));
 }
 
@@ -195,7 +199,7 @@ TEST(MismatchedRocket, DynamicsAllocatesNothing) {
   mis.mass_offset = 0.1;
   mis.thrust_scale = 0.95;
   const MismatchedRocket plant(Rocket6DoFParameters{}, mis);
-  const Eigen::VectorXd x = state(), u = kThrust;
+  const Eigen::VectorXd x = state(), u = kInput;
   Eigen::VectorXd xdot(14), d = Eigen::VectorXd::Ones(6);
   hoclbf::testing::AllocationCounter counter;
   for (int i = 0; i < 100; ++i) {
