@@ -5,3 +5,24 @@ set_target_properties(hoclbf_cli PROPERTIES OUTPUT_NAME hoclbf RUNTIME_OUTPUT_DI
 target_include_directories(hoclbf_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoclbf_cli PRIVATE hoclbf::hoclbf CLI11::CLI11 hoclbf_warnings)
 install(TARGETS hoclbf_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# MPI campaigns (`mpirun -np N hoclbf campaign …`, docs/campaigns.md): AUTO = on when CMake
+# finds an MPI C++ library (Debian: libopenmpi-dev). Only the CLI links MPI; the library's
+# campaign runner (io/campaign.hpp) is MPI-free.
+set(HOCLBF_MPI AUTO CACHE STRING "Build the MPI campaign runner: AUTO, ON or OFF")
+set_property(CACHE HOCLBF_MPI PROPERTY STRINGS AUTO ON OFF)
+set(HOCLBF_MPI_ENABLED OFF)
+if(NOT HOCLBF_MPI STREQUAL "OFF")
+  if(HOCLBF_MPI STREQUAL "ON")
+    find_package(MPI REQUIRED COMPONENTS CXX)
+  else()
+    find_package(MPI QUIET COMPONENTS CXX)
+  endif()
+  if(MPI_CXX_FOUND)
+    set(HOCLBF_MPI_ENABLED ON)
+    target_link_libraries(hoclbf_cli PRIVATE MPI::MPI_CXX)
+    target_compile_definitions(hoclbf_cli PRIVATE HOCLBF_MPI=1)
+  endif()
+endif()
+set(HOCLBF_MPI_ENABLED ${HOCLBF_MPI_ENABLED} PARENT_SCOPE)
+message(STATUS "hoclbf: MPI campaigns ${HOCLBF_MPI_ENABLED}")

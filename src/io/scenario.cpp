@@ -110,6 +110,10 @@ Scenario parse_scenario(std::string_view text, const std::string& file) {
                         std::to_string(e.source().begin.column) +
                         ": TOML syntax error: " + std::string(e.description()));
   }
+  return parse_scenario(doc, file);
+}
+
+Scenario parse_scenario(const toml::table& doc, const std::string& file) {
   TableReader root(&doc, "", file);
   Scenario sc;
   sc.file = file;

@@ -98,6 +98,10 @@ struct Scenario {
 Scenario load_scenario(const std::filesystem::path& file);
 /// The same from text; `file` is the name used in messages.
 Scenario parse_scenario(std::string_view text, const std::string& file);
+/// The same from a parsed document (a campaign edits the base scenario's table per run).
+/// Messages name `file` and the lines the nodes carry (a node inserted by a program has no
+/// line; its table's line is used).
+Scenario parse_scenario(const toml::table& doc, const std::string& file);
 /// Builds sc.parts again from sc.model_settings (after changing them). The layout (state,
 /// input and event names) must not change. Throws ScenarioError naming the file and model, e.g.
 /// for a one-phase model or settings the model rejects.

@@ -1,0 +1,1143 @@
+// Monte Carlo campaigns (docs/campaigns.md): the campaign grammar, the per-run samples, one
+// run's row, the threaded runner and the output files.
+#include "hoclbf/io/campaign.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <mutex>
+#include <numbers>
+#include <sstream>
+#include <thread>
+
+#include "hoclbf/io/atomic_file.hpp"
+#include "hoclbf/io/run_output.hpp"
+#include "hoclbf/io/scenario.hpp"
+#include "hoclbf/io/scenario_rocket6dof.hpp"
+#include "hoclbf/math/format.hpp"
+#include "hoclbf/math/quaternion.hpp"
+#include "hoclbf/sim/closed_loop.hpp"
+
+namespace hoclbf::io {
+
+namespace {
+
+using math::format_number;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// ---- random numbers: splitmix64 seeds xoshiro256**; own distributions, so a sample is the
+// same with every standard library.
+std::uint64_t splitmix64(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) {
+    for (auto& w : s_) w = splitmix64(seed);
+  }
+  std::uint64_t next() {
+    const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
+    const std::uint64_t t = s_[1] << 17;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
+    s_[3] = rotl(s_[3], 45);
+    return result;
+  }
+  double uniform01() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  double normal() {                       // Box–Muller, one value per two uniforms
+    const double u1 = 1.0 - uniform01();  // (0, 1]
+    const double u2 = uniform01();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+  }
+
+ private:
+  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  std::uint64_t s_[4];
+};
+
+// Probability mass of [a, b] under N(mean, std).
+double normal_mass(double mean, double std, double a, double b) {
+  const auto cdf = [&](double x) { return 0.5 * std::erfc(-(x - mean) / (std * std::sqrt(2.0))); };
+  return cdf(b) - cdf(a);
+}
+// Truncated normal by rejection; parse_distribution guarantees a mass of at least kMinMass, so
+// kMaxTries failing is a probability below 1e-40.
+constexpr double kMinMass = 1e-3;
+constexpr int kMaxTries = 100000;
+
+std::string line_prefix(const std::string& file, int line) {
+  return line > 0 ? file + ":" + std::to_string(line) : file;
+}
+
+int node_line(const toml::node& n) {
+  return static_cast<int>(n.source().begin.line);
+}
+
+std::string type_name(const toml::node& n) {
+  if (n.is_string()) return "string";
+  if (n.is_integer()) return "integer";
+  if (n.is_floating_point()) return "float";
+  if (n.is_boolean()) return "boolean";
+  if (n.is_array()) return "array";
+  if (n.is_table()) return "table";
+  return "date/time";
+}
+
+// Errors of one table of the campaign file: "FILE:LINE: KEY: message".
+struct Where {
+  std::string file;
+  std::string key;  // "initial.r[2]", "campaign.runs", "initial.q.angle_deg"
+  int line = 0;
+  [[noreturn]] void fail(const std::string& message) const {
+    throw CampaignError(line_prefix(file, line) + ": " + key + ": " + message);
+  }
+  Where sub(const std::string& k, const toml::node* n) const {
+    return {file, key + "." + k, n != nullptr && node_line(*n) > 0 ? node_line(*n) : line};
+  }
+};
+
+// Strict reading of one table of the campaign file (unknown keys are errors).
+class Reader {
+ public:
+  Reader(const toml::table& t, Where w) : t_(t), w_(std::move(w)) {}
+  const toml::node* get(const std::string& k) {
+    used_.push_back(k);
+    return t_.get(k);
+  }
+  Where at(const std::string& k) const { return w_.sub(k, t_.get(k)); }
+  bool has(const std::string& k) const { return t_.get(k) != nullptr; }
+  double number(const std::string& k, std::optional<double> fallback) {
+    const toml::node* n = get(k);
+    if (n == nullptr) {
+      if (!fallback) at(k).fail("is required (a number)");
+      return *fallback;
+    }
+    double v = 0.0;
+    if (const auto* i = n->as_integer())
+      v = static_cast<double>(i->get());
+    else if (const auto* f = n->as_floating_point())
+      v = f->get();
+    else
+      at(k).fail("must be a number, got " + type_name(*n));
+    if (!std::isfinite(v)) at(k).fail("must be a finite number, got " + format_number(v));
+    return v;
+  }
+  long integer(const std::string& k, long fallback, long min_value) {
+    const toml::node* n = get(k);
+    if (n == nullptr) return fallback;
+    const auto* i = n->as_integer();
+    if (i == nullptr) at(k).fail("must be an integer, got " + type_name(*n));
+    if (i->get() < min_value)
+      at(k).fail("must be >= " + std::to_string(min_value) + ", got " + std::to_string(i->get()));
+    return static_cast<long>(i->get());
+  }
+  std::string string(const std::string& k, std::optional<std::string> fallback) {
+    const toml::node* n = get(k);
+    if (n == nullptr) {
+      if (!fallback) at(k).fail("is required (a string)");
+      return *fallback;
+    }
+    if (!n->is_string()) at(k).fail("must be a string, got " + type_name(*n));
+    return n->as_string()->get();
+  }
+  const toml::table& table(const std::string& k) {
+    const toml::node* n = get(k);
+    if (n == nullptr) at(k).fail("is required (a distribution table)");
+    if (!n->is_table()) at(k).fail("must be a table, got " + type_name(*n));
+    return *n->as_table();
+  }
+  void finish() const {
+    for (auto&& [k, v] : t_) {
+      const std::string name(k.str());
+      if (std::find(used_.begin(), used_.end(), name) == used_.end())
+        w_.sub(name, &v).fail("is not a known key here");
+    }
+  }
+  const Where& where() const { return w_; }
+
+ private:
+  const toml::table& t_;
+  Where w_;
+  std::vector<std::string> used_;
+};
+
+Distribution parse_distribution(const toml::table& t, const Where& w) {
+  Reader r(t, w);
+  Distribution d;
+  const std::string kind = r.string("dist", std::nullopt);
+  const auto bounds = [&] {
+    d.min = r.number("min", std::nullopt);
+    d.max = r.number("max", std::nullopt);
+    if (!(d.min < d.max))
+      r.at("max").fail("must be > min (" + format_number(d.min) + "), got " + format_number(d.max));
+  };
+  const auto moments = [&] {
+    d.mean = r.number("mean", std::nullopt);
+    d.std = r.number("std", std::nullopt);
+    if (!(d.std > 0.0)) r.at("std").fail("must be > 0, got " + format_number(d.std));
+  };
+  if (kind == "uniform") {
+    d.kind = Distribution::Kind::Uniform;
+    bounds();
+  } else if (kind == "normal") {
+    d.kind = Distribution::Kind::Normal;
+    moments();
+  } else if (kind == "truncated_normal") {
+    d.kind = Distribution::Kind::TruncatedNormal;
+    moments();
+    bounds();
+    const double mass = normal_mass(d.mean, d.std, d.min, d.max);
+    if (!(mass >= kMinMass))
+      r.at("min").fail("[min, max] = [" + format_number(d.min) + ", " + format_number(d.max) +
+                       "] holds only " + format_number(mass) + " of N(" + format_number(d.mean) +
+                       ", " + format_number(d.std) + "); at least " + format_number(kMinMass) +
+                       " is needed");
+  } else if (kind == "choice") {
+    d.kind = Distribution::Kind::Choice;
+    const toml::node* vn = r.get("values");
+    if (vn == nullptr) r.at("values").fail("is required (an array of numbers or of strings)");
+    const toml::array* arr = vn->as_array();
+    if (arr == nullptr || arr->empty())
+      r.at("values").fail("must be a non-empty array of numbers or of strings");
+    d.integers = true;
+    for (std::size_t i = 0; i < arr->size(); ++i) {
+      const toml::node& e = *arr->get(i);
+      const Where we = r.at("values");
+      if (e.is_string() && d.numbers.empty()) {
+        d.strings.push_back(e.as_string()->get());
+      } else if ((e.is_integer() || e.is_floating_point()) && d.strings.empty()) {
+        const double v = e.is_integer() ? static_cast<double>(e.as_integer()->get())
+                                        : e.as_floating_point()->get();
+        if (!std::isfinite(v))
+          we.fail("[" + std::to_string(i) + "] must be finite, got " + format_number(v));
+        d.integers = d.integers && e.is_integer();
+        d.numbers.push_back(v);
+      } else {
+        we.fail("[" + std::to_string(i) + "] is a " + type_name(e) +
+                ": values must be all numbers or all strings");
+      }
+    }
+    const std::size_t count = std::max(d.numbers.size(), d.strings.size());
+    std::vector<double> weights(count, 1.0);
+    if (const toml::node* wn = r.get("weights")) {
+      const toml::array* wa = wn->as_array();
+      const Where ww = r.at("weights");
+      if (wa == nullptr || wa->size() != count)
+        ww.fail("must be an array of " + std::to_string(count) + " numbers (one per value)");
+      for (std::size_t i = 0; i < count; ++i) {
+        const toml::node& e = *wa->get(i);
+        const double v = e.is_integer()          ? static_cast<double>(e.as_integer()->get())
+                         : e.is_floating_point() ? e.as_floating_point()->get()
+                                                 : kNaN;
+        if (!(v >= 0.0) || !std::isfinite(v))
+          ww.fail("[" + std::to_string(i) + "] must be a finite number >= 0");
+        weights[i] = v;
+      }
+    }
+    double total = 0.0;
+    for (double v : weights) total += v;
+    if (!(total > 0.0)) r.at("weights").fail("must not all be 0");
+    double acc = 0.0;
+    for (double v : weights) d.cumulative.push_back((acc += v) / total);
+    d.cumulative.back() = 1.0;
+  } else {
+    r.at("dist").fail("is not a known distribution: \"" + kind +
+                      "\" (known: \"uniform\", \"normal\", \"truncated_normal\", \"choice\")");
+  }
+  r.finish();
+  return d;
+}
+
+// One draw; a string choice returns its index in `choice_index`.
+double draw(const Distribution& d, Rng& rng, int* choice_index = nullptr) {
+  switch (d.kind) {
+    case Distribution::Kind::Uniform:
+      return d.min + (d.max - d.min) * rng.uniform01();
+    case Distribution::Kind::Normal:
+      return d.mean + d.std * rng.normal();
+    case Distribution::Kind::TruncatedNormal:
+      for (int k = 0; k < kMaxTries; ++k) {
+        const double v = d.mean + d.std * rng.normal();
+        if (v >= d.min && v <= d.max) return v;
+      }
+      return std::clamp(d.mean, d.min, d.max);
+    case Distribution::Kind::Choice: {
+      const double u = rng.uniform01();
+      int i = 0;
+      while (i + 1 < static_cast<int>(d.cumulative.size()) &&
+             !(u < d.cumulative[static_cast<std::size_t>(i)]))
+        ++i;
+      if (choice_index != nullptr) *choice_index = i;
+      return d.numbers.empty() ? 0.0 : d.numbers[static_cast<std::size_t>(i)];
+    }
+  }
+  return kNaN;
+}
+
+KeyPath parse_key(const std::string& text, const Where& w) {
+  KeyPath k;
+  k.text = text;
+  std::string body = text;
+  if (!body.empty() && body.back() == ']') {
+    const auto open = body.rfind('[');
+    if (open == std::string::npos) w.fail("is not a key path (e.g. \"initial.r[2]\")");
+    const std::string idx = body.substr(open + 1, body.size() - open - 2);
+    if (idx.empty() ||
+        !std::all_of(idx.begin(), idx.end(), [](char c) { return c >= '0' && c <= '9'; }) ||
+        idx.size() > 6)
+      w.fail("has a bad index \"[" + idx + "]\" (a non-negative integer)");
+    k.index = std::stoi(idx);
+    body = body.substr(0, open);
+  }
+  std::size_t start = 0;
+  while (true) {
+    const auto dot = body.find('.', start);
+    const std::string seg = body.substr(start, dot == std::string::npos ? dot : dot - start);
+    if (seg.empty()) w.fail("is not a key path: empty part (e.g. \"initial.r[2]\")");
+    k.segments.push_back(seg);
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  if (k.segments.size() < 2)
+    w.fail("must name a key inside a table of the scenario (e.g. \"model.glide_slope_deg\")");
+  return k;
+}
+
+// The node at a key path (the whole key, ignoring the index), or null. Throws through `w`
+// when a part of the path is not a table.
+const toml::node* find_node(const toml::table& root, const KeyPath& k, const Where* w) {
+  const toml::table* t = &root;
+  for (std::size_t i = 0; i + 1 < k.segments.size(); ++i) {
+    const toml::node* n = t->get(k.segments[i]);
+    if (n == nullptr) return nullptr;
+    if (!n->is_table()) {
+      if (w != nullptr) w->fail("\"" + k.segments[i] + "\" is not a table in the base scenario");
+      return nullptr;
+    }
+    t = n->as_table();
+  }
+  return t->get(k.segments.back());
+}
+
+toml::table& parent_table(toml::table& root, const KeyPath& k) {
+  toml::table* t = &root;
+  for (std::size_t i = 0; i + 1 < k.segments.size(); ++i) {
+    toml::node* n = t->get(k.segments[i]);
+    if (n == nullptr) n = &t->insert_or_assign(k.segments[i], toml::table{}).first->second;
+    t = n->as_table();  // find_node checked at load that existing parts are tables
+  }
+  return *t;
+}
+
+// A number of the sampled scenario (cone half-angle, attitude); nullopt if absent or no number.
+std::optional<double> number_at(const toml::table& root, const KeyPath& k, int index) {
+  const toml::node* n = find_node(root, k, nullptr);
+  if (n == nullptr) return std::nullopt;
+  if (index >= 0) {
+    const toml::array* a = n->as_array();
+    if (a == nullptr || static_cast<std::size_t>(index) >= a->size()) return std::nullopt;
+    n = a->get(static_cast<std::size_t>(index));
+  }
+  if (const auto* i = n->as_integer()) return static_cast<double>(i->get());
+  if (const auto* f = n->as_floating_point()) return f->get();
+  return std::nullopt;
+}
+
+void set_array(toml::table& root, const KeyPath& k, const double* v, int n) {
+  toml::array arr;
+  for (int i = 0; i < n; ++i) arr.push_back(v[i]);
+  parent_table(root, k).insert_or_assign(k.segments.back(), std::move(arr));
+}
+
+// Checks a sampler's key against the base: absent, or an array of `size` numbers.
+void check_array_key(const toml::table& base, const Dispersion& d, int size, const Where& w,
+                     const std::string& scenario) {
+  if (d.key.index >= 0) w.fail("a " + std::to_string(size) + "-vector sampler takes a whole key");
+  const toml::node* n = find_node(base, d.key, &w);
+  if (n != nullptr && !(n->is_array() && n->as_array()->size() == static_cast<std::size_t>(size)))
+    w.fail("is a " + type_name(*n) + " in the base scenario (" + scenario +
+           "), the sampler writes " + std::to_string(size) + " numbers");
+}
+
+Dispersion parse_dispersion(const std::string& key, const toml::node& node, const Where& w,
+                            const toml::table& base, const std::string& scenario) {
+  Dispersion d;
+  d.line = w.line;
+  d.key = parse_key(key, w);
+  if (d.key.segments == std::vector<std::string>{"simulation", "seed"})
+    w.fail("is set per run by the campaign (s_i) and cannot be dispersed");
+  if (!node.is_table())
+    w.fail("must be a table (e.g. { dist = \"uniform\", min = 0, max = 1 }), got " +
+           type_name(node));
+  const toml::table& t = *node.as_table();
+  const toml::node* sampler = t.get("sampler");
+  if (sampler == nullptr) {
+    d.kind = Dispersion::Kind::Scalar;
+    d.dist = parse_distribution(t, w);
+    const toml::node* n = find_node(base, d.key, &w);
+    if (d.key.index >= 0) {
+      const toml::array* a = n != nullptr ? n->as_array() : nullptr;
+      if (a == nullptr || static_cast<std::size_t>(d.key.index) >= a->size())
+        w.fail("does not exist in the base scenario (" + scenario + "): " +
+               (a == nullptr ? std::string("no array ") + d.key.segments.back()
+                             : "the array has " + std::to_string(a->size()) + " entries"));
+      d.columns.push_back(key);
+    } else if (n != nullptr && n->is_table()) {
+      w.fail("is a table in the base scenario (" + scenario + "), not a value");
+    } else if (n != nullptr && n->is_array()) {
+      const toml::array& a = *n->as_array();
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        if (!a.get(i)->is_number())
+          w.fail("is an array of non-numbers in the base scenario (" + scenario + ")");
+        d.columns.push_back(key + "[" + std::to_string(i) + "]");
+      }
+      if (!d.dist.strings.empty()) w.fail("is an array of numbers: a string choice cannot fill it");
+    } else {
+      d.columns.push_back(key);
+    }
+    return d;
+  }
+  Reader r(t, w);
+  const std::string kind = r.string("sampler", std::nullopt);
+  if (kind == "tilt") {
+    d.kind = Dispersion::Kind::Tilt;
+    d.dist = parse_distribution(r.table("angle_deg"), r.at("angle_deg"));
+    if (!d.dist.strings.empty()) r.at("angle_deg").fail("must be numeric");
+    check_array_key(base, d, 4, w, scenario);
+    for (int i = 0; i < 4; ++i) d.columns.push_back(key + "[" + std::to_string(i) + "]");
+    d.columns.push_back(key + ".tilt_deg");
+    d.columns.push_back(key + ".axis_deg");
+  } else if (kind == "cone_position" || kind == "inertial_velocity") {
+    d.x = parse_distribution(r.table("x"), r.at("x"));
+    d.y = parse_distribution(r.table("y"), r.at("y"));
+    d.z = parse_distribution(r.table("z"), r.at("z"));
+    for (const auto* c : {&d.x, &d.y, &d.z})
+      if (!c->strings.empty()) w.fail("x, y and z must be numeric");
+    check_array_key(base, d, 3, w, scenario);
+    for (int i = 0; i < 3; ++i) d.columns.push_back(key + "[" + std::to_string(i) + "]");
+    if (kind == "cone_position") {
+      d.kind = Dispersion::Kind::ConePosition;
+      const toml::node* cn = r.get("cone_deg");
+      if (cn == nullptr)
+        r.at("cone_deg").fail("is required (degrees, or a key such as \"model.glide_slope_deg\")");
+      if (cn->is_string()) {
+        d.cone_key = parse_key(cn->as_string()->get(), r.at("cone_deg"));
+      } else {
+        d.cone_deg = r.number("cone_deg", std::nullopt);
+        if (!(d.cone_deg > 0.0 && d.cone_deg < 90.0))
+          r.at("cone_deg").fail("must be in (0, 90), got " + format_number(d.cone_deg));
+      }
+      d.margin_deg = r.number("margin_deg", 0.0);
+      if (!(d.margin_deg >= 0.0))
+        r.at("margin_deg").fail("must be >= 0, got " + format_number(d.margin_deg));
+      if (d.cone_key.segments.empty() && !(d.margin_deg < d.cone_deg))
+        r.at("margin_deg")
+            .fail("must be < cone_deg (" + format_number(d.cone_deg) + "), got " +
+                  format_number(d.margin_deg));
+      if (const toml::node* an = r.get("apex")) {
+        const toml::array* a = an->as_array();
+        if (a == nullptr || a->size() != 3) r.at("apex").fail("must be an array of 3 numbers");
+        for (int i = 0; i < 3; ++i) {
+          const auto v = a->get(static_cast<std::size_t>(i))->value<double>();
+          if (!v || !std::isfinite(*v)) r.at("apex").fail("must be an array of 3 finite numbers");
+          d.apex[i] = *v;
+        }
+      }
+      d.max_attempts = static_cast<int>(r.integer("max_attempts", 1000, 1));
+    } else {
+      d.kind = Dispersion::Kind::InertialVelocity;
+      const std::string att = r.string("attitude", std::string("initial.q"));
+      if (!att.empty()) d.attitude = parse_key(att, r.at("attitude"));
+      for (int i = 0; i < 3; ++i) d.columns.push_back(key + ".inertial[" + std::to_string(i) + "]");
+    }
+  } else {
+    r.at("sampler").fail("is not a known sampler: \"" + kind +
+                         "\" (known: \"tilt\", \"cone_position\", \"inertial_velocity\")");
+  }
+  r.finish();
+  return d;
+}
+
+std::string cell(double v) {
+  return format_number(v);
+}
+
+// Applies dispersion d to the sample (drawing from rng), appending its cells.
+void apply(const Campaign& c, const Dispersion& d, Rng& rng, long index, Sample& s) {
+  const Where w{c.file, d.key.text, d.line};
+  const auto run_fail = [&](const std::string& m) {
+    w.fail("run " + std::to_string(index) + ": " + m);
+  };
+  switch (d.kind) {
+    case Dispersion::Kind::Scalar: {
+      toml::table& parent = parent_table(s.scenario, d.key);
+      const std::string& leaf = d.key.segments.back();
+      const auto one = [&](toml::array* arr, std::size_t pos) {
+        int ci = 0;
+        const double v = draw(d.dist, rng, &ci);
+        const auto put = [&](auto&& node) {
+          if (arr != nullptr)
+            arr->replace(arr->cbegin() + static_cast<std::ptrdiff_t>(pos),
+                         std::forward<decltype(node)>(node));
+          else
+            parent.insert_or_assign(leaf, std::forward<decltype(node)>(node));
+        };
+        if (!d.dist.strings.empty()) {
+          const std::string& str = d.dist.strings[static_cast<std::size_t>(ci)];
+          put(str);
+          s.values.push_back(str);
+        } else if (d.dist.kind == Distribution::Kind::Choice && d.dist.integers) {
+          put(static_cast<std::int64_t>(v));
+          s.values.push_back(std::to_string(static_cast<long long>(v)));
+        } else {
+          put(v);
+          s.values.push_back(cell(v));
+        }
+      };
+      toml::node* n = parent.get(leaf);
+      if (d.key.index >= 0) {
+        one(n->as_array(), static_cast<std::size_t>(d.key.index));
+      } else if (n != nullptr && n->is_array()) {
+        toml::array* arr = n->as_array();
+        for (std::size_t i = 0; i < arr->size(); ++i) one(arr, i);
+      } else {
+        one(nullptr, 0);
+      }
+      return;
+    }
+    case Dispersion::Kind::Tilt: {
+      const double angle = draw(d.dist, rng);
+      const double azimuth = 360.0 * rng.uniform01();
+      const double half = 0.5 * angle * kDeg;
+      const double q[4] = {std::cos(half), std::sin(half) * std::cos(azimuth * kDeg),
+                           std::sin(half) * std::sin(azimuth * kDeg), 0.0};
+      set_array(s.scenario, d.key, q, 4);
+      for (double v : q) s.values.push_back(cell(v));
+      s.values.push_back(cell(angle));
+      s.values.push_back(cell(azimuth));
+      return;
+    }
+    case Dispersion::Kind::ConePosition: {
+      double cone = d.cone_deg;
+      if (!d.cone_key.segments.empty()) {
+        const auto v = number_at(s.scenario, d.cone_key, d.cone_key.index);
+        if (!v)
+          run_fail("cone_deg names " + d.cone_key.text + ", which is not a number in the sample");
+        cone = *v;
+      }
+      const double limit = (cone - d.margin_deg) * kDeg;
+      if (!(limit > 0.0))
+        run_fail("the cone half-angle " + format_number(cone) + " deg minus margin_deg " +
+                 format_number(d.margin_deg) + " leaves no cone");
+      for (int a = 0; a < d.max_attempts; ++a) {
+        const double r[3] = {draw(d.x, rng), draw(d.y, rng), draw(d.z, rng)};
+        const double dx = r[0] - d.apex[0], dy = r[1] - d.apex[1], dz = r[2] - d.apex[2];
+        if (dz > 0.0 && std::atan2(std::hypot(dx, dy), dz) <= limit) {
+          set_array(s.scenario, d.key, r, 3);
+          for (double v : r) s.values.push_back(cell(v));
+          return;
+        }
+      }
+      run_fail("no position inside the " + format_number(cone) + " deg cone with a " +
+               format_number(d.margin_deg) + " deg margin after max_attempts = " +
+               std::to_string(d.max_attempts) + " draws (widen x, y, z or lower margin_deg)");
+      return;
+    }
+    case Dispersion::Kind::InertialVelocity: {
+      const Eigen::Vector3d v_i(draw(d.x, rng), draw(d.y, rng), draw(d.z, rng));
+      Eigen::Vector3d v = v_i;
+      if (!d.attitude.segments.empty()) {
+        Eigen::Vector4d q;
+        for (int i = 0; i < 4; ++i) {
+          const auto qi = number_at(s.scenario, d.attitude, i);
+          if (!qi) run_fail("attitude " + d.attitude.text + " is not a quaternion in the sample");
+          q(i) = *qi;
+        }
+        v = math::dcm(q).transpose() * v_i / q.squaredNorm();  // C_BI v_I (dcm(q) = ‖q‖² R)
+      }
+      set_array(s.scenario, d.key, v.data(), 3);
+      for (int i = 0; i < 3; ++i) s.values.push_back(cell(v(i)));
+      for (int i = 0; i < 3; ++i) s.values.push_back(cell(v_i(i)));
+      return;
+    }
+  }
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char ch : s) {
+    if (ch == '"') out += '"';
+    out += ch;
+  }
+  return out + "\"";
+}
+
+bool is_campaign_file(const std::filesystem::path& p) {
+  const std::string n = p.filename().string();
+  return n == "campaign.csv" || n == "summary.json" || n == "runs" ||
+         (n.rfind("campaign_", 0) == 0 && p.extension() == ".png") ||
+         n.rfind(".campaign.csv.tmp", 0) == 0 || n.rfind(".summary.json.tmp", 0) == 0;
+}
+
+}  // namespace
+
+KeepRuns parse_keep_runs(const std::string& text) {
+  if (text == "none") return KeepRuns::None;
+  if (text == "failed") return KeepRuns::Failed;
+  if (text == "all") return KeepRuns::All;
+  throw CampaignError("keep_runs must be one of \"none\", \"failed\", \"all\", got \"" + text +
+                      "\"");
+}
+
+std::string_view to_string(KeepRuns keep) noexcept {
+  switch (keep) {
+    case KeepRuns::None:
+      return "none";
+    case KeepRuns::Failed:
+      return "failed";
+    case KeepRuns::All:
+      return "all";
+  }
+  return "?";
+}
+
+std::uint64_t run_seed(std::uint64_t seed, long index) {
+  std::uint64_t a = seed;
+  std::uint64_t b = static_cast<std::uint64_t>(index) ^ splitmix64(a);
+  return splitmix64(b) & 0x7fffffffffffffffULL;
+}
+
+Campaign load_campaign(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw CampaignError(file.string() + ": cannot open the campaign file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_campaign(text.str(), file.string());
+}
+
+Campaign parse_campaign(std::string_view text, const std::string& file) {
+  toml::table doc;
+  try {
+    doc = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    throw CampaignError(file + ":" + std::to_string(e.source().begin.line) + ":" +
+                        std::to_string(e.source().begin.column) +
+                        ": TOML syntax error: " + std::string(e.description()));
+  }
+  Campaign c;
+  c.file = file;
+  for (auto&& [k, v] : doc)
+    if (k.str() != "campaign" && k.str() != "dispersions")
+      throw CampaignError(line_prefix(file, node_line(v)) + ": [" + std::string(k.str()) +
+                          "] is not a known table of a campaign (known: [campaign], "
+                          "[dispersions])");
+  const toml::table* ct = doc["campaign"].as_table();
+  if (ct == nullptr) throw CampaignError(file + ": missing [campaign] table");
+  Reader r(*ct, Where{file, "campaign", node_line(*ct)});
+  c.name = r.string("name", std::filesystem::path(file).stem().string());
+  if (c.name.empty() || c.name.find_first_of("/\\") != std::string::npos || c.name == "." ||
+      c.name == "..")
+    r.at("name").fail("must be a plain name (it names the output folder), got \"" + c.name + "\"");
+  const std::string scenario = r.string("scenario", std::nullopt);
+  std::filesystem::path sp(scenario);
+  if (sp.is_relative()) sp = std::filesystem::path(file).parent_path() / sp;
+  c.scenario_file = sp.lexically_normal().string();
+  c.runs = r.integer("runs", 100, 1);
+  c.seed = static_cast<std::uint64_t>(r.integer("seed", 0, 0));
+  c.out_dir = r.string("out", "results/" + c.name);
+  if (c.out_dir.empty()) r.at("out").fail("must not be empty");
+  const std::string keep = r.string("keep_runs", std::string("failed"));
+  try {
+    c.keep_runs = parse_keep_runs(keep);
+  } catch (const CampaignError& e) {
+    r.at("keep_runs").fail(std::string(e.what()).substr(std::string("keep_runs ").size()));
+  }
+  r.finish();
+
+  std::ifstream sin(c.scenario_file, std::ios::binary);
+  if (!sin) r.at("scenario").fail("cannot open the base scenario " + c.scenario_file);
+  std::ostringstream stext;
+  stext << sin.rdbuf();
+  try {
+    c.base = toml::parse(stext.str(), c.scenario_file);
+  } catch (const toml::parse_error& e) {
+    throw CampaignError(c.scenario_file + ":" + std::to_string(e.source().begin.line) + ":" +
+                        std::to_string(e.source().begin.column) +
+                        ": TOML syntax error: " + std::string(e.description()));
+  }
+
+  if (const toml::node* dn = doc.get("dispersions")) {
+    if (!dn->is_table())
+      throw CampaignError(line_prefix(file, node_line(*dn)) + ": dispersions must be a table");
+    for (auto&& [k, v] : *dn->as_table()) {
+      const std::string key(k.str());
+      const int line = node_line(v) > 0 ? node_line(v) : static_cast<int>(k.source().begin.line);
+      c.dispersions.push_back(
+          parse_dispersion(key, v, Where{file, key, line}, c.base, c.scenario_file));
+    }
+  }
+  // Application order: plain values first (a sampler may read one, e.g. the glide slope),
+  // then attitudes, positions, velocities (which read the attitude); by key within a kind.
+  std::stable_sort(c.dispersions.begin(), c.dispersions.end(),
+                   [](const Dispersion& a, const Dispersion& b) { return a.kind < b.kind; });
+  for (std::size_t i = 0; i < c.dispersions.size(); ++i)
+    for (std::size_t j = i + 1; j < c.dispersions.size(); ++j) {
+      const KeyPath &a = c.dispersions[i].key, &b = c.dispersions[j].key;
+      if (a.segments == b.segments && (a.index < 0 || b.index < 0 || a.index == b.index))
+        Where{file, b.text, c.dispersions[j].line}.fail("overlaps the dispersion of " + a.text);
+    }
+  for (const auto& d : c.dispersions)
+    c.columns.insert(c.columns.end(), d.columns.begin(), d.columns.end());
+  return c;
+}
+
+Sample draw_sample(const Campaign& c, long index) {
+  Sample s;
+  s.seed = run_seed(c.seed, index);
+  s.scenario = c.base;
+  Rng rng(s.seed);
+  for (const auto& d : c.dispersions) apply(c, d, rng, index, s);
+  parent_table(s.scenario, KeyPath{{"simulation", "seed"}, -1, "simulation.seed"})
+      .insert_or_assign("seed", static_cast<std::int64_t>(s.seed));
+  return s;
+}
+
+void precheck_campaign(const Campaign& c) {
+  Sample first;
+  for (long i = 0; i < c.runs; ++i) {
+    Sample s = draw_sample(c, i);
+    if (i == 0) first = std::move(s);
+  }
+  try {
+    (void)parse_scenario(first.scenario, c.scenario_file);
+    return;
+  } catch (const ScenarioError& whole) {
+    // The base itself?
+    toml::table base = c.base;
+    try {
+      (void)parse_scenario(base, c.scenario_file);
+    } catch (const ScenarioError& e) {
+      throw CampaignError(c.file + ": the base scenario is not valid: " + e.what());
+    }
+    // Which dispersion: run 0's value of each alone on the base.
+    std::size_t col = 0;
+    for (const auto& d : c.dispersions) {
+      toml::table t = c.base;
+      const toml::node* sampled = find_node(first.scenario, d.key, nullptr);
+      const bool absent = find_node(c.base, d.key, nullptr) == nullptr;
+      if (sampled != nullptr) {
+        toml::table& parent = parent_table(t, d.key);
+        parent.insert_or_assign(d.key.segments.back(), *sampled);
+      }
+      std::string shown;
+      for (std::size_t k = 0; k < d.columns.size(); ++k)
+        shown += (k == 0 ? "" : ", ") + d.columns[k] + " = " + first.values[col + k];
+      col += d.columns.size();
+      try {
+        (void)parse_scenario(t, c.scenario_file);
+      } catch (const ScenarioError& e) {
+        const Where w{c.file, d.key.text, d.line};
+        if (absent)
+          w.fail("is not in the base scenario (" + c.scenario_file +
+                 ") and the scenario does not accept it (run 0: " + shown + "): " + e.what());
+        w.fail("the scenario rejects run 0's value (" + shown + "): " + e.what());
+      }
+    }
+    throw CampaignError(c.file + ": run 0: the scenario rejects the sample: " + whole.what());
+  }
+}
+
+nlohmann::json to_json(const RunResult& r) {
+  const auto num = [](double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(format_number(v));
+  };
+  nlohmann::json j{{"index", r.index},
+                   {"seed", r.seed},
+                   {"values", r.values},
+                   {"outcome", r.outcome},
+                   {"safe", r.safe},
+                   {"reason", r.reason},
+                   {"first_failure_time", num(r.first_failure_time)},
+                   {"first_failure_status", r.first_failure_status},
+                   {"first_failure_message", r.first_failure_message},
+                   {"final_time", num(r.final_time)},
+                   {"fuel", num(r.fuel)},
+                   {"landing_error", num(r.landing_error)},
+                   {"touchdown_speed", num(r.touchdown_speed)},
+                   {"landing_x", num(r.landing_x)},
+                   {"landing_y", num(r.landing_y)},
+                   {"safety", r.safety},
+                   {"min_at_steps", nlohmann::json::array()},
+                   {"min_at_substeps", nlohmann::json::array()},
+                   {"steps", r.steps},
+                   {"infeasible_steps", r.infeasible_steps},
+                   {"failed_steps", r.failed_steps},
+                   {"fallback_steps", r.fallback_steps},
+                   {"run_csv", r.run_csv},
+                   {"run_summary", r.run_summary}};
+  for (double v : r.min_at_steps) j["min_at_steps"].push_back(num(v));
+  for (double v : r.min_at_substeps) j["min_at_substeps"].push_back(num(v));
+  return j;
+}
+
+RunResult run_result_from_json(const nlohmann::json& j) {
+  const auto num = [](const nlohmann::json& v) {
+    return v.is_string() ? std::stod(v.get<std::string>()) : v.get<double>();
+  };
+  RunResult r;
+  r.index = j.at("index").get<long>();
+  r.seed = j.at("seed").get<std::uint64_t>();
+  r.values = j.at("values").get<std::vector<std::string>>();
+  r.outcome = j.at("outcome").get<std::string>();
+  r.safe = j.at("safe").get<bool>();
+  r.reason = j.at("reason").get<std::string>();
+  r.first_failure_time = num(j.at("first_failure_time"));
+  r.first_failure_status = j.at("first_failure_status").get<std::string>();
+  r.first_failure_message = j.at("first_failure_message").get<std::string>();
+  r.final_time = num(j.at("final_time"));
+  r.fuel = num(j.at("fuel"));
+  r.landing_error = num(j.at("landing_error"));
+  r.touchdown_speed = num(j.at("touchdown_speed"));
+  r.landing_x = num(j.at("landing_x"));
+  r.landing_y = num(j.at("landing_y"));
+  r.safety = j.at("safety").get<std::vector<std::string>>();
+  for (const auto& v : j.at("min_at_steps")) r.min_at_steps.push_back(num(v));
+  for (const auto& v : j.at("min_at_substeps")) r.min_at_substeps.push_back(num(v));
+  r.steps = j.at("steps").get<long>();
+  r.infeasible_steps = j.at("infeasible_steps").get<long>();
+  r.failed_steps = j.at("failed_steps").get<long>();
+  r.fallback_steps = j.at("fallback_steps").get<long>();
+  r.run_csv = j.at("run_csv").get<std::string>();
+  r.run_summary = j.at("run_summary").get<std::string>();
+  return r;
+}
+
+namespace {
+// Steps whose applied input did not come from the law's program: today every step on which the
+// loop's failure policy acted. A law-level fallback reported by its own StepStatus belongs
+// here too (add its status to this test).
+bool is_fallback_step(const sim::RunLog& log, std::size_t k) {
+  return log.action[k] != sim::PolicyAction::None;
+}
+}  // namespace
+
+RunResult run_campaign_run(const Campaign& c, long index, KeepRuns keep) {
+  RunResult out;
+  out.index = index;
+  out.first_failure_time = out.final_time = out.fuel = out.landing_error = out.touchdown_speed =
+      out.landing_x = out.landing_y = kNaN;
+  Sample s;
+  try {
+    s = draw_sample(c, index);
+  } catch (const CampaignError& e) {
+    out.outcome = "rejected";
+    out.reason = e.what();
+    out.seed = run_seed(c.seed, index);
+    return out;
+  }
+  out.seed = s.seed;
+  out.values = s.values;
+  Scenario sc;
+  sim::ClosedLoop loop;
+  try {
+    sc = parse_scenario(s.scenario, c.scenario_file);
+    loop.setup(sc.parts.view(), sc.loop, sc.x0);
+  } catch (const std::exception& e) {
+    out.outcome = "rejected";
+    out.reason = "run " + std::to_string(index) + ": " + e.what();
+    return out;
+  }
+  while (loop.step()) {
+    const sim::RunLog& log = loop.log();
+    const auto k = static_cast<std::size_t>(log.rows - 1);
+    if (std::isnan(out.first_failure_time) && !sim::is_ok(log.status[k])) {
+      out.first_failure_time = log.time(static_cast<Eigen::Index>(k));
+      out.first_failure_status = std::string(sim::to_string(log.status[k]));
+      out.first_failure_message = std::string(sc.parts.law->latest_message());
+    }
+  }
+  const sim::RunSummary sum = loop.summary();
+  const sim::RunLog& log = loop.log();
+  out.outcome = std::string(sim::to_string(sum.outcome));
+  out.reason = sum.reason;
+  out.final_time = sum.final_time;
+  out.steps = static_cast<long>(sum.steps);
+  bool margins_ok = true;
+  for (const auto& m : sum.safety) {
+    out.safety.push_back(m.name);
+    out.min_at_steps.push_back(m.at_steps.value);
+    out.min_at_substeps.push_back(m.at_substeps.value);
+    // NaN counts as a violation (a safety function that could not be evaluated).
+    margins_ok = margins_ok && m.at_steps.value >= 0.0 && m.at_substeps.value >= 0.0;
+  }
+  out.safe = (out.outcome == "landed" || out.outcome == "converged") && margins_ok;
+  out.infeasible_steps = sum.status_counts[static_cast<std::size_t>(sim::StepStatus::Infeasible)];
+  for (Eigen::Index k = 0; k < log.rows; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    if (!sim::is_ok(log.status[kk])) ++out.failed_steps;
+    if (is_fallback_step(log, kk)) ++out.fallback_steps;
+  }
+  const sim::SignalLayout& L = loop.layout();
+  const sim::StateGroup *gm = L.group("m"), *gr = L.group("r"), *gv = L.group("v");
+  if (gm != nullptr && gr != nullptr && gv != nullptr && gr->size == 3 && gv->size == 3) {
+    const RocketRunMetrics m = rocket_run_metrics(L, log, sum, loop.settings());
+    out.fuel = m.fuel_used;
+    out.landing_error = m.landing_error;
+    out.touchdown_speed = m.touchdown_speed;
+    Eigen::Vector2d r_f = Eigen::Vector2d::Zero();
+    if (loop.settings().target.size() == sum.final_state.size())
+      r_f = loop.settings().target.segment<2>(gr->offset);
+    out.landing_x = sum.final_state(gr->offset) - r_f(0);
+    out.landing_y = sum.final_state(gr->offset + 1) - r_f(1);
+  }
+  if (keep == KeepRuns::All || (keep == KeepRuns::Failed && !out.safe)) {
+    const RunInfo info{sc.name, sc.file, sc.model, sc.controller_mode, sc.description};
+    out.run_csv = run_csv(L, log);
+    out.run_summary = run_summary_json(info, L, sum, loop.settings()).dump(2) + "\n";
+  }
+  return out;
+}
+
+std::vector<long> all_indices(const Campaign& c) {
+  std::vector<long> v(static_cast<std::size_t>(c.runs));
+  for (long i = 0; i < c.runs; ++i) v[static_cast<std::size_t>(i)] = i;
+  return v;
+}
+
+std::vector<RunResult> run_campaign_threads(const Campaign& c, const std::vector<long>& indices,
+                                            int threads, KeepRuns keep,
+                                            const std::atomic<bool>& stop,
+                                            const std::function<void(long, long)>& progress) {
+  threads = std::max(
+      1, std::min<int>(threads, static_cast<int>(std::max<std::size_t>(1, indices.size()))));
+  std::atomic<std::size_t> next{0};
+  std::atomic<long> done{0}, safe{0};
+  std::atomic<int> running{threads};
+  std::vector<std::vector<RunResult>> per(static_cast<std::size_t>(threads));
+  std::vector<std::thread> workers;
+  for (int t = 0; t < threads; ++t) {
+    workers.emplace_back([&, t] {
+      auto& mine = per[static_cast<std::size_t>(t)];
+      while (!stop.load()) {
+        const std::size_t k = next.fetch_add(1);
+        if (k >= indices.size()) break;
+        RunResult r;
+        try {
+          r = run_campaign_run(c, indices[k], keep);
+        } catch (const std::exception& e) {
+          r = RunResult{};
+          r.index = indices[k];
+          r.seed = run_seed(c.seed, indices[k]);
+          r.outcome = "rejected";
+          r.reason = "run " + std::to_string(indices[k]) + ": " + e.what();
+        }
+        safe += r.safe ? 1 : 0;
+        mine.push_back(std::move(r));
+        ++done;
+      }
+      --running;
+    });
+  }
+  auto last = std::chrono::steady_clock::now();
+  while (running.load() > 0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const auto now = std::chrono::steady_clock::now();
+    if (progress && now - last >= std::chrono::milliseconds(200)) {
+      progress(done.load(), safe.load());
+      last = now;
+    }
+  }
+  for (auto& w : workers) w.join();
+  if (progress) progress(done.load(), safe.load());
+  std::vector<RunResult> rows;
+  for (auto& v : per)
+    for (auto& r : v) rows.push_back(std::move(r));
+  std::sort(rows.begin(), rows.end(),
+            [](const RunResult& a, const RunResult& b) { return a.index < b.index; });
+  return rows;
+}
+
+namespace {
+std::vector<std::string> safety_names(const std::vector<RunResult>& rows) {
+  std::vector<std::string> names;
+  for (const auto& r : rows)
+    for (const auto& n : r.safety)
+      if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+  return names;
+}
+}  // namespace
+
+std::string campaign_csv(const Campaign& c, const std::vector<RunResult>& rows_in) {
+  std::vector<const RunResult*> rows;
+  for (const auto& r : rows_in) rows.push_back(&r);
+  std::sort(rows.begin(), rows.end(),
+            [](const RunResult* a, const RunResult* b) { return a->index < b->index; });
+  const std::vector<std::string> names = safety_names(rows_in);
+  std::string out = "index,seed";
+  for (const auto& col : c.columns) out += "," + csv_field(col);
+  out +=
+      ",outcome,safe,reason,first_failure_time,first_failure_status,first_failure_message,t_f,"
+      "fuel,landing_error,touchdown_speed,landing_x,landing_y";
+  // Appends (not `"," + std::string&&`): GCC 12 reports a false -Wrestrict for those.
+  const auto add = [&out](const std::string& field) {
+    out += ',';
+    out += field;
+  };
+  for (const auto& n : names) add(csv_field("min_h_steps." + n));
+  for (const auto& n : names) add(csv_field("min_h_substeps." + n));
+  out += ",steps,infeasible_steps,failed_steps,fallback_steps\n";
+  for (const RunResult* r : rows) {
+    out += std::to_string(r->index);
+    add(std::to_string(r->seed));
+    for (std::size_t i = 0; i < c.columns.size(); ++i)
+      add(i < r->values.size() ? csv_field(r->values[i]) : std::string("nan"));
+    add(r->outcome);
+    add(r->safe ? "1" : "0");
+    add(csv_field(r->reason));
+    add(cell(r->first_failure_time));
+    add(csv_field(r->first_failure_status));
+    add(csv_field(r->first_failure_message));
+    for (double v :
+         {r->final_time, r->fuel, r->landing_error, r->touchdown_speed, r->landing_x, r->landing_y})
+      add(cell(v));
+    for (int pass = 0; pass < 2; ++pass)
+      for (const auto& n : names) {
+        const auto it = std::find(r->safety.begin(), r->safety.end(), n);
+        const auto k = static_cast<std::size_t>(it - r->safety.begin());
+        add(it == r->safety.end() ? std::string("nan")
+                                  : cell(pass == 0 ? r->min_at_steps[k] : r->min_at_substeps[k]));
+      }
+    for (long v : {r->steps, r->infeasible_steps, r->failed_steps, r->fallback_steps})
+      add(std::to_string(v));
+    out += '\n';
+  }
+  return out;
+}
+
+std::pair<double, double> wilson_interval(long k, long n, double z) {
+  if (n <= 0) return {kNaN, kNaN};
+  const double p = static_cast<double>(k) / static_cast<double>(n);
+  const double nn = static_cast<double>(n);
+  const double denom = 1.0 + z * z / nn;
+  const double centre = (p + z * z / (2.0 * nn)) / denom;
+  const double half = z * std::sqrt(p * (1.0 - p) / nn + z * z / (4.0 * nn * nn)) / denom;
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+double percentile(std::vector<double> v, double p) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const double pos = p / 100.0 * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+nlohmann::json campaign_summary(const Campaign& c, const std::vector<RunResult>& rows,
+                                const CampaignExecution& exec) {
+  using nlohmann::json;
+  const auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  const long total = exec.total > 0 ? exec.total : c.runs;
+  json outcomes = json::object();
+  long safe = 0;
+  std::vector<double> tf, fuel, err;
+  for (const auto& r : rows) {
+    outcomes[r.outcome] = outcomes.value(r.outcome, 0L) + 1;
+    if (!r.safe) continue;
+    ++safe;
+    tf.push_back(r.final_time);
+    fuel.push_back(r.fuel);
+    err.push_back(r.landing_error);
+  }
+  const auto stats = [&](const std::vector<double>& v) {
+    return json{{"min", num(percentile(v, 0))},
+                {"p5", num(percentile(v, 5))},
+                {"p50", num(percentile(v, 50))},
+                {"p95", num(percentile(v, 95))},
+                {"max", num(percentile(v, 100))}};
+  };
+  const long done = static_cast<long>(rows.size());
+  const auto [lo, hi] = wilson_interval(safe, done);
+  json dispersions = json::array();
+  for (const auto& d : c.dispersions)
+    dispersions.push_back({{"key", d.key.text}, {"columns", d.columns}});
+  return json{
+      {"campaign",
+       {{"name", c.name},
+        {"file", c.file},
+        {"scenario", c.scenario_file},
+        {"runs", total},
+        {"seed", c.seed},
+        {"keep_runs", std::string(to_string(exec.keep_runs))},
+        {"dispersions", dispersions}}},
+      {"runs_done", done},
+      {"runs_total", total},
+      {"interrupted", exec.interrupted},
+      {"outcomes", outcomes},
+      {"safe", safe},
+      {"safe_rate",
+       done > 0 ? json(static_cast<double>(safe) / static_cast<double>(done)) : json(nullptr)},
+      {"safe_rate_wilson95", {num(lo), num(hi)}},
+      {"safe_runs", {{"t_f", stats(tf)}, {"fuel", stats(fuel)}, {"landing_error", stats(err)}}},
+      {"execution",
+       {{"threads", exec.threads},
+        {"ranks", exec.ranks},
+        {"wall_time_s", exec.wall_time_s},
+        {"runs_per_s", exec.wall_time_s > 0.0 ? json(static_cast<double>(done) / exec.wall_time_s)
+                                              : json(nullptr)}}}};
+}
+
+void prepare_campaign_dir(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec)) {
+    if (!fs::is_directory(dir, ec))
+      throw CampaignError(dir.string() + ": the output folder exists and is not a folder");
+    for (const auto& e : fs::directory_iterator(dir, ec))
+      if (!is_campaign_file(e.path()))
+        throw CampaignError(dir.string() +
+                            ": the output folder holds files that are not a campaign's (\"" +
+                            e.path().filename().string() +
+                            "\"); give an empty or new folder, or a previous campaign's");
+    for (const auto& e : fs::directory_iterator(dir, ec)) fs::remove_all(e.path(), ec);
+  }
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw CampaignError(dir.string() + ": cannot create the output folder: " +
+                        (ec ? ec.message() : std::string("not a folder")));
+  try {
+    write_file_atomically(dir / ".campaign.csv.tmp.probe", "");
+  } catch (const std::exception& e) {
+    throw CampaignError(dir.string() + ": the output folder is not writable: " + e.what());
+  }
+  fs::remove(dir / ".campaign.csv.tmp.probe", ec);
+}
+
+void write_campaign_outputs(const std::filesystem::path& dir, const Campaign& c,
+                            const std::vector<RunResult>& rows, const CampaignExecution& exec) {
+  for (const auto& r : rows) {
+    if (r.run_csv.empty()) continue;
+    const std::filesystem::path rd = dir / "runs" / std::to_string(r.index);
+    std::filesystem::create_directories(rd);
+    StagedFile a(rd / "run.csv", r.run_csv), b(rd / "summary.json", r.run_summary);
+    a.commit();
+    b.commit();
+  }
+  StagedFile csv(dir / "campaign.csv", campaign_csv(c, rows));
+  StagedFile sum(dir / "summary.json", campaign_summary(c, rows, exec).dump(2) + "\n");
+  csv.commit();
+  sum.commit();
+}
+
+}  // namespace hoclbf::io
