@@ -24,7 +24,7 @@ function(hoclbf_add_test name)
 endfunction()
 
 # Test folders mirror the layers; each owns its CMakeLists.txt.
-foreach(layer conic conic_sparse reference math control models rocket sim io io_scenario scvx install)
+foreach(layer conic conic_sparse reference math control models rocket sim io io_scenario campaign scvx install)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/CMakeLists.txt)
     add_subdirectory(${layer})
   endif()

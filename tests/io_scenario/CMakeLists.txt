@@ -7,4 +7,8 @@ if(TARGET hoclbf_io AND TARGET hoclbf_sim)
     DEPENDS hoclbf::io hoclbf::sim hoclbf::models)
   target_compile_definitions(test_io_rocket_grammar PRIVATE
     HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+  # Campaign files: grammar, samplers, statistics, threads (docs/campaigns.md).
+  hoclbf_add_test(test_io_campaign SOURCES test_campaign.cpp
+    DEPENDS hoclbf::io hoclbf::sim hoclbf::math)
+  target_compile_definitions(test_io_campaign PRIVATE HOCLBF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
