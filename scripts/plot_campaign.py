@@ -71,30 +71,32 @@ def main():
     colour = {"safe": SAFE, "unsafe": UNSAFE, "failed": FAILED}
     written = []
 
-    # Landing points.
-    fig, ax = plt.subplots(figsize=(6, 6))
-    any_point = False
-    for cat in ("safe", "unsafe", "failed"):
-        pts = [(num(r["landing_x"]), num(r["landing_y"])) for r in rows if category(r) == cat]
-        pts = [p for p in pts if not math.isnan(p[0])]
-        if pts:
-            any_point = True
-            ax.scatter([p[0] for p in pts], [p[1] for p in pts], s=12, c=colour[cat],
-                       label=f"{cat} ({len(pts)})", alpha=0.8)
-    ax.add_patch(plt.Circle((0, 0), a.pad_radius, fill=False, ls="--", color="k",
-                            label=f"pad (r = {a.pad_radius:g})"))
-    lim = max([a.pad_radius * 1.5] + [abs(num(r[k])) * 1.1 for r in rows
-                                      for k in ("landing_x", "landing_y")
-                                      if not math.isnan(num(r[k]))])
-    ax.set_xlim(-lim, lim)
-    ax.set_ylim(-lim, lim)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x − x_f at the end")
-    ax.set_ylabel("y − y_f at the end")
-    ax.set_title("landing points" if any_point else "landing points (none: not a rocket campaign)")
-    ax.legend(loc="upper right", fontsize=8)
+    # Landing points: every run (left) and the pad (right).
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.5))
+    marker = {"safe": "o", "unsafe": "^", "failed": "x"}
+    pts = {cat: [(num(r["landing_x"]), num(r["landing_y"])) for r in rows
+                 if category(r) == cat and not math.isnan(num(r["landing_x"]))]
+           for cat in ("safe", "unsafe", "failed")}
+    far = max([a.pad_radius * 1.5] + [max(abs(x), abs(y)) * 1.1 for v in pts.values()
+                                      for x, y in v])
+    for ax, lim, title in ((axes[0], far, "landing points"),
+                           (axes[1], a.pad_radius * 1.6, "on the pad")):
+        for cat in ("safe", "unsafe", "failed"):
+            if pts[cat]:
+                ax.scatter([p[0] for p in pts[cat]], [p[1] for p in pts[cat]], s=14,
+                           c=colour[cat], marker=marker[cat], alpha=0.6,
+                           label=f"{cat} ({len(pts[cat])})")
+        ax.add_patch(plt.Circle((0, 0), a.pad_radius, fill=False, ls="--", color="k",
+                                label=f"pad (r = {a.pad_radius:g})"))
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x − x_f at the end")
+        ax.set_ylabel("y − y_f at the end")
+        ax.set_title(title if any(pts.values()) else "no landing points (not a rocket campaign)")
+    axes[0].legend(loc="upper right", fontsize=8)
     fig.tight_layout()
-    fig.savefig(os.path.join(out, "campaign_landing.png"), dpi=120)
+    fig.savefig(os.path.join(out, "campaign_landing.png"), dpi=110)
     written.append("campaign_landing.png")
     plt.close(fig)
 

@@ -4,8 +4,10 @@
 // on rank i % size; rank 0 gathers the rows and writes every file).
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -269,9 +271,11 @@ int campaign(const Options& opt) {
        << rows.size() << " of " << c.runs << " runs done; safe " << sum["safe"].get<long>();
     if (!rows.empty()) {
       const auto& w = sum["safe_rate_wilson95"];
-      os << " (" << format_number(100.0 * sum["safe_rate"].get<double>()) << " %, Wilson 95 % ["
-         << format_number(100.0 * w[0].get<double>()) << ", "
-         << format_number(100.0 * w[1].get<double>()) << "] %)";
+      char buf[96];
+      std::snprintf(buf, sizeof buf, " (%.1f %%, Wilson 95 %% [%.1f, %.1f] %%)",
+                    100.0 * sum["safe_rate"].get<double>(), 100.0 * w[0].get<double>(),
+                    100.0 * w[1].get<double>());
+      os << buf;
     }
     os << "; " << outcomes << "\n  wrote " << (dir / "campaign.csv").string() << ", "
        << (dir / "summary.json").string() << " (" << kept << " run folder(s) kept) in "

@@ -50,8 +50,8 @@ TEST(CampaignGrammar, UnknownDistributionNamesFileLineAndKey) {
 
 TEST(CampaignGrammar, NonPositiveStdIsAnError) {
   for (const char* std_text : {"-0.5", "0.0"}) {
-    const std::string e = error_of(header() + "\"model.gain\" = { dist = \"normal\", mean = 5, std = " +
-                                   std_text + " }\n");
+    const std::string e = error_of(
+        header() + "\"model.gain\" = { dist = \"normal\", mean = 5, std = " + std_text + " }\n");
     EXPECT_NE(e.find("inline.toml:6: model.gain.std: must be > 0, got"), std::string::npos) << e;
   }
 }
@@ -240,7 +240,8 @@ TEST(CampaignRunner, CsvIsTheSameForOneAndThreeThreads) {
                                     kFile);
   std::atomic<bool> stop{false};
   const auto idx = hoclbf::io::all_indices(c);
-  const auto one = hoclbf::io::run_campaign_threads(c, idx, 1, hoclbf::io::KeepRuns::None, stop, {});
+  const auto one =
+      hoclbf::io::run_campaign_threads(c, idx, 1, hoclbf::io::KeepRuns::None, stop, {});
   const auto three =
       hoclbf::io::run_campaign_threads(c, idx, 3, hoclbf::io::KeepRuns::None, stop, {});
   ASSERT_EQ(one.size(), 5u);
