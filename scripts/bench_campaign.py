@@ -7,22 +7,33 @@ and, when mpirun is there and the CLI has MPI, on 2 ranks of 1 thread; prints th
         [--campaign scenarios/campaign_dispersed.toml] [--runs 200] [--repeat 3]
 
 The time is summary.json's execution.wall_time_s: from the command's start (after MPI_Init)
-to the files written, so it includes the pre-check and the gathering of the rows.
+to the files written, so it includes the pre-check and the gathering of the rows. "runs per
+CPU-second" divides by the user + system time of the command and its children (mpirun's ranks
+included): it is the per-core throughput even on a machine shared with other work, where
+"cores busy" (CPU time / wall time) shows how much of the 2 cores the runs actually got.
 """
 import argparse
 import json
+import resource
 import shutil
 import statistics
 import subprocess
 import tempfile
 
 
+def cpu_seconds():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def once(cmd, out):
     shutil.rmtree(out, ignore_errors=True)
+    cpu = cpu_seconds()
     subprocess.run(cmd + ["--out", out, "--keep-runs", "none", "--quiet"], check=True)
+    cpu = cpu_seconds() - cpu
     with open(f"{out}/summary.json") as f:
         s = json.load(f)
-    return s["runs_done"], s["execution"]["wall_time_s"], s["outcomes"].get("landed", 0)
+    return s["runs_done"], s["execution"]["wall_time_s"], s["outcomes"].get("landed", 0), cpu
 
 
 def main():
@@ -43,12 +54,15 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         for name, cmd, cores in configs:
             samples = [once(cmd, f"{tmp}/out") for _ in range(a.repeat)]
-            rate = statistics.median(done / wall for done, wall, _ in samples)
+            rate = statistics.median(done / wall for done, wall, _, _ in samples)
+            per_cpu = statistics.median(done / cpu for done, _, _, cpu in samples)
+            share = statistics.median(cpu / wall for _, wall, _, cpu in samples)
             landed = samples[0][2]
             rates[name] = rate
-            print(f"{name:10s}: {rate:8.1f} runs/s, {rate / cores:8.1f} runs/s/core "
-                  f"({a.runs} runs, {landed} landed; median of {a.repeat}: "
-                  + ", ".join(f"{w:.2f} s" for _, w, _ in samples) + ")")
+            print(f"{name:10s}: {rate:7.1f} runs/s wall, {rate / cores:7.1f} runs/s/core, "
+                  f"{per_cpu:7.1f} runs per CPU-second, {share:4.2f} cores busy "
+                  f"({a.runs} runs, {landed} landed; wall of each: "
+                  + ", ".join(f"{w:.2f} s" for _, w, _, _ in samples) + ")")
     print(f"speed-up 1 -> 2 threads: {rates['2 threads'] / rates['1 thread']:.2f}")
     if "2 ranks" in rates:
         print(f"speed-up 1 -> 2 ranks:   {rates['2 ranks'] / rates['1 thread']:.2f}")

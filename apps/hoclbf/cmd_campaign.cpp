@@ -211,6 +211,8 @@ int campaign(const Options& opt) {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  // OpenMPI's mpirun kills the job on SIGINT/SIGTERM but forwards SIGUSR1 to every rank.
+  sigaction(SIGUSR1, &sa, nullptr);
 
   std::vector<long> mine;
   for (long i = world.rank; i < c.runs; i += world.size) mine.push_back(i);
@@ -238,7 +240,8 @@ int campaign(const Options& opt) {
   if (world.size > 1)
     for (const auto& r : rows) local.push_back(io::to_json(r));
   const std::vector<std::string> texts = world.gather(world.size > 1 ? local.dump() : "");
-  if (!root) return interrupted ? 128 + SIGINT : 0;
+  const int interrupt_code = 128 + (g_signal.load() != 0 ? g_signal.load() : SIGINT);
+  if (!root) return interrupted ? interrupt_code : 0;
   for (std::size_t k = 1; k < texts.size(); ++k)
     for (const auto& j : nlohmann::json::parse(texts[k]))
       rows.push_back(io::run_result_from_json(j));
@@ -291,7 +294,7 @@ int campaign(const Options& opt) {
       }
     return 1;
   }
-  if (interrupted) return 128 + (g_signal.load() != 0 ? g_signal.load() : SIGINT);
+  if (interrupted) return interrupt_code;
   return 0;
 }
 
