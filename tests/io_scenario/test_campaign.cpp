@@ -248,6 +248,30 @@ TEST(CampaignRunner, CsvIsTheSameForOneAndThreeThreads) {
   EXPECT_EQ(hoclbf::io::campaign_csv(c, one), hoclbf::io::campaign_csv(c, three));
 }
 
+TEST(CampaignRunner, LaterRunRejectedByTheScenarioIsARowNamingTheRun) {
+  const Campaign c =
+      parse_campaign(header("example1.toml", 8) +
+                         "\"simulation.dt\" = { dist = \"choice\", values = [0.01, -1.0] }\n"
+                         "\"simulation.t_max\" = { dist = \"uniform\", min = 0.05, max = 0.1 }\n",
+                     kFile);
+  int rejected = 0, flown = 0;
+  for (long i = 0; i < c.runs; ++i) {
+    const double dt = number(hoclbf::io::draw_sample(c, i), c, "simulation.dt");
+    const auto r = hoclbf::io::run_campaign_run(c, i, hoclbf::io::KeepRuns::None);
+    if (dt < 0.0) {
+      ++rejected;
+      EXPECT_EQ(r.outcome, "rejected");
+      EXPECT_EQ(r.reason.rfind("run " + std::to_string(i) + ": ", 0), 0u) << r.reason;
+      EXPECT_NE(r.reason.find("simulation.dt must be > 0"), std::string::npos) << r.reason;
+    } else {
+      ++flown;
+      EXPECT_NE(r.outcome, "rejected") << r.reason;
+    }
+  }
+  ASSERT_GT(rejected, 0);  // the seed gives both kinds among the 8 runs
+  ASSERT_GT(flown, 0);
+}
+
 TEST(CampaignRunner, StopFlagSetBeforehandRunsNothing) {
   const Campaign c = parse_campaign(header(), kFile);
   std::atomic<bool> stop{true};
