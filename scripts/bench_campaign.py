@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Campaign throughput (docs/campaigns.md §Throughput): runs one campaign with 1 and 2 threads
 and, when mpirun is there and the CLI has MPI, on 2 ranks of 1 thread; prints the median over
---repeat runs of runs/s, runs/s per core and the speed-ups.
+--repeat runs of runs/s, runs/s per core and the speed-ups (of the medians and of the best
+repeats).
 
     /usr/bin/python3 scripts/bench_campaign.py [--cli build/bin/hoclbf]
         [--campaign scenarios/campaign_dispersed.toml] [--runs 200] [--repeat 3]
@@ -50,11 +51,12 @@ def main():
     if a.mpirun:
         configs.append(("2 ranks", [a.mpirun, "--allow-run-as-root", "--oversubscribe", "-np",
                                     "2"] + base + ["--threads", "1"], 2))
-    rates = {}
+    rates, best = {}, {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, cmd, cores in configs:
             samples = [once(cmd, f"{tmp}/out") for _ in range(a.repeat)]
             rate = statistics.median(done / wall for done, wall, _, _ in samples)
+            best[name] = max(done / wall for done, wall, _, _ in samples)
             per_cpu = statistics.median(done / cpu for done, _, _, cpu in samples)
             share = statistics.median(cpu / wall for _, wall, _, cpu in samples)
             landed = samples[0][2]
@@ -63,9 +65,12 @@ def main():
                   f"{per_cpu:7.1f} runs per CPU-second, {share:4.2f} cores busy "
                   f"({a.runs} runs, {landed} landed; wall of each: "
                   + ", ".join(f"{w:.2f} s" for _, w, _, _ in samples) + ")")
-    print(f"speed-up 1 -> 2 threads: {rates['2 threads'] / rates['1 thread']:.2f}")
-    if "2 ranks" in rates:
-        print(f"speed-up 1 -> 2 ranks:   {rates['2 ranks'] / rates['1 thread']:.2f}")
+    # Best repeats too: on a machine shared with other work they are the ones that had the
+    # cores to themselves.
+    for other in ("2 threads", "2 ranks"):
+        if other in rates:
+            print(f"speed-up 1 thread -> {other}: {rates[other] / rates['1 thread']:.2f} (medians), "
+                  f"{best[other] / best['1 thread']:.2f} (best repeats)")
 
 
 if __name__ == "__main__":
