@@ -10,4 +10,8 @@ if(TARGET hoclbf_io AND TARGET hoclbf_sim)
   # [plant], [disturbance], [sensing] (docs/scenarios.md).
   hoclbf_add_test(test_io_uncertainty_grammar SOURCES test_uncertainty_grammar.cpp
     DEPENDS hoclbf::io hoclbf::sim hoclbf::models)
+  # Campaign files: grammar, samplers, statistics, threads (docs/campaigns.md).
+  hoclbf_add_test(test_io_campaign SOURCES test_campaign.cpp
+    DEPENDS hoclbf::io hoclbf::sim hoclbf::math)
+  target_compile_definitions(test_io_campaign PRIVATE HOCLBF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
