@@ -5,8 +5,11 @@
     campaign_histograms.png  t_f and fuel of every finished run (safe and not)
     campaign_failures.png    counts per failure cause of the runs that are not safe
     campaign_margins.png     per safety function: min h over steps and sub-steps, per run
+    campaign_sweep.png       with --sweep COLUMN: safe-landing rate (Wilson 95 % interval) per
+                             value of that dispersed column (e.g. a gust intensity)
 
-into DIR (or --out). Usage: /usr/bin/python3 scripts/plot_campaign.py results/NAME [--pad-radius 0.5]
+into DIR (or --out). Usage: /usr/bin/python3 scripts/plot_campaign.py results/NAME
+                            [--pad-radius 0.5] [--sweep COLUMN]
 """
 import argparse
 import collections
@@ -53,6 +56,44 @@ def cause(row, margins):
     return label
 
 
+def wilson(k, n, z=1.959963984540054):
+    """Wilson score interval of k successes in n trials (the 95 % interval of summary.json)."""
+    if n == 0:
+        return math.nan, math.nan
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return centre - half, centre + half
+
+
+def plot_sweep(rows, column, path):
+    """Safe-landing rate per distinct value of `column`, with Wilson 95 % intervals."""
+    if column not in rows[0]:
+        raise SystemExit(f"--sweep {column}: not a column of campaign.csv")
+    groups = collections.defaultdict(list)
+    for r in rows:
+        groups[num(r[column])].append(r["safe"] == "1")
+    xs = sorted(groups)
+    rate = [100.0 * sum(groups[x]) / len(groups[x]) for x in xs]
+    lo, hi = zip(*(wilson(sum(groups[x]), len(groups[x])) for x in xs))
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    ax.errorbar(xs, rate, yerr=[[r - 100 * l for r, l in zip(rate, lo)],
+                                [100 * h - r for r, h in zip(rate, hi)]],
+                fmt="o-", capsize=3, color="tab:blue")
+    for x, r, n in zip(xs, rate, (len(groups[x]) for x in xs)):
+        ax.annotate(f"{r:.0f} % of {n}", (x, r), textcoords="offset points", xytext=(4, 6),
+                    fontsize=7)
+    ax.set_xlabel(column)
+    ax.set_ylabel("safe landings [%] (Wilson 95 %)")
+    ax.set_ylim(0, 105)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    for x, r, l, h, n in zip(xs, rate, lo, hi, (len(groups[x]) for x in xs)):
+        print(f"{column} = {x:g}: safe {r:.1f} % of {n} (Wilson 95 % [{100 * l:.1f}, {100 * h:.1f}] %)")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("dir", help="campaign folder holding campaign.csv")
@@ -60,6 +101,8 @@ def main():
     ap.add_argument("--pad-radius", type=float, default=0.5,
                     help="landing pad radius drawn on the landing plot (default 0.5, "
                          "[model.landing] pad_radius of the shipped rocket scenarios)")
+    ap.add_argument("--sweep", metavar="COLUMN",
+                    help="also plot the safe-landing rate per value of this campaign.csv column")
     a = ap.parse_args()
     out = a.out or a.dir
     with open(os.path.join(a.dir, "campaign.csv"), newline="") as f:
@@ -150,6 +193,9 @@ def main():
     fig.savefig(os.path.join(out, "campaign_margins.png"), dpi=120)
     written.append("campaign_margins.png")
     plt.close(fig)
+    if a.sweep:
+        plot_sweep(rows, a.sweep, os.path.join(out, "campaign_sweep.png"))
+        written.append("campaign_sweep.png")
     print("wrote " + ", ".join(os.path.join(out, w) for w in written))
 
 

@@ -36,6 +36,14 @@ std::uint64_t splitmix64(std::uint64_t& state) {
   return z ^ (z >> 31);
 }
 
+// FNV-1a of a key's text, mixed with a run's seed: the seed of that key's stream.
+std::uint64_t key_stream_seed(std::uint64_t run_seed, const std::string& key) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const unsigned char ch : key) h = (h ^ ch) * 0x100000001b3ULL;
+  std::uint64_t state = run_seed ^ h;
+  return splitmix64(state);
+}
+
 class Rng {
  public:
   explicit Rng(std::uint64_t seed) {
@@ -705,8 +713,13 @@ Sample draw_sample(const Campaign& c, long index) {
   Sample s;
   s.seed = run_seed(c.seed, index);
   s.scenario = c.base;
-  Rng rng(s.seed);
-  for (const auto& d : c.dispersions) apply(c, d, rng, index, s);
+  // Each dispersion draws from its own stream, derived from the run's seed and its key, so a
+  // key's values do not depend on which other keys a campaign disperses: two campaigns that
+  // differ by one dispersion (e.g. the controller mode) fly the same starts run by run.
+  for (const auto& d : c.dispersions) {
+    Rng rng(key_stream_seed(s.seed, d.key.text));
+    apply(c, d, rng, index, s);
+  }
   parent_table(s.scenario, KeyPath{{"simulation", "seed"}, -1, "simulation.seed"})
       .insert_or_assign("seed", static_cast<std::int64_t>(s.seed));
   return s;

@@ -132,6 +132,19 @@ def main():
                   "campaign_margins.png"):
             path = os.path.join(out, f)
             check(os.path.isfile(path) and read(path)[:8] == b"\x89PNG\r\n\x1a\n", f"no {f}")
+        # --sweep: the rate per value of a dispersed column, recounted here from the CSV.
+        p = run(["/usr/bin/python3", script, out, "--sweep", "model.glide_slope_deg"])
+        check(p.returncode == 0, "plot script --sweep failed")
+        check(read(os.path.join(out, "campaign_sweep.png"))[:8] == b"\x89PNG\r\n\x1a\n",
+              "no campaign_sweep.png")
+        rows = list(csv.DictReader(open(os.path.join(out, "campaign.csv"))))
+        for g in sorted({float(r["model.glide_slope_deg"]) for r in rows}):
+            sel = [r for r in rows if float(r["model.glide_slope_deg"]) == g]
+            safe = sum(r["safe"] == "1" for r in sel)
+            line = f"model.glide_slope_deg = {g:g}: safe {100.0 * safe / len(sel):.1f} % of {len(sel)}"
+            check(line in p.stdout, f"sweep output lacks '{line}': {p.stdout}")
+        p = run(["/usr/bin/python3", script, out, "--sweep", "no.such.column"])
+        check(p.returncode != 0, "--sweep of an unknown column must fail")
 
     elif case == "bad_runs_zero":
         expect_error(run([cli, "campaign", e1, "--runs", "0", "--out", fresh(
