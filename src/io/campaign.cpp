@@ -796,6 +796,7 @@ nlohmann::json to_json(const RunResult& r) {
                    {"infeasible_steps", r.infeasible_steps},
                    {"failed_steps", r.failed_steps},
                    {"fallback_steps", r.fallback_steps},
+                   {"policy_steps", r.policy_steps},
                    {"run_csv", r.run_csv},
                    {"run_summary", r.run_summary}};
   for (double v : r.min_at_steps) j["min_at_steps"].push_back(num(v));
@@ -830,17 +831,20 @@ RunResult run_result_from_json(const nlohmann::json& j) {
   r.infeasible_steps = j.at("infeasible_steps").get<long>();
   r.failed_steps = j.at("failed_steps").get<long>();
   r.fallback_steps = j.at("fallback_steps").get<long>();
+  r.policy_steps = j.at("policy_steps").get<long>();
   r.run_csv = j.at("run_csv").get<std::string>();
   r.run_summary = j.at("run_summary").get<std::string>();
   return r;
 }
 
 namespace {
-// Steps whose applied input did not come from the law's program: today every step on which the
-// loop's failure policy acted. A law-level fallback reported by its own StepStatus belongs
-// here too (add its status to this test).
+// A step whose input came from the law's own fallback chain (e.g. the rocket's relaxed program
+// or its thrust limits), and one on which the loop's failure policy acted instead.
 bool is_fallback_step(const sim::RunLog& log, std::size_t k) {
-  return log.action[k] != sim::PolicyAction::None;
+  return log.action[k] == sim::PolicyAction::LawFallback;
+}
+bool is_policy_step(const sim::RunLog& log, std::size_t k) {
+  return log.action[k] != sim::PolicyAction::None && !is_fallback_step(log, k);
 }
 }  // namespace
 
@@ -899,6 +903,7 @@ RunResult run_campaign_run(const Campaign& c, long index, KeepRuns keep) {
     const auto kk = static_cast<std::size_t>(k);
     if (!sim::is_ok(log.status[kk])) ++out.failed_steps;
     if (is_fallback_step(log, kk)) ++out.fallback_steps;
+    if (is_policy_step(log, kk)) ++out.policy_steps;
   }
   const sim::SignalLayout& L = loop.layout();
   const sim::StateGroup *gm = L.group("m"), *gr = L.group("r"), *gv = L.group("v");
@@ -1008,7 +1013,7 @@ std::string campaign_csv(const Campaign& c, const std::vector<RunResult>& rows_i
   };
   for (const auto& n : names) add(csv_field("min_h_steps." + n));
   for (const auto& n : names) add(csv_field("min_h_substeps." + n));
-  out += ",steps,infeasible_steps,failed_steps,fallback_steps\n";
+  out += ",steps,infeasible_steps,failed_steps,fallback_steps,policy_steps\n";
   for (const RunResult* r : rows) {
     out += std::to_string(r->index);
     add(std::to_string(r->seed));
@@ -1030,7 +1035,8 @@ std::string campaign_csv(const Campaign& c, const std::vector<RunResult>& rows_i
         add(it == r->safety.end() ? std::string("nan")
                                   : cell(pass == 0 ? r->min_at_steps[k] : r->min_at_substeps[k]));
       }
-    for (long v : {r->steps, r->infeasible_steps, r->failed_steps, r->fallback_steps})
+    for (long v :
+         {r->steps, r->infeasible_steps, r->failed_steps, r->fallback_steps, r->policy_steps})
       add(std::to_string(v));
     out += '\n';
   }

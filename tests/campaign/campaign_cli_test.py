@@ -100,6 +100,9 @@ def main():
             ok = r["outcome"] in ("landed", "converged") and all(m >= 0 for m in margins)
             check((r["safe"] == "1") == ok, f"run {r['index']}: safe disagrees with the margins")
             check(r["fuel"] != "nan" and r["landing_error"] != "nan", "rocket metrics missing")
+            # Every failed step's input came from the law's fallback chain or the failure policy.
+            check(int(r["failed_steps"]) == int(r["fallback_steps"]) + int(r["policy_steps"]),
+                  f"run {r['index']}: failed steps != fallback + policy steps")
         p = run([cli, "campaign", rocket, "--out", out, "--keep-runs", "none", "--quiet"])
         check(p.returncode == 0 and not os.path.exists(os.path.join(out, "runs")),
               "a second campaign into the same folder must replace the first's files")

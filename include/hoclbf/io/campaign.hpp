@@ -129,7 +129,9 @@ struct RunResult {
   double landing_x = 0.0, landing_y = 0.0;            ///< (r − r_f)_xy at the end (rocket)
   std::vector<std::string> safety;                    ///< safety function names …
   std::vector<double> min_at_steps, min_at_substeps;  ///< … and their worst values
-  long steps = 0, infeasible_steps = 0, failed_steps = 0, fallback_steps = 0;
+  /// Control steps; whose program was infeasible; not ok/reduced_accuracy; whose input came
+  /// from the law's fallback chain (policy law_fallback); from the loop's failure policy.
+  long steps = 0, infeasible_steps = 0, failed_steps = 0, fallback_steps = 0, policy_steps = 0;
   std::string run_csv, run_summary;  ///< per-run files, when kept
 };
 nlohmann::json to_json(const RunResult& r);
