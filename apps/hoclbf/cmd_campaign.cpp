@@ -1,7 +1,7 @@
 // `hoclbf campaign FILE.toml [--runs N] [--threads T] [--seed S] [--out DIR]
-// [--keep-runs none|failed|all] [--quiet]`: a Monte Carlo campaign (docs/campaigns.md) on
-// threads and, when built with HOCLBF_MPI and started by an MPI launcher, on MPI ranks (run i
-// on rank i % size; rank 0 gathers the rows and writes every file).
+// [--keep-runs none|failed|all] [--scvx off|viability|open_loop] [--quiet]`: a Monte Carlo campaign
+// (docs/campaigns.md) on threads and, when built with HOCLBF_MPI and started by an MPI launcher, on
+// MPI ranks (run i on rank i % size; rank 0 gathers the rows and writes every file).
 #include <unistd.h>
 
 #include <algorithm>
@@ -166,7 +166,7 @@ class Progress {
 };
 
 struct Options {
-  std::string file, out, keep;
+  std::string file, out, keep, scvx;
   long runs = -1;
   long long seed = -1;
   int threads = 0;
@@ -189,6 +189,10 @@ int campaign(const Options& opt) {
     if (opt.seed >= 0) c.seed = static_cast<std::uint64_t>(opt.seed);
     if (!opt.out.empty()) c.out_dir = opt.out;
     if (!opt.keep.empty()) c.keep_runs = io::parse_keep_runs(opt.keep);
+    if (!opt.scvx.empty()) {
+      c.scvx = io::parse_scvx_mode(opt.scvx);
+      c.scvx_line = 0;
+    }
     io::precheck_campaign(c);
   } catch (const std::exception& e) {
     // Every rank finds the same error; one message.
@@ -314,6 +318,10 @@ const hoclbf::app::CommandRegistrar registrar{
       sub.add_option("--keep-runs", o->keep,
                      "Per-run run.csv + summary.json: none, failed (default: not safe), all")
           ->check(CLI::IsMember({"none", "failed", "all"}));
+      sub.add_option("--scvx", o->scvx,
+                     "SCvx per run: off, viability (viable flag), open_loop (and its plan flown "
+                     "open loop) (default: [campaign] scvx)")
+          ->check(CLI::IsMember({"off", "viability", "open_loop"}));
       sub.add_flag("--quiet", o->quiet, "No progress line and no summary on success");
       return [o]() { return campaign(*o); };
     }};

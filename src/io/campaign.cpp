@@ -12,12 +12,14 @@
 #include <thread>
 
 #include "hoclbf/io/atomic_file.hpp"
+#include "hoclbf/io/campaign_scvx.hpp"
 #include "hoclbf/io/run_output.hpp"
 #include "hoclbf/io/scenario.hpp"
 #include "hoclbf/io/scenario_rocket6dof.hpp"
 #include "hoclbf/math/format.hpp"
 #include "hoclbf/math/quaternion.hpp"
 #include "hoclbf/sim/closed_loop.hpp"
+#include "hoclbf/sim/input_sequence.hpp"
 
 namespace hoclbf::io {
 
@@ -619,6 +621,26 @@ std::string_view to_string(KeepRuns keep) noexcept {
   return "?";
 }
 
+ScvxMode parse_scvx_mode(const std::string& text) {
+  if (text == "off") return ScvxMode::Off;
+  if (text == "viability") return ScvxMode::Viability;
+  if (text == "open_loop") return ScvxMode::OpenLoop;
+  throw CampaignError("scvx must be one of \"off\", \"viability\", \"open_loop\", got \"" + text +
+                      "\"");
+}
+
+std::string_view to_string(ScvxMode mode) noexcept {
+  switch (mode) {
+    case ScvxMode::Off:
+      return "off";
+    case ScvxMode::Viability:
+      return "viability";
+    case ScvxMode::OpenLoop:
+      return "open_loop";
+  }
+  return "?";
+}
+
 std::uint64_t run_seed(std::uint64_t seed, long index) {
   std::uint64_t a = seed;
   std::uint64_t b = static_cast<std::uint64_t>(index) ^ splitmix64(a);
@@ -670,6 +692,14 @@ Campaign parse_campaign(std::string_view text, const std::string& file) {
   } catch (const CampaignError& e) {
     r.at("keep_runs").fail(std::string(e.what()).substr(std::string("keep_runs ").size()));
   }
+  const std::string scvx = r.string("scvx", std::string("off"));
+  try {
+    c.scvx = parse_scvx_mode(scvx);
+  } catch (const CampaignError& e) {
+    r.at("scvx").fail(std::string(e.what()).substr(std::string("scvx ").size()));
+  }
+  c.scvx_line = r.at("scvx").line;
+  c.scvx_nodes = static_cast<int>(r.integer("scvx_nodes", 50, 3));
   r.finish();
 
   std::ifstream sin(c.scenario_file, std::ios::binary);
@@ -731,9 +761,9 @@ void precheck_campaign(const Campaign& c) {
     Sample s = draw_sample(c, i);
     if (i == 0) first = std::move(s);
   }
+  std::string model;
   try {
-    (void)parse_scenario(first.scenario, c.scenario_file);
-    return;
+    model = parse_scenario(first.scenario, c.scenario_file).model;
   } catch (const ScenarioError& whole) {
     // The base itself?
     toml::table base = c.base;
@@ -768,6 +798,12 @@ void precheck_campaign(const Campaign& c) {
     }
     throw CampaignError(c.file + ": run 0: the scenario rejects the sample: " + whole.what());
   }
+  if (c.scvx != ScvxMode::Off && model != "rocket6dof")
+    throw CampaignError((c.scvx_line > 0 ? line_prefix(c.file, c.scvx_line) + ": campaign.scvx"
+                                         : std::string("--scvx")) +
+                        ": \"" + std::string(to_string(c.scvx)) +
+                        "\" needs a rocket6dof base scenario (SCvx lands the rocket), " +
+                        c.scenario_file + " is model \"" + model + "\"");
 }
 
 nlohmann::json to_json(const RunResult& r) {
@@ -796,6 +832,24 @@ nlohmann::json to_json(const RunResult& r) {
                    {"infeasible_steps", r.infeasible_steps},
                    {"failed_steps", r.failed_steps},
                    {"fallback_steps", r.fallback_steps},
+                   {"scvx_status", r.scvx_status},
+                   {"viable", r.viable},
+                   {"scvx_iterations", r.scvx_iterations},
+                   {"scvx_t_f", num(r.scvx_t_f)},
+                   {"scvx_fuel", num(r.scvx_fuel)},
+                   {"scvx_worst_margin", num(r.scvx_worst_margin)},
+                   {"scvx_worst_constraint", r.scvx_worst_constraint},
+                   {"scvx_terminal_error", num(r.scvx_terminal_error)},
+                   {"scvx_time_s", num(r.scvx_time_s)},
+                   {"open_loop_outcome", r.open_loop_outcome},
+                   {"open_loop_safe", r.open_loop_safe},
+                   {"open_loop_t_f", num(r.open_loop_t_f)},
+                   {"open_loop_fuel", num(r.open_loop_fuel)},
+                   {"open_loop_landing_error", num(r.open_loop_landing_error)},
+                   {"open_loop_touchdown_speed", num(r.open_loop_touchdown_speed)},
+                   {"open_loop_min_h", num(r.open_loop_min_h)},
+                   {"open_loop_violated", r.open_loop_violated},
+                   {"open_loop_reason", r.open_loop_reason},
                    {"run_csv", r.run_csv},
                    {"run_summary", r.run_summary}};
   for (double v : r.min_at_steps) j["min_at_steps"].push_back(num(v));
@@ -830,6 +884,24 @@ RunResult run_result_from_json(const nlohmann::json& j) {
   r.infeasible_steps = j.at("infeasible_steps").get<long>();
   r.failed_steps = j.at("failed_steps").get<long>();
   r.fallback_steps = j.at("fallback_steps").get<long>();
+  r.scvx_status = j.at("scvx_status").get<std::string>();
+  r.viable = j.at("viable").get<bool>();
+  r.scvx_iterations = j.at("scvx_iterations").get<int>();
+  r.scvx_t_f = num(j.at("scvx_t_f"));
+  r.scvx_fuel = num(j.at("scvx_fuel"));
+  r.scvx_worst_margin = num(j.at("scvx_worst_margin"));
+  r.scvx_worst_constraint = j.at("scvx_worst_constraint").get<std::string>();
+  r.scvx_terminal_error = num(j.at("scvx_terminal_error"));
+  r.scvx_time_s = num(j.at("scvx_time_s"));
+  r.open_loop_outcome = j.at("open_loop_outcome").get<std::string>();
+  r.open_loop_safe = j.at("open_loop_safe").get<bool>();
+  r.open_loop_t_f = num(j.at("open_loop_t_f"));
+  r.open_loop_fuel = num(j.at("open_loop_fuel"));
+  r.open_loop_landing_error = num(j.at("open_loop_landing_error"));
+  r.open_loop_touchdown_speed = num(j.at("open_loop_touchdown_speed"));
+  r.open_loop_min_h = num(j.at("open_loop_min_h"));
+  r.open_loop_violated = j.at("open_loop_violated").get<std::string>();
+  r.open_loop_reason = j.at("open_loop_reason").get<std::string>();
   r.run_csv = j.at("run_csv").get<std::string>();
   r.run_summary = j.at("run_summary").get<std::string>();
   return r;
@@ -842,6 +914,147 @@ namespace {
 bool is_fallback_step(const sim::RunLog& log, std::size_t k) {
   return log.action[k] != sim::PolicyAction::None;
 }
+
+// The figures of a finished flight that the campaign records for the controller's run and
+// for the open-loop playback alike.
+struct Flight {
+  std::string outcome;
+  bool safe = false;
+  double t_f = kNaN, fuel = kNaN, landing_error = kNaN, touchdown_speed = kNaN;
+  double landing_x = kNaN, landing_y = kNaN;
+};
+Flight flight_figures(const sim::ClosedLoop& loop, const sim::RunSummary& sum) {
+  Flight f;
+  f.outcome = std::string(sim::to_string(sum.outcome));
+  f.t_f = sum.final_time;
+  bool margins_ok = true;
+  // NaN counts as a violation (a safety function that could not be evaluated).
+  for (const auto& m : sum.safety)
+    margins_ok = margins_ok && m.at_steps.value >= 0.0 && m.at_substeps.value >= 0.0;
+  f.safe = (f.outcome == "landed" || f.outcome == "converged") && margins_ok;
+  const sim::SignalLayout& L = loop.layout();
+  const sim::StateGroup *gm = L.group("m"), *gr = L.group("r"), *gv = L.group("v");
+  if (gm != nullptr && gr != nullptr && gv != nullptr && gr->size == 3 && gv->size == 3) {
+    const RocketRunMetrics m = rocket_run_metrics(L, loop.log(), sum, loop.settings());
+    f.fuel = m.fuel_used;
+    f.landing_error = m.landing_error;
+    f.touchdown_speed = m.touchdown_speed;
+    Eigen::Vector2d r_f = Eigen::Vector2d::Zero();
+    if (loop.settings().target.size() == sum.final_state.size())
+      r_f = loop.settings().target.segment<2>(gr->offset);
+    f.landing_x = sum.final_state(gr->offset) - r_f(0);
+    f.landing_y = sum.final_state(gr->offset + 1) - r_f(1);
+  }
+  return f;
+}
+
+// The controller's safety functions with the glide slope not counted within `radius` of the
+// pad (the open-loop playback's judge, see scvx_for_run).
+class PadExemptSafety final : public sim::ControlLaw {
+ public:
+  PadExemptSafety(sim::ControlLaw& law, const Eigen::Vector3d& r_f, double radius)
+      : law_(law), r_f_(r_f), radius_(radius) {
+    const auto& names = law.layout().cbf;
+    const auto it = std::find(names.begin(), names.end(), "glide_slope");
+    glide_ = it == names.end() ? -1 : static_cast<int>(it - names.begin());
+  }
+  const sim::LawLayout& layout() const noexcept override { return law_.layout(); }
+  void control(double, const Eigen::VectorXd&, Eigen::VectorXd& u,
+               sim::StepReport& report) noexcept override {
+    u.setZero();
+    report.status = sim::StepStatus::Ok;
+  }
+  void safety(double t, const Eigen::VectorXd& x, Eigen::VectorXd& h) noexcept override {
+    law_.safety(t, x, h);
+    if (glide_ >= 0 && (x.segment<3>(models::Rocket6DoF::kPosition) - r_f_).norm() < radius_)
+      h(glide_) = std::numeric_limits<double>::infinity();
+  }
+  void reset(const Eigen::VectorXd& x0) override { law_.reset(x0); }
+  int state_dim() const noexcept override { return law_.state_dim(); }
+
+ private:
+  sim::ControlLaw& law_;
+  Eigen::Vector3d r_f_;
+  double radius_;
+  int glide_ = -1;
+};
+
+// SCvx from the run's start (and, OpenLoop, its plan flown through the run's parts).
+void scvx_for_run(const Campaign& c, Scenario& sc, RunResult& out) {
+  const auto* rs = std::any_cast<RocketModelSettings>(&sc.model_settings);
+  if (rs == nullptr) {
+    out.scvx_status = "invalid_problem: not a rocket6dof scenario";
+    return;
+  }
+  ScvxViability v;
+  try {
+    scvx::Settings settings;
+    settings.K = c.scvx_nodes;
+    v = rocket_scvx_viability(rocket_scvx_problem(*rs, sc.x0), settings);
+  } catch (const std::exception& e) {
+    v.status_text = std::string("invalid_problem: ") + e.what();
+  }
+  out.scvx_status = v.status_text;
+  out.viable = v.viable;
+  out.scvx_iterations = v.iterations;
+  out.scvx_t_f = v.t_f;
+  out.scvx_fuel = v.fuel;
+  out.scvx_worst_margin = v.worst_margin;
+  out.scvx_worst_constraint = v.worst_constraint;
+  out.scvx_terminal_error = v.terminal_error;
+  out.scvx_time_s = v.time_s;
+  if (c.scvx != ScvxMode::OpenLoop) return;
+  if (!v.plan_available()) {
+    out.open_loop_outcome = "no_plan";
+    return;
+  }
+  // The same plant, events, disturbance and sensing as the controller's run (setup resets the
+  // disturbance and sensing streams: the same gusts); the controller only judges safety.
+  // The loop holds each control step's input over dt: sampling the FOH at mid-period makes
+  // each held value the plan's mean over that period (for a linear segment), so the played
+  // impulse matches the plan's. The plan ends at its touchdown (r_f at v_f on the ground),
+  // where the engine is cut; the playback is judged at ground contact, with the same landing
+  // thresholds (the arrival event, ‖r − r_f‖ < stop_epsilon, would judge the plan where it is
+  // still braking), and the glide slope is not judged inside that stop_epsilon ball, which the
+  // controller's run never enters (its run ends at arrival).
+  PadExemptSafety judge(*sc.parts.law, rs->controller.guidance.r_f, rs->landing.stop_epsilon);
+  sim::InputSequenceLaw plan(v.node_times, v.inputs,
+                             {.hold = sim::InputHold::FirstOrder,
+                              .sample_offset = 0.5 * sc.loop.dt,
+                              .zero_after_end = true},
+                             &judge);
+  sim::LoopSettings settings = sc.loop;
+  const sim::EventRule* events = sc.parts.events.get();
+  if (events != nullptr) {
+    const auto& names = events->names();
+    const auto it = std::find(names.begin(), names.end(), "ground");
+    if (it != names.end()) {
+      settings.stop_on_all_events = false;
+      settings.stop_events = {static_cast<int>(it - names.begin())};
+    }
+  }
+  sim::LoopParts parts = sc.parts.view();
+  parts.law = &plan;
+  sim::ClosedLoop loop;
+  loop.setup(parts, settings, sc.x0);
+  while (loop.step()) {
+  }
+  const sim::RunSummary sum = loop.summary();
+  const Flight f = flight_figures(loop, sum);
+  out.open_loop_reason = sum.reason;
+  out.open_loop_outcome = f.outcome;
+  out.open_loop_safe = f.safe;
+  out.open_loop_t_f = f.t_f;
+  out.open_loop_fuel = f.fuel;
+  out.open_loop_landing_error = f.landing_error;
+  out.open_loop_touchdown_speed = f.touchdown_speed;
+  out.open_loop_min_h = std::numeric_limits<double>::infinity();
+  for (const auto& m : sum.safety)
+    for (double h : {m.at_steps.value, m.at_substeps.value})
+      if (!(h >= out.open_loop_min_h)) out.open_loop_min_h = h;
+  for (const auto& n : sum.violated)
+    out.open_loop_violated += (out.open_loop_violated.empty() ? "" : ";") + n;
+}
 }  // namespace
 
 RunResult run_campaign_run(const Campaign& c, long index, KeepRuns keep) {
@@ -849,6 +1062,9 @@ RunResult run_campaign_run(const Campaign& c, long index, KeepRuns keep) {
   out.index = index;
   out.first_failure_time = out.final_time = out.fuel = out.landing_error = out.touchdown_speed =
       out.landing_x = out.landing_y = kNaN;
+  out.scvx_t_f = out.scvx_fuel = out.scvx_worst_margin = out.scvx_terminal_error = out.scvx_time_s =
+      out.open_loop_t_f = out.open_loop_fuel = out.open_loop_landing_error =
+          out.open_loop_touchdown_speed = out.open_loop_min_h = kNaN;
   Sample s;
   try {
     s = draw_sample(c, index);
@@ -881,43 +1097,36 @@ RunResult run_campaign_run(const Campaign& c, long index, KeepRuns keep) {
   }
   const sim::RunSummary sum = loop.summary();
   const sim::RunLog& log = loop.log();
-  out.outcome = std::string(sim::to_string(sum.outcome));
+  const Flight f = flight_figures(loop, sum);
+  out.outcome = f.outcome;
+  out.safe = f.safe;
   out.reason = sum.reason;
   out.final_time = sum.final_time;
   out.steps = static_cast<long>(sum.steps);
-  bool margins_ok = true;
   for (const auto& m : sum.safety) {
     out.safety.push_back(m.name);
     out.min_at_steps.push_back(m.at_steps.value);
     out.min_at_substeps.push_back(m.at_substeps.value);
-    // NaN counts as a violation (a safety function that could not be evaluated).
-    margins_ok = margins_ok && m.at_steps.value >= 0.0 && m.at_substeps.value >= 0.0;
   }
-  out.safe = (out.outcome == "landed" || out.outcome == "converged") && margins_ok;
   out.infeasible_steps = sum.status_counts[static_cast<std::size_t>(sim::StepStatus::Infeasible)];
   for (Eigen::Index k = 0; k < log.rows; ++k) {
     const auto kk = static_cast<std::size_t>(k);
     if (!sim::is_ok(log.status[kk])) ++out.failed_steps;
     if (is_fallback_step(log, kk)) ++out.fallback_steps;
   }
+  out.fuel = f.fuel;
+  out.landing_error = f.landing_error;
+  out.touchdown_speed = f.touchdown_speed;
+  out.landing_x = f.landing_x;
+  out.landing_y = f.landing_y;
   const sim::SignalLayout& L = loop.layout();
-  const sim::StateGroup *gm = L.group("m"), *gr = L.group("r"), *gv = L.group("v");
-  if (gm != nullptr && gr != nullptr && gv != nullptr && gr->size == 3 && gv->size == 3) {
-    const RocketRunMetrics m = rocket_run_metrics(L, log, sum, loop.settings());
-    out.fuel = m.fuel_used;
-    out.landing_error = m.landing_error;
-    out.touchdown_speed = m.touchdown_speed;
-    Eigen::Vector2d r_f = Eigen::Vector2d::Zero();
-    if (loop.settings().target.size() == sum.final_state.size())
-      r_f = loop.settings().target.segment<2>(gr->offset);
-    out.landing_x = sum.final_state(gr->offset) - r_f(0);
-    out.landing_y = sum.final_state(gr->offset + 1) - r_f(1);
-  }
   if (keep == KeepRuns::All || (keep == KeepRuns::Failed && !out.safe)) {
     const RunInfo info{sc.name, sc.file, sc.model, sc.controller_mode, sc.description};
     out.run_csv = run_csv(L, log);
     out.run_summary = run_summary_json(info, L, sum, loop.settings()).dump(2) + "\n";
   }
+  // After the controller's run: the open-loop playback re-uses its parts.
+  if (c.scvx != ScvxMode::Off) scvx_for_run(c, sc, out);
   return out;
 }
 
@@ -1008,7 +1217,11 @@ std::string campaign_csv(const Campaign& c, const std::vector<RunResult>& rows_i
   };
   for (const auto& n : names) add(csv_field("min_h_steps." + n));
   for (const auto& n : names) add(csv_field("min_h_substeps." + n));
-  out += ",steps,infeasible_steps,failed_steps,fallback_steps\n";
+  out +=
+      ",steps,infeasible_steps,failed_steps,fallback_steps,scvx_status,viable,scvx_iterations,"
+      "scvx_t_f,scvx_fuel,scvx_worst_margin,scvx_worst_constraint,scvx_terminal_error,"
+      "open_loop_outcome,open_loop_safe,open_loop_t_f,open_loop_fuel,open_loop_landing_error,"
+      "open_loop_touchdown_speed,open_loop_min_h,open_loop_violated,open_loop_reason\n";
   for (const RunResult* r : rows) {
     out += std::to_string(r->index);
     add(std::to_string(r->seed));
@@ -1032,6 +1245,22 @@ std::string campaign_csv(const Campaign& c, const std::vector<RunResult>& rows_i
       }
     for (long v : {r->steps, r->infeasible_steps, r->failed_steps, r->fallback_steps})
       add(std::to_string(v));
+    // SCvx cells: empty when not computed (scvx off, or a rejected run).
+    const bool scvx = !r->scvx_status.empty();
+    add(csv_field(r->scvx_status));
+    add(scvx ? (r->viable ? "1" : "0") : "");
+    add(scvx ? std::to_string(r->scvx_iterations) : "");
+    for (double v : {r->scvx_t_f, r->scvx_fuel, r->scvx_worst_margin}) add(scvx ? cell(v) : "");
+    add(csv_field(r->scvx_worst_constraint));
+    add(scvx ? cell(r->scvx_terminal_error) : "");
+    const bool flown = !r->open_loop_outcome.empty();
+    add(r->open_loop_outcome);
+    add(flown ? (r->open_loop_safe ? "1" : "0") : "");
+    for (double v : {r->open_loop_t_f, r->open_loop_fuel, r->open_loop_landing_error,
+                     r->open_loop_touchdown_speed, r->open_loop_min_h})
+      add(flown ? cell(v) : "");
+    add(csv_field(r->open_loop_violated));
+    add(csv_field(r->open_loop_reason));
     out += '\n';
   }
   return out;
@@ -1085,7 +1314,76 @@ nlohmann::json campaign_summary(const Campaign& c, const std::vector<RunResult>&
   json dispersions = json::array();
   for (const auto& d : c.dispersions)
     dispersions.push_back({{"key", d.key.text}, {"columns", d.columns}});
-  return json{
+  const auto rate = [&](long k, long n) {
+    const auto [a, b] = wilson_interval(k, n);
+    return json{
+        {"safe", k},
+        {"runs", n},
+        {"rate", n > 0 ? json(static_cast<double>(k) / static_cast<double>(n)) : json(nullptr)},
+        {"wilson95", {num(a), num(b)}}};
+  };
+  json scvx_block;
+  double scvx_time = 0.0;
+  if (c.scvx != ScvxMode::Off) {
+    json statuses = json::object(), non_viable_outcomes = json::object();
+    json ol_outcomes = json::object(), non_viable_indices = json::array();
+    long viable = 0, safe_viable = 0, nv_safe = 0, nv_fallback_runs = 0, nv_fallback_steps = 0;
+    long ol_safe = 0, ol_safe_viable = 0;
+    std::vector<double> plan_tf, plan_fuel, ol_tf, ol_fuel, ol_err;
+    for (const auto& r : rows) {
+      const std::string st = r.scvx_status.empty() ? "not_computed" : r.scvx_status;
+      statuses[st] = statuses.value(st, 0L) + 1;
+      scvx_time += std::isfinite(r.scvx_time_s) ? r.scvx_time_s : 0.0;
+      if (r.viable) {
+        ++viable;
+        safe_viable += r.safe ? 1 : 0;
+        ol_safe_viable += r.open_loop_safe ? 1 : 0;
+        plan_tf.push_back(r.scvx_t_f);
+        plan_fuel.push_back(r.scvx_fuel);
+      } else {
+        non_viable_indices.push_back(r.index);
+        non_viable_outcomes[r.outcome] = non_viable_outcomes.value(r.outcome, 0L) + 1;
+        nv_safe += r.safe ? 1 : 0;
+        nv_fallback_runs += r.fallback_steps > 0 ? 1 : 0;
+        nv_fallback_steps += r.fallback_steps;
+      }
+      if (c.scvx == ScvxMode::OpenLoop) {
+        const std::string o = r.open_loop_outcome.empty() ? "not_flown" : r.open_loop_outcome;
+        ol_outcomes[o] = ol_outcomes.value(o, 0L) + 1;
+        if (r.open_loop_safe) {
+          ++ol_safe;
+          ol_tf.push_back(r.open_loop_t_f);
+          ol_fuel.push_back(r.open_loop_fuel);
+          ol_err.push_back(r.open_loop_landing_error);
+        }
+      }
+    }
+    scvx_block =
+        json{{"mode", std::string(to_string(c.scvx))},
+             {"nodes", c.scvx_nodes},
+             {"statuses", statuses},
+             {"viable", viable},
+             {"non_viable", done - viable},
+             {"safe_all_starts", rate(safe, done)},
+             {"safe_viable_starts", rate(safe_viable, viable)},
+             {"non_viable_runs",
+              {{"count", done - viable},
+               {"safe", nv_safe},
+               {"outcomes", non_viable_outcomes},
+               {"runs_with_fallback_steps", nv_fallback_runs},
+               {"fallback_steps", nv_fallback_steps},
+               {"indices", non_viable_indices}}},
+             {"plan_viable_starts", {{"t_f", stats(plan_tf)}, {"fuel", stats(plan_fuel)}}}};
+    if (c.scvx == ScvxMode::OpenLoop)
+      scvx_block["open_loop"] = json{
+          {"input", "the plan's first-order hold sampled at each control step, held over dt"},
+          {"outcomes", ol_outcomes},
+          {"safe_all_starts", rate(ol_safe, done)},
+          {"safe_viable_starts", rate(ol_safe_viable, viable)},
+          {"safe_runs",
+           {{"t_f", stats(ol_tf)}, {"fuel", stats(ol_fuel)}, {"landing_error", stats(ol_err)}}}};
+  }
+  json out = json{
       {"campaign",
        {{"name", c.name},
         {"file", c.file},
@@ -1109,6 +1407,14 @@ nlohmann::json campaign_summary(const Campaign& c, const std::vector<RunResult>&
         {"wall_time_s", exec.wall_time_s},
         {"runs_per_s", exec.wall_time_s > 0.0 ? json(static_cast<double>(done) / exec.wall_time_s)
                                               : json(nullptr)}}}};
+  out["campaign"]["scvx"] = std::string(to_string(c.scvx));
+  if (c.scvx != ScvxMode::Off) {
+    out["scvx"] = scvx_block;
+    out["execution"]["scvx_time_s"] = scvx_time;
+    out["execution"]["scvx_time_per_run_s"] =
+        done > 0 ? json(scvx_time / static_cast<double>(done)) : json(nullptr);
+  }
+  return out;
 }
 
 void prepare_campaign_dir(const std::filesystem::path& dir) {

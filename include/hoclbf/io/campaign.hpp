@@ -40,6 +40,12 @@ enum class KeepRuns : std::uint8_t { None, Failed, All };
 KeepRuns parse_keep_runs(const std::string& text);  ///< "none" | "failed" | "all"
 std::string_view to_string(KeepRuns keep) noexcept;
 
+/// SCvx in a rocket campaign (docs/campaigns.md §SCvx): off; viability of every start
+/// (io/campaign_scvx.hpp); viability and the SCvx plan flown open loop through the run's plant.
+enum class ScvxMode : std::uint8_t { Off, Viability, OpenLoop };
+ScvxMode parse_scvx_mode(const std::string& text);  ///< "off" | "viability" | "open_loop"
+std::string_view to_string(ScvxMode mode) noexcept;
+
 /// One scalar distribution.
 struct Distribution {
   enum class Kind : std::uint8_t { Uniform, Normal, TruncatedNormal, Choice };
@@ -86,6 +92,9 @@ struct Campaign {
   std::uint64_t seed = 0;     ///< [campaign] seed
   std::string out_dir;        ///< [campaign] out (default results/<name>)
   KeepRuns keep_runs = KeepRuns::Failed;
+  ScvxMode scvx = ScvxMode::Off;        ///< [campaign] scvx
+  int scvx_line = 0;                    ///< its line (0: default or --scvx)
+  int scvx_nodes = 50;                  ///< [campaign] scvx_nodes: SCvx's K
   std::vector<Dispersion> dispersions;  ///< in the order they are applied
   std::vector<std::string> columns;     ///< every dispersed value column, in order
 };
@@ -112,7 +121,8 @@ Sample draw_sample(const Campaign& c, long index);
 
 /// Every error before a run starts: draws every run's sample (sampler errors name the run),
 /// builds run 0's scenario (a rejected value is reported at the dispersion's line; a key the
-/// base file lacks and the scenario does not accept is an error there too).
+/// base file lacks and the scenario does not accept is an error there too); with scvx on, the
+/// base scenario must be a rocket6dof one.
 void precheck_campaign(const Campaign& c);
 
 /// One row of campaign.csv.
@@ -130,6 +140,22 @@ struct RunResult {
   std::vector<std::string> safety;                    ///< safety function names …
   std::vector<double> min_at_steps, min_at_substeps;  ///< … and their worst values
   long steps = 0, infeasible_steps = 0, failed_steps = 0, fallback_steps = 0;
+  // SCvx (ScvxMode ≠ Off; docs/campaigns.md §SCvx). scvx_status empty: not computed.
+  std::string scvx_status;
+  bool viable = false;
+  int scvx_iterations = 0;
+  double scvx_t_f = 0.0, scvx_fuel = 0.0, scvx_worst_margin = 0.0, scvx_terminal_error = 0.0;
+  std::string scvx_worst_constraint;
+  double scvx_time_s = 0.0;  ///< wall time (summary.json execution only: not deterministic)
+  // The SCvx plan flown open loop (ScvxMode::OpenLoop). open_loop_outcome empty: not flown;
+  // "no_plan": SCvx did not converge.
+  std::string open_loop_outcome;
+  bool open_loop_safe = false;
+  double open_loop_t_f = 0.0, open_loop_fuel = 0.0, open_loop_landing_error = 0.0,
+         open_loop_touchdown_speed = 0.0;
+  double open_loop_min_h = 0.0;      ///< worst safety margin (steps and sub-steps)
+  std::string open_loop_violated;    ///< the safety functions < 0, ';'-separated
+  std::string open_loop_reason;      ///< the playback's outcome reason
   std::string run_csv, run_summary;  ///< per-run files, when kept
 };
 nlohmann::json to_json(const RunResult& r);

@@ -1,0 +1,66 @@
+// hoclbf::io — SCvx in rocket campaigns (docs/campaigns.md §SCvx): is a landing that satisfies
+// every constraint reachable from a run's start (viability, independent of the controller),
+// and the SCvx plan flown open loop through the run's true plant.
+//
+// Usage:
+//   const auto& rs = std::any_cast<const hoclbf::io::RocketModelSettings&>(sc.model_settings);
+//   hoclbf::scvx::LandingProblem p = hoclbf::io::rocket_scvx_problem(rs, sc.x0);
+//   hoclbf::io::ScvxViability v = hoclbf::io::rocket_scvx_viability(p, {});
+//   if (v.plan_available()) {
+//     hoclbf::sim::InputSequenceLaw plan(v.node_times, v.inputs,
+//                                        hoclbf::sim::InputHold::FirstOrder, sc.parts.law.get());
+//     ...fly it with sc.parts' plant, events, disturbance and sensing...
+//   }
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+
+#include "hoclbf/io/scenario_rocket6dof.hpp"
+#include "hoclbf/scvx/scvx.hpp"
+
+namespace hoclbf::io {
+
+/// The SCvx landing problem of a rocket run: from x0 (the run's TRUE initial state) with the
+/// controller's vehicle model (settings.controller.vehicle, i.e. [model] with its glide slope)
+/// to the guidance's landing site r_f with the touchdown velocity v_f (inertial, equal to the
+/// body frame at the imposed upright final attitude), ω_f = 0; final mass free.
+scvx::LandingProblem rocket_scvx_problem(const RocketModelSettings& settings,
+                                         const Eigen::VectorXd& x0);
+
+/// A start is viable when SCvx converged and the single-shooting re-integration of its plan
+/// (scvx::reintegrate, 10 samples per interval) keeps every constraint margin of
+/// scvx::check_constraints ≥ −kViabilityMarginTol and ends within kViabilityTerminalTol of
+/// every imposed final value (position, velocity, attitude, rate).
+/// The margin tolerance: ‖T‖ ≥ T_min is imposed linearised at the nodes only, and the
+/// re-integration dips below it between nodes by up to ~2e-3 (0.7 % of T_min = 0.3;
+/// docs/scvx.md §6), which no real engine would notice; the other margins are ≥ −1e-5.
+inline constexpr double kViabilityMarginTol = 2e-3;
+/// The terminal tolerance: a quarter of the tightest landing threshold of the rocket's rule
+/// (5° tilt ≈ 0.044 in ‖Δq‖; speed 0.3, rate 0.1, pad 0.5), so a viable plan lands within
+/// every threshold with room to spare.
+inline constexpr double kViabilityTerminalTol = 1e-2;
+
+struct ScvxViability {
+  scvx::Status status = scvx::Status::Unsolved;
+  std::string status_text;  ///< scvx::to_string(status), or "invalid_problem: …"
+  int iterations = 0;
+  bool viable = false;
+  double t_f = 0.0;              ///< σ (NaN without a result)
+  double fuel = 0.0;             ///< m(0) − m(t_f) at the last node
+  double worst_margin = 0.0;     ///< smallest constraint margin on the re-integration
+  std::string worst_constraint;  ///< its name ("thrust_min", "glide_slope", …)
+  double terminal_error = 0.0;   ///< largest of the re-integration's terminal errors
+  double time_s = 0.0;           ///< setup + solve + re-integration (wall)
+  Eigen::VectorXd node_times;    ///< t_k = σ τ_k of the plan (K), when converged
+  Eigen::MatrixXd inputs;        ///< u_k = (T_B, τ_roll) at the nodes (4 × K), when converged
+  bool plan_available() const noexcept { return node_times.size() > 0; }
+};
+
+/// Solves the problem with `settings` and checks the result as described above. Never
+/// throws: an invalid problem (e.g. m(0) ≤ m_dry) gives status_text "invalid_problem: …"
+/// and viable = false.
+ScvxViability rocket_scvx_viability(const scvx::LandingProblem& problem,
+                                    const scvx::Settings& settings);
+
+}  // namespace hoclbf::io

@@ -1,0 +1,87 @@
+// SCvx viability of a rocket start and its plan (include/hoclbf/io/campaign_scvx.hpp).
+#include "hoclbf/io/campaign_scvx.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+#include "hoclbf/models/rocket6dof.hpp"
+
+namespace hoclbf::io {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
+
+scvx::LandingProblem rocket_scvx_problem(const RocketModelSettings& settings,
+                                         const Eigen::VectorXd& x0) {
+  using models::Rocket6DoF;
+  scvx::LandingProblem p;
+  p.name = "campaign_run";
+  p.vehicle = settings.controller.vehicle;
+  if (x0.size() != scvx::kNx)
+    throw std::invalid_argument("rocket_scvx_problem: x0 has " + std::to_string(x0.size()) +
+                                " entries, the rocket state " + std::to_string(scvx::kNx));
+  p.x_initial = x0;
+  const auto& g = settings.controller.guidance;
+  p.x_final = Rocket6DoF::make_state(p.vehicle.m_dry, g.r_f, g.v_f,
+                                     Eigen::Vector4d(1.0, 0.0, 0.0, 0.0), Eigen::Vector3d::Zero());
+  p.final_fixed.fill(true);
+  p.final_fixed[Rocket6DoF::kMass] = false;
+  return p;
+}
+
+ScvxViability rocket_scvx_viability(const scvx::LandingProblem& problem,
+                                    const scvx::Settings& settings) {
+  ScvxViability v;
+  v.t_f = v.fuel = v.worst_margin = v.terminal_error = kNaN;
+  const auto start = std::chrono::steady_clock::now();
+  const auto finish = [&] {
+    v.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return v;
+  };
+  scvx::Solver solver;
+  try {
+    solver.setup(problem, settings);
+  } catch (const std::exception& e) {
+    v.status_text = std::string("invalid_problem: ") + e.what();
+    return finish();
+  }
+  const scvx::Result& r = solver.solve();
+  v.status = r.status;
+  v.status_text = std::string(scvx::to_string(r.status));
+  v.iterations = r.iterations;
+  if (r.X.cols() == 0) return finish();
+  v.t_f = r.sigma;
+  v.fuel = problem.x_initial(models::Rocket6DoF::kMass) - r.final_mass();
+  if (r.status != scvx::Status::Converged) return finish();
+  const scvx::Trajectory dense = scvx::reintegrate(problem, r, 10);
+  const scvx::ConstraintReport rep = scvx::check_constraints(problem, dense);
+  const std::pair<const char*, double> margins[] = {{"mass", rep.mass.value},
+                                                    {"glide_slope", rep.glide_slope.value},
+                                                    {"rate", rep.rate.value},
+                                                    {"thrust_max", rep.thrust_max.value},
+                                                    {"thrust_min", rep.thrust_min.value},
+                                                    {"gimbal", rep.gimbal.value},
+                                                    {"roll_torque", rep.roll_torque.value},
+                                                    {"tilt", rep.tilt.value}};
+  v.worst_margin = std::numeric_limits<double>::infinity();
+  for (const auto& [name, value] : margins)
+    if (!(value >= v.worst_margin)) {  // NaN wins
+      v.worst_margin = value;
+      v.worst_constraint = name;
+    }
+  const scvx::TerminalError te = scvx::terminal_error(problem, dense);
+  v.terminal_error = std::max({te.position, te.velocity, te.attitude, te.rate});
+  if (std::isnan(te.position + te.velocity + te.attitude + te.rate)) v.terminal_error = kNaN;
+  v.viable = v.worst_margin >= -kViabilityMarginTol && v.terminal_error <= kViabilityTerminalTol;
+  const scvx::Trajectory nodes = scvx::node_trajectory(r);
+  v.node_times = nodes.t;
+  v.inputs = r.U;
+  return finish();
+}
+
+}  // namespace hoclbf::io
