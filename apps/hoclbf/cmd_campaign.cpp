@@ -284,10 +284,28 @@ int campaign(const Options& opt) {
                     100.0 * w[1].get<double>());
       os << buf;
     }
-    os << "; " << outcomes << "\n  wrote " << (dir / "campaign.csv").string() << ", "
-       << (dir / "summary.json").string() << " (" << kept << " run folder(s) kept) in "
-       << format_number(exec.wall_time_s) << " s on " << threads << " thread(s) x " << world.size
-       << " rank(s)\n";
+    os << "; " << outcomes << "\n";
+    if (sum.contains("scvx") && !rows.empty()) {
+      const auto& sv = sum["scvx"];
+      const auto pct = [](const nlohmann::json& rate) {
+        if (!rate["rate"].is_number()) return std::string("-");
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "%.1f %%, Wilson 95 %% [%.1f, %.1f] %%",
+                      100.0 * rate["rate"].get<double>(), 100.0 * rate["wilson95"][0].get<double>(),
+                      100.0 * rate["wilson95"][1].get<double>());
+        return std::string(buf);
+      };
+      os << "  SCvx: " << sv["viable"].get<long>() << " viable start(s), "
+         << sv["non_viable"].get<long>() << " not; safe among viable "
+         << sv["safe_viable_starts"]["safe"].get<long>() << " (" << pct(sv["safe_viable_starts"])
+         << ")\n";
+      if (sv.contains("open_loop"))
+        os << "  SCvx plan flown open loop: safe " << sv["open_loop"]["safe_all_starts"]["safe"]
+           << " (" << pct(sv["open_loop"]["safe_all_starts"]) << ")\n";
+    }
+    os << "  wrote " << (dir / "campaign.csv").string() << ", " << (dir / "summary.json").string()
+       << " (" << kept << " run folder(s) kept) in " << format_number(exec.wall_time_s) << " s on "
+       << threads << " thread(s) x " << world.size << " rank(s)\n";
   }
   if (rejected > 0) {
     for (const auto& r : rows)

@@ -839,6 +839,8 @@ nlohmann::json to_json(const RunResult& r) {
                    {"scvx_fuel", num(r.scvx_fuel)},
                    {"scvx_worst_margin", num(r.scvx_worst_margin)},
                    {"scvx_worst_constraint", r.scvx_worst_constraint},
+                   {"scvx_node_margin", num(r.scvx_node_margin)},
+                   {"scvx_nu", num(r.scvx_nu)},
                    {"scvx_terminal_error", num(r.scvx_terminal_error)},
                    {"scvx_time_s", num(r.scvx_time_s)},
                    {"open_loop_outcome", r.open_loop_outcome},
@@ -891,6 +893,8 @@ RunResult run_result_from_json(const nlohmann::json& j) {
   r.scvx_fuel = num(j.at("scvx_fuel"));
   r.scvx_worst_margin = num(j.at("scvx_worst_margin"));
   r.scvx_worst_constraint = j.at("scvx_worst_constraint").get<std::string>();
+  r.scvx_node_margin = num(j.at("scvx_node_margin"));
+  r.scvx_nu = num(j.at("scvx_nu"));
   r.scvx_terminal_error = num(j.at("scvx_terminal_error"));
   r.scvx_time_s = num(j.at("scvx_time_s"));
   r.open_loop_outcome = j.at("open_loop_outcome").get<std::string>();
@@ -1000,6 +1004,8 @@ void scvx_for_run(const Campaign& c, Scenario& sc, RunResult& out) {
   out.scvx_t_f = v.t_f;
   out.scvx_fuel = v.fuel;
   out.scvx_worst_margin = v.worst_margin;
+  out.scvx_node_margin = v.node_margin;
+  out.scvx_nu = v.nu_norm1;
   out.scvx_worst_constraint = v.worst_constraint;
   out.scvx_terminal_error = v.terminal_error;
   out.scvx_time_s = v.time_s;
@@ -1062,9 +1068,9 @@ RunResult run_campaign_run(const Campaign& c, long index, KeepRuns keep) {
   out.index = index;
   out.first_failure_time = out.final_time = out.fuel = out.landing_error = out.touchdown_speed =
       out.landing_x = out.landing_y = kNaN;
-  out.scvx_t_f = out.scvx_fuel = out.scvx_worst_margin = out.scvx_terminal_error = out.scvx_time_s =
-      out.open_loop_t_f = out.open_loop_fuel = out.open_loop_landing_error =
-          out.open_loop_touchdown_speed = out.open_loop_min_h = kNaN;
+  out.scvx_t_f = out.scvx_fuel = out.scvx_worst_margin = out.scvx_node_margin = out.scvx_nu =
+      out.scvx_terminal_error = out.scvx_time_s = out.open_loop_t_f = out.open_loop_fuel =
+          out.open_loop_landing_error = out.open_loop_touchdown_speed = out.open_loop_min_h = kNaN;
   Sample s;
   try {
     s = draw_sample(c, index);
@@ -1219,7 +1225,8 @@ std::string campaign_csv(const Campaign& c, const std::vector<RunResult>& rows_i
   for (const auto& n : names) add(csv_field("min_h_substeps." + n));
   out +=
       ",steps,infeasible_steps,failed_steps,fallback_steps,scvx_status,viable,scvx_iterations,"
-      "scvx_t_f,scvx_fuel,scvx_worst_margin,scvx_worst_constraint,scvx_terminal_error,"
+      "scvx_nu,scvx_t_f,scvx_fuel,scvx_node_margin,scvx_worst_margin,scvx_worst_constraint,"
+      "scvx_terminal_error,"
       "open_loop_outcome,open_loop_safe,open_loop_t_f,open_loop_fuel,open_loop_landing_error,"
       "open_loop_touchdown_speed,open_loop_min_h,open_loop_violated,open_loop_reason\n";
   for (const RunResult* r : rows) {
@@ -1250,7 +1257,9 @@ std::string campaign_csv(const Campaign& c, const std::vector<RunResult>& rows_i
     add(csv_field(r->scvx_status));
     add(scvx ? (r->viable ? "1" : "0") : "");
     add(scvx ? std::to_string(r->scvx_iterations) : "");
-    for (double v : {r->scvx_t_f, r->scvx_fuel, r->scvx_worst_margin}) add(scvx ? cell(v) : "");
+    for (double v :
+         {r->scvx_nu, r->scvx_t_f, r->scvx_fuel, r->scvx_node_margin, r->scvx_worst_margin})
+      add(scvx ? cell(v) : "");
     add(csv_field(r->scvx_worst_constraint));
     add(scvx ? cell(r->scvx_terminal_error) : "");
     const bool flown = !r->open_loop_outcome.empty();

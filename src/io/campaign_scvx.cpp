@@ -37,7 +37,7 @@ scvx::LandingProblem rocket_scvx_problem(const RocketModelSettings& settings,
 ScvxViability rocket_scvx_viability(const scvx::LandingProblem& problem,
                                     const scvx::Settings& settings) {
   ScvxViability v;
-  v.t_f = v.fuel = v.worst_margin = v.terminal_error = kNaN;
+  v.t_f = v.fuel = v.worst_margin = v.node_margin = v.terminal_error = v.nu_norm1 = kNaN;
   const auto start = std::chrono::steady_clock::now();
   const auto finish = [&] {
     v.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -54,30 +54,53 @@ ScvxViability rocket_scvx_viability(const scvx::LandingProblem& problem,
   v.status = r.status;
   v.status_text = std::string(scvx::to_string(r.status));
   v.iterations = r.iterations;
+  v.nu_norm1 = r.nu_norm1;
   if (r.X.cols() == 0) return finish();
   v.t_f = r.sigma;
   v.fuel = problem.x_initial(models::Rocket6DoF::kMass) - r.final_mass();
   if (r.status != scvx::Status::Converged) return finish();
   const scvx::Trajectory dense = scvx::reintegrate(problem, r, 10);
-  const scvx::ConstraintReport rep = scvx::check_constraints(problem, dense);
-  const std::pair<const char*, double> margins[] = {{"mass", rep.mass.value},
-                                                    {"glide_slope", rep.glide_slope.value},
-                                                    {"rate", rep.rate.value},
-                                                    {"thrust_max", rep.thrust_max.value},
-                                                    {"thrust_min", rep.thrust_min.value},
-                                                    {"gimbal", rep.gimbal.value},
-                                                    {"roll_torque", rep.roll_torque.value},
-                                                    {"tilt", rep.tilt.value}};
-  v.worst_margin = std::numeric_limits<double>::infinity();
-  for (const auto& [name, value] : margins)
-    if (!(value >= v.worst_margin)) {  // NaN wins
-      v.worst_margin = value;
-      v.worst_constraint = name;
+  // Margins of a trajectory's samples, the worst named.
+  const auto worst = [&](const scvx::Trajectory& tr, std::string* name) {
+    const scvx::ConstraintReport rep = scvx::check_constraints(problem, tr);
+    const std::pair<const char*, double> margins[] = {{"mass", rep.mass.value},
+                                                      {"glide_slope", rep.glide_slope.value},
+                                                      {"rate", rep.rate.value},
+                                                      {"thrust_max", rep.thrust_max.value},
+                                                      {"thrust_min", rep.thrust_min.value},
+                                                      {"gimbal", rep.gimbal.value},
+                                                      {"roll_torque", rep.roll_torque.value},
+                                                      {"tilt", rep.tilt.value}};
+    double w = std::numeric_limits<double>::infinity();
+    for (const auto& [n, value] : margins)
+      if (!(value >= w)) {  // NaN wins
+        w = value;
+        if (name != nullptr) *name = n;
+      }
+    return w;
+  };
+  v.worst_margin = worst(dense, &v.worst_constraint);
+  // The re-integrated (true-dynamics) states at the node times, with the plan's node inputs:
+  // where SCvx imposes the constraints.
+  scvx::Trajectory at_nodes;
+  Eigen::Index count = 0;
+  for (Eigen::Index i = 0; i < dense.node.size(); ++i) count += dense.node(i) >= 0 ? 1 : 0;
+  at_nodes.t.resize(count);
+  at_nodes.x.resize(dense.x.rows(), count);
+  at_nodes.u.resize(dense.u.rows(), count);
+  at_nodes.node.resize(count);
+  for (Eigen::Index i = 0, j = 0; i < dense.node.size(); ++i)
+    if (dense.node(i) >= 0) {
+      at_nodes.t(j) = dense.t(i);
+      at_nodes.x.col(j) = dense.x.col(i);
+      at_nodes.u.col(j) = dense.u.col(i);
+      at_nodes.node(j++) = dense.node(i);
     }
+  v.node_margin = worst(at_nodes, nullptr);
   const scvx::TerminalError te = scvx::terminal_error(problem, dense);
   v.terminal_error = std::max({te.position, te.velocity, te.attitude, te.rate});
   if (std::isnan(te.position + te.velocity + te.attitude + te.rate)) v.terminal_error = kNaN;
-  v.viable = v.worst_margin >= -kViabilityMarginTol && v.terminal_error <= kViabilityTerminalTol;
+  v.viable = v.node_margin >= -kViabilityMarginTol && v.terminal_error <= kViabilityTerminalTol;
   const scvx::Trajectory nodes = scvx::node_trajectory(r);
   v.node_times = nodes.t;
   v.inputs = r.U;

@@ -53,19 +53,21 @@ def main():
     rocket = os.path.join(data, "rocket.toml")
 
     if case in ("threads_match", "mpi_matches_threads"):
-        # The same campaign.csv byte for byte for 1 and 2 threads (and 2 MPI ranks).
-        for camp in (e1, rocket):
-            name = os.path.basename(camp)
+        # The same campaign.csv byte for byte for 1 and 2 threads (and 2 MPI ranks), also with
+        # SCvx and the open-loop playback on (2 rocket runs).
+        for camp, extra in ((e1, []), (rocket, []),
+                            (rocket, ["--scvx", "open_loop", "--runs", "2"])):
+            name = os.path.basename(camp) + ("_scvx" if extra else "")
             outs = []
             for t in ("1", "2"):
                 out = fresh(os.path.join(work, f"{name}_t{t}"))
-                p = run([cli, "campaign", camp, "--threads", t, "--out", out, "--quiet"])
+                p = run([cli, "campaign", camp, "--threads", t, "--out", out, "--quiet"] + extra)
                 check(p.returncode == 0, f"{name} --threads {t} exited {p.returncode}")
                 outs.append(out)
             if case == "mpi_matches_threads":
                 out = fresh(os.path.join(work, f"{name}_np2"))
                 p = run(mpi + ["-np", "2", cli, "campaign", camp, "--threads", "1", "--out", out,
-                               "--quiet"])
+                               "--quiet"] + extra)
                 check(p.returncode == 0, f"{name} mpirun -np 2 exited {p.returncode}")
                 summary = json.load(open(os.path.join(out, "summary.json")))
                 check(summary["execution"]["ranks"] == 2, "summary.json does not say 2 ranks")
@@ -103,6 +105,42 @@ def main():
         p = run([cli, "campaign", rocket, "--out", out, "--keep-runs", "none", "--quiet"])
         check(p.returncode == 0 and not os.path.exists(os.path.join(out, "runs")),
               "a second campaign into the same folder must replace the first's files")
+
+    elif case == "scvx":
+        # SCvx per run: summary.json's rates recomputed from campaign.csv.
+        out = fresh(os.path.join(work, "scvx"))
+        p = run([cli, "campaign", rocket, "--threads", "2", "--out", out, "--scvx", "open_loop",
+                 "--quiet"])
+        check(p.returncode == 0, "campaign --scvx open_loop failed")
+        s = json.load(open(os.path.join(out, "summary.json")))
+        rows = list(csv.DictReader(open(os.path.join(out, "campaign.csv"))))
+        check(s["campaign"]["scvx"] == "open_loop" and s["scvx"]["mode"] == "open_loop", "mode")
+        check(all(r["viable"] in ("0", "1") and r["scvx_status"] for r in rows), "viable cells")
+        viable = [r for r in rows if r["viable"] == "1"]
+        check(len(viable) > 0, "no viable start among the test runs")
+        check(s["scvx"]["viable"] == len(viable), "viable count")
+        check(s["scvx"]["non_viable"] == len(rows) - len(viable), "non-viable count")
+        sv = s["scvx"]["safe_viable_starts"]
+        safe_viable = sum(r["safe"] == "1" for r in viable)
+        check(sv["safe"] == safe_viable and sv["runs"] == len(viable), "safe among viable")
+        check(abs(sv["rate"] - safe_viable / len(viable)) < 1e-12, "viable-start rate")
+        sa = s["scvx"]["safe_all_starts"]
+        check(sa["runs"] == len(rows) and sa["safe"] == s["safe"], "all-start rate")
+        ol = s["scvx"]["open_loop"]
+        ol_safe = sum(r["open_loop_safe"] == "1" for r in rows)
+        check(ol["safe_all_starts"]["safe"] == ol_safe, "open-loop safe count")
+        check(ol["safe_viable_starts"]["safe"] ==
+              sum(r["open_loop_safe"] == "1" for r in viable), "open-loop safe among viable")
+        check(sum(ol["outcomes"].values()) == len(rows), "open-loop outcome counts")
+        for r in rows:
+            flown = r["open_loop_outcome"] not in ("", "no_plan")
+            check(flown == (r["scvx_status"] == "converged"), f"run {r['index']}: flown")
+        # Off: the SCvx cells are empty and summary.json has no scvx block.
+        p = run([cli, "campaign", rocket, "--out", out, "--runs", "1", "--quiet"])
+        s = json.load(open(os.path.join(out, "summary.json")))
+        rows = list(csv.DictReader(open(os.path.join(out, "campaign.csv"))))
+        check("scvx" not in s and rows[0]["viable"] == "" and rows[0]["open_loop_outcome"] == "",
+              "--scvx off must leave the SCvx cells empty")
 
     elif case == "interrupt":
         out = fresh(os.path.join(work, "interrupt"))

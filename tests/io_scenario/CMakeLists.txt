@@ -14,4 +14,9 @@ if(TARGET hoclbf_io AND TARGET hoclbf_sim)
   hoclbf_add_test(test_io_campaign SOURCES test_campaign.cpp
     DEPENDS hoclbf::io hoclbf::sim hoclbf::math)
   target_compile_definitions(test_io_campaign PRIVATE HOCLBF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # SCvx in rocket campaigns: viability, the open-loop playback law (docs/campaigns.md §SCvx).
+  hoclbf_add_test(test_io_campaign_scvx SOURCES test_campaign_scvx.cpp
+    DEPENDS hoclbf::io hoclbf::sim hoclbf::scvx hoclbf::models)
+  target_compile_definitions(test_io_campaign_scvx PRIVATE
+    HOCLBF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()

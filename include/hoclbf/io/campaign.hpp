@@ -146,7 +146,9 @@ struct RunResult {
   int scvx_iterations = 0;
   double scvx_t_f = 0.0, scvx_fuel = 0.0, scvx_worst_margin = 0.0, scvx_terminal_error = 0.0;
   std::string scvx_worst_constraint;
-  double scvx_time_s = 0.0;  ///< wall time (summary.json execution only: not deterministic)
+  double scvx_nu = 0.0;           ///< ‖ν‖₁ of SCvx's last iterate
+  double scvx_node_margin = 0.0;  ///< worst margin of the re-integration at the nodes
+  double scvx_time_s = 0.0;       ///< wall time (summary.json execution only: not deterministic)
   // The SCvx plan flown open loop (ScvxMode::OpenLoop). open_loop_outcome empty: not flown;
   // "no_plan": SCvx did not converge.
   std::string open_loop_outcome;

@@ -28,14 +28,18 @@ namespace hoclbf::io {
 scvx::LandingProblem rocket_scvx_problem(const RocketModelSettings& settings,
                                          const Eigen::VectorXd& x0);
 
-/// A start is viable when SCvx converged and the single-shooting re-integration of its plan
-/// (scvx::reintegrate, 10 samples per interval) keeps every constraint margin of
-/// scvx::check_constraints ≥ −kViabilityMarginTol and ends within kViabilityTerminalTol of
-/// every imposed final value (position, velocity, attitude, rate).
-/// The margin tolerance: ‖T‖ ≥ T_min is imposed linearised at the nodes only, and the
-/// re-integration dips below it between nodes by up to ~2e-3 (0.7 % of T_min = 0.3;
-/// docs/scvx.md §6), which no real engine would notice; the other margins are ≥ −1e-5.
-inline constexpr double kViabilityMarginTol = 2e-3;
+/// A start is viable when SCvx converged, the single-shooting re-integration of its plan from
+/// x0 (scvx::reintegrate, 10 samples per interval: the model's true dynamics under the FOH
+/// input) meets every constraint of scvx::check_constraints at the K nodes, where SCvx imposes
+/// them, to within kViabilityMarginTol, and ends within kViabilityTerminalTol of every imposed
+/// final value (position, velocity, attitude, rate). The smallest margin between the nodes is
+/// reported too (ScvxViability::worst_margin): the FOH chord of the thrust vector dips below
+/// T_min and the position arc crosses the cone wall between nodes by up to ~2e-2, an artefact
+/// of the K-node plan, not of the start.
+/// The margin tolerance: 1e-3 in the model's units (a thousandth of the thrust and length
+/// scales, two orders below the landing thresholds) covers the re-integration's drift from
+/// the SCvx nodes, the RK4 discretisation error of up to ~1e-2 at t_f.
+inline constexpr double kViabilityMarginTol = 1e-3;
 /// The terminal tolerance: a quarter of the tightest landing threshold of the rocket's rule
 /// (5° tilt ≈ 0.044 in ‖Δq‖; speed 0.3, rate 0.1, pad 0.5), so a viable plan lands within
 /// every threshold with room to spare.
@@ -45,11 +49,13 @@ struct ScvxViability {
   scvx::Status status = scvx::Status::Unsolved;
   std::string status_text;  ///< scvx::to_string(status), or "invalid_problem: …"
   int iterations = 0;
+  double nu_norm1 = 0.0;  ///< ‖ν‖₁ of the last iterate (scaled units; > nu_tol: not converged)
   bool viable = false;
   double t_f = 0.0;              ///< σ (NaN without a result)
   double fuel = 0.0;             ///< m(0) − m(t_f) at the last node
-  double worst_margin = 0.0;     ///< smallest constraint margin on the re-integration
+  double worst_margin = 0.0;     ///< smallest constraint margin on the dense re-integration
   std::string worst_constraint;  ///< its name ("thrust_min", "glide_slope", …)
+  double node_margin = 0.0;      ///< smallest margin of the re-integration at the nodes
   double terminal_error = 0.0;   ///< largest of the re-integration's terminal errors
   double time_s = 0.0;           ///< setup + solve + re-integration (wall)
   Eigen::VectorXd node_times;    ///< t_k = σ τ_k of the plan (K), when converged
