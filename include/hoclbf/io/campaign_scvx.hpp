@@ -34,14 +34,14 @@ scvx::LandingProblem rocket_scvx_problem(const RocketModelSettings& settings,
 /// them, to within kViabilityMarginTol, and ends within kViabilityTerminalTol of every imposed
 /// final value (position, velocity, attitude, rate). The smallest margin between the nodes is
 /// reported too (ScvxViability::worst_margin): the FOH chord of the thrust vector dips below
-/// T_min and the position arc crosses the cone wall between nodes by up to ~2e-2, an artefact
+/// T_min and the position arc crosses the cone wall between nodes by a few 1e-2, an artefact
 /// of the K-node plan, not of the start.
 /// The margin tolerance: 1e-3 in the model's units (a thousandth of the thrust and length
 /// scales, two orders below the landing thresholds) covers the re-integration's drift from
 /// the SCvx nodes, the RK4 discretisation error of up to ~1e-2 at t_f.
 inline constexpr double kViabilityMarginTol = 1e-3;
-/// The terminal tolerance: a quarter of the tightest landing threshold of the rocket's rule
-/// (5° tilt ≈ 0.044 in ‖Δq‖; speed 0.3, rate 0.1, pad 0.5), so a viable plan lands within
+/// The terminal tolerance: at most a quarter of every landing threshold of the rocket's rule
+/// (5° tilt ≈ 0.044 in ‖Δq‖, rate 0.1, speed 0.3, pad 0.5), so a viable plan lands within
 /// every threshold with room to spare.
 inline constexpr double kViabilityTerminalTol = 1e-2;
 
