@@ -1,7 +1,7 @@
 // `hoclbf campaign FILE.toml [--runs N] [--threads T] [--seed S] [--out DIR]
-// [--keep-runs none|failed|all] [--quiet]`: a Monte Carlo campaign (docs/campaigns.md) on
-// threads and, when built with HOCLBF_MPI and started by an MPI launcher, on MPI ranks (run i
-// on rank i % size; rank 0 gathers the rows and writes every file).
+// [--keep-runs none|failed|all] [--scvx off|viability|open_loop] [--quiet]`: a Monte Carlo campaign
+// (docs/campaigns.md) on threads and, when built with HOCLBF_MPI and started by an MPI launcher, on
+// MPI ranks (run i on rank i % size; rank 0 gathers the rows and writes every file).
 #include <unistd.h>
 
 #include <algorithm>
@@ -166,7 +166,7 @@ class Progress {
 };
 
 struct Options {
-  std::string file, out, keep;
+  std::string file, out, keep, scvx;
   long runs = -1;
   long long seed = -1;
   int threads = 0;
@@ -189,6 +189,10 @@ int campaign(const Options& opt) {
     if (opt.seed >= 0) c.seed = static_cast<std::uint64_t>(opt.seed);
     if (!opt.out.empty()) c.out_dir = opt.out;
     if (!opt.keep.empty()) c.keep_runs = io::parse_keep_runs(opt.keep);
+    if (!opt.scvx.empty()) {
+      c.scvx = io::parse_scvx_mode(opt.scvx);
+      c.scvx_line = 0;
+    }
     io::precheck_campaign(c);
   } catch (const std::exception& e) {
     // Every rank finds the same error; one message.
@@ -280,10 +284,28 @@ int campaign(const Options& opt) {
                     100.0 * w[1].get<double>());
       os << buf;
     }
-    os << "; " << outcomes << "\n  wrote " << (dir / "campaign.csv").string() << ", "
-       << (dir / "summary.json").string() << " (" << kept << " run folder(s) kept) in "
-       << format_number(exec.wall_time_s) << " s on " << threads << " thread(s) x " << world.size
-       << " rank(s)\n";
+    os << "; " << outcomes << "\n";
+    if (sum.contains("scvx") && !rows.empty()) {
+      const auto& sv = sum["scvx"];
+      const auto pct = [](const nlohmann::json& rate) {
+        if (!rate["rate"].is_number()) return std::string("-");
+        char buf[96];
+        std::snprintf(buf, sizeof buf, "%.1f %%, Wilson 95 %% [%.1f, %.1f] %%",
+                      100.0 * rate["rate"].get<double>(), 100.0 * rate["wilson95"][0].get<double>(),
+                      100.0 * rate["wilson95"][1].get<double>());
+        return std::string(buf);
+      };
+      os << "  SCvx: " << sv["viable"].get<long>() << " viable start(s), "
+         << sv["non_viable"].get<long>() << " not; safe among viable "
+         << sv["safe_viable_starts"]["safe"].get<long>() << " (" << pct(sv["safe_viable_starts"])
+         << ")\n";
+      if (sv.contains("open_loop"))
+        os << "  SCvx plan flown open loop: safe " << sv["open_loop"]["safe_all_starts"]["safe"]
+           << " (" << pct(sv["open_loop"]["safe_all_starts"]) << ")\n";
+    }
+    os << "  wrote " << (dir / "campaign.csv").string() << ", " << (dir / "summary.json").string()
+       << " (" << kept << " run folder(s) kept) in " << format_number(exec.wall_time_s) << " s on "
+       << threads << " thread(s) x " << world.size << " rank(s)\n";
   }
   if (rejected > 0) {
     for (const auto& r : rows)
@@ -314,6 +336,10 @@ const hoclbf::app::CommandRegistrar registrar{
       sub.add_option("--keep-runs", o->keep,
                      "Per-run run.csv + summary.json: none, failed (default: not safe), all")
           ->check(CLI::IsMember({"none", "failed", "all"}));
+      sub.add_option("--scvx", o->scvx,
+                     "SCvx per run: off, viability (viable flag), open_loop (and its plan flown "
+                     "open loop) (default: [campaign] scvx)")
+          ->check(CLI::IsMember({"off", "viability", "open_loop"}));
       sub.add_flag("--quiet", o->quiet, "No progress line and no summary on success");
       return [o]() { return campaign(*o); };
     }};
