@@ -8,7 +8,7 @@ optionally feasibility_map.csv. Writes into RESULTS_DIR/figures (or --out):
   fig4_trajectories.png  3-D trajectories of all three with the 60 deg glide-slope cone
   fig5_glide_slopes.png  the 90/75/60/45 deg runs in the (lateral distance, altitude) plane,
                          safe cone z >= rho cot(gamma) shaded
-  run_<scenario>.png     per run: |T| and gimbal angle with limits, mass, tilt, |omega|,
+  run_<scenario>.png     per run: |T| and gimbal angle with limits, mass, tilt, |omega| and the roll torque,
                          CLF relaxations delta, CLF rates c, class-K coefficients p
   feasibility_map.png    the sweep: per fixed (p1~, p2~) feasible throughout? landed?
 Missing inputs skip their figure (with a note on stderr).
@@ -45,7 +45,7 @@ GLIDE_RUNS = [("rocket_glide_slope_90deg", 90.0), ("rocket_glide_slope_75deg", 7
               ("rocket_glide_slope_60deg", 60.0), ("rocket_glide_slope_45deg", 45.0)]
 # Vehicle limits when the scenario file cannot be read (docs/rocket.md, scenarios/rocket_*).
 DEFAULT_LIMITS = {"T_min": 0.3, "T_max": 5.0, "gimbal_max_deg": 20.0, "omega_max_deg": 60.0,
-                  "m_dry": 1.0, "glide_slope_deg": 90.0}
+                  "m_dry": 1.0, "glide_slope_deg": 90.0, "roll_torque_max": 2e-3}
 
 
 def note(msg):
@@ -318,7 +318,15 @@ def run_panels(run, out):
     ax.axhline(math.radians(L["omega_max_deg"]), color="r", ls="--", lw=0.8,
                label=r"$\omega_{max}$")
     ax.set_ylabel(r"$\|\omega\|$ [rad/UT]")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left")
+    if "u.tau_roll" in c.columns:  # the roll torque on a second axis, with its limit
+        tx = ax.twinx()
+        tx.plot(t, run.col("u.tau_roll"), color="tab:purple", lw=0.8, label=r"$\tau_{roll}$")
+        if "roll_torque_max" in L:
+            for sign in (1.0, -1.0):
+                tx.axhline(sign * L["roll_torque_max"], color="tab:purple", ls=":", lw=0.8)
+        tx.set_ylabel(r"roll torque $\tau_{roll}$")
+        tx.legend(fontsize=7, loc="upper right")
     for ax, prefix, label, logy in ((axes[2, 1], "delta", r"CLF relaxation $\delta$", True),
                                     (axes[3, 0], "c", "CLF rate c", False),
                                     (axes[3, 1], "p", r"class-K coefficient $\tilde p$", False)):
