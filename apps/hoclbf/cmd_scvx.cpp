@@ -106,7 +106,8 @@ const hoclbf::app::CommandRegistrar registrar{
       sub.add_option("-o,--out", o->out, "output folder (default: results/scvx_<name>)");
       sub.add_option("--objective", o->objective, "override the objective")
           ->check(CLI::IsMember({"time", "fuel"}));
-      sub.add_option("--K", o->K, "override the number of nodes")->check(CLI::Range(3, 10000));
+      sub.add_option("--K", o->K, "override the number of nodes")
+          ->check(CLI::Range(3L, hoclbf::io::kMaxScvxNodes));
       sub.add_option("--max-iterations", o->max_iterations, "override the iteration limit")
           ->check(CLI::Range(1, 100000));
       sub.add_option("--samples", o->samples, "dense samples per interval (default 10)")

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <numbers>
 #include <sstream>
@@ -141,13 +142,16 @@ class Reader {
     if (!std::isfinite(v)) at(k).fail("must be a finite number, got " + format_number(v));
     return v;
   }
-  long integer(const std::string& k, long fallback, long min_value) {
+  long integer(const std::string& k, long fallback, long min_value,
+               long max_value = std::numeric_limits<long>::max()) {
     const toml::node* n = get(k);
     if (n == nullptr) return fallback;
     const auto* i = n->as_integer();
     if (i == nullptr) at(k).fail("must be an integer, got " + type_name(*n));
     if (i->get() < min_value)
       at(k).fail("must be >= " + std::to_string(min_value) + ", got " + std::to_string(i->get()));
+    if (i->get() > max_value)
+      at(k).fail("must be <= " + std::to_string(max_value) + ", got " + std::to_string(i->get()));
     return static_cast<long>(i->get());
   }
   std::string string(const std::string& k, std::optional<std::string> fallback) {
@@ -462,7 +466,7 @@ Dispersion parse_dispersion(const std::string& key, const toml::node& node, cons
           d.apex[i] = *v;
         }
       }
-      d.max_attempts = static_cast<int>(r.integer("max_attempts", 1000, 1));
+      d.max_attempts = static_cast<int>(r.integer("max_attempts", 1000, 1, 1000000));
     } else {
       d.kind = Dispersion::Kind::InertialVelocity;
       const std::string att = r.string("attitude", std::string("initial.q"));
@@ -656,6 +660,7 @@ Campaign load_campaign(const std::filesystem::path& file) {
 }
 
 Campaign parse_campaign(std::string_view text, const std::string& file) {
+  if (std::string e = toml_key_depth_error(text, file); !e.empty()) throw CampaignError(e);
   toml::table doc;
   try {
     doc = toml::parse(text, file);
@@ -699,13 +704,15 @@ Campaign parse_campaign(std::string_view text, const std::string& file) {
     r.at("scvx").fail(std::string(e.what()).substr(std::string("scvx ").size()));
   }
   c.scvx_line = r.at("scvx").line;
-  c.scvx_nodes = static_cast<int>(r.integer("scvx_nodes", 50, 3));
+  c.scvx_nodes = static_cast<int>(r.integer("scvx_nodes", 50, 3, kMaxScvxNodes));
   r.finish();
 
   std::ifstream sin(c.scenario_file, std::ios::binary);
   if (!sin) r.at("scenario").fail("cannot open the base scenario " + c.scenario_file);
   std::ostringstream stext;
   stext << sin.rdbuf();
+  if (std::string e = toml_key_depth_error(stext.str(), c.scenario_file); !e.empty())
+    throw CampaignError(e);
   try {
     c.base = toml::parse(stext.str(), c.scenario_file);
   } catch (const toml::parse_error& e) {

@@ -104,6 +104,7 @@ Scenario load_scenario(const std::filesystem::path& file) {
 }
 
 Scenario parse_scenario(std::string_view text, const std::string& file) {
+  if (std::string e = toml_key_depth_error(text, file); !e.empty()) throw ScenarioError(e);
   toml::table doc;
   try {
     doc = toml::parse(text, file);
@@ -207,7 +208,8 @@ Scenario parse_scenario(const toml::table& doc, const std::string& file) {
   s.dopri5.atol = simt.number("atol", s.dopri5.atol, Check::Positive);
   s.dopri5.h_min = simt.number("h_min", s.dopri5.h_min, Check::Positive);
   s.dopri5.max_steps = simt.integer("max_substeps", s.dopri5.max_steps, 1);
-  s.rk4_substeps = static_cast<int>(simt.integer("rk4_substeps", s.rk4_substeps, 1));
+  s.rk4_substeps =
+      static_cast<int>(simt.integer("rk4_substeps", s.rk4_substeps, 1, kMaxRk4Substeps));
   sc.seed = static_cast<std::uint64_t>(simt.integer("seed", 0, 0));
   s.stop_epsilon = simt.number("stop_epsilon", 0.0, Check::NonNegative);
   TableReader sw = simt.table("stop_weights");

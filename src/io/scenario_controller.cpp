@@ -39,7 +39,7 @@ void read_controller_mode(TableReader& c, control::Mode& mode) {
 
 void read_solver_table(TableReader& c, conic::Settings& s) {
   TableReader solver = c.table("solver");
-  s.max_iter = static_cast<int>(solver.integer("max_iter", s.max_iter, 1));
+  s.max_iter = static_cast<int>(solver.integer("max_iter", s.max_iter, 1, kMaxSolverIterations));
   if (solver.has("tolerance")) {
     const double tol = solver.number("tolerance", Check::Positive);
     s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = tol;

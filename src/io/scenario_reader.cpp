@@ -137,7 +137,7 @@ double TableReader::number_in(std::string_view key, double fallback, double lo, 
   return v;
 }
 
-long TableReader::integer(std::string_view key, long fallback, long min_value) {
+long TableReader::integer(std::string_view key, long fallback, long min_value, long max_value) {
   const toml::node* n = node(key);
   if (n == nullptr) return fallback;
   const auto* i = n->as_integer();
@@ -145,6 +145,8 @@ long TableReader::integer(std::string_view key, long fallback, long min_value) {
   const long v = static_cast<long>(i->get());
   if (v < min_value)
     fail(key, "must be >= " + std::to_string(min_value) + ", got " + std::to_string(v));
+  if (v > max_value)
+    fail(key, "must be <= " + std::to_string(max_value) + ", got " + std::to_string(v));
   return v;
 }
 
@@ -251,6 +253,49 @@ void TableReader::finish() const {
       throw ScenarioError(where + ": " + key_path(name) + " is not a known key of [" + path_ + "]");
     }
   }
+}
+
+std::string toml_key_depth_error(std::string_view text, const std::string& file) {
+  // Dots between two of = , [ ] { } (or a line's ends), outside strings and comments, are the
+  // separators of one dotted key or header; a number has at most one.
+  int line = 1, dots = 0;
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      dots = 0;
+    } else if (c == '#') {
+      while (i + 1 < n && text[i + 1] != '\n') ++i;
+    } else if (c == '"' || c == '\'') {
+      const bool triple = i + 2 < n && text[i + 1] == c && text[i + 2] == c;
+      const bool escapes = c == '"';
+      i += triple ? 3 : 1;
+      for (; i < n; ++i) {
+        if (escapes && text[i] == '\\') {
+          if (i + 1 < n && text[i + 1] == '\n') ++line;
+          ++i;
+          continue;
+        }
+        if (text[i] == '\n') {
+          ++line;
+          if (!triple) break;  // an unterminated string: the parser reports it
+        }
+        if (text[i] == c && (!triple || (i + 2 < n && text[i + 1] == c && text[i + 2] == c))) {
+          if (triple) i += 2;
+          break;
+        }
+      }
+    } else if (c == '.') {
+      if (++dots >= kMaxTomlKeyParts)
+        return file + ":" + std::to_string(line) + ": key: a dotted key or table header with " +
+               "more than " + std::to_string(kMaxTomlKeyParts) + " parts (tables nested this " +
+               "deep are refused)";
+    } else if (c == '=' || c == ',' || c == '[' || c == ']' || c == '{' || c == '}') {
+      dots = 0;
+    }
+  }
+  return {};
 }
 
 }  // namespace hoclbf::io

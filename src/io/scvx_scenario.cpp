@@ -35,7 +35,7 @@ void read_state(TableReader& t, scvx::StateVector& x, std::array<bool, scvx::kNx
 }
 
 void read_settings(TableReader& t, scvx::Settings& s, scvx::LandingProblem& p, int& samples) {
-  s.K = static_cast<int>(t.integer("K", s.K, 3));
+  s.K = static_cast<int>(t.integer("K", s.K, 3, kMaxScvxNodes));
   const std::string obj = t.choice("objective", {"time", "fuel"},
                                    s.objective == scvx::Objective::MinimumTime ? "time" : "fuel");
   s.objective = obj == "time" ? scvx::Objective::MinimumTime : scvx::Objective::MinimumFuel;
@@ -65,15 +65,16 @@ void read_settings(TableReader& t, scvx::Settings& s, scvx::LandingProblem& p, i
   s.tr_radius_min = t.number("tr_radius_min", s.tr_radius_min, Check::Positive);
   s.tr_radius_max = t.number("tr_radius_max", s.tr_radius_max, Check::Positive);
   s.cost_tol = t.number("cost_tol", s.cost_tol, Check::Positive);
-  s.max_iterations = static_cast<int>(t.integer("max_iterations", s.max_iterations, 1));
-  s.rk4_substeps = static_cast<int>(t.integer("rk4_substeps", s.rk4_substeps, 1));
+  s.max_iterations =
+      static_cast<int>(t.integer("max_iterations", s.max_iterations, 1, kMaxScvxIterations));
+  s.rk4_substeps = static_cast<int>(t.integer("rk4_substeps", s.rk4_substeps, 1, kMaxRk4Substeps));
   s.sigma_min = t.number("sigma_min", s.sigma_min, Check::Positive);
   s.sigma_max = t.number("sigma_max", s.sigma_max, Check::Positive);
   s.scale_trust_region = t.boolean("scale_trust_region", s.scale_trust_region);
   s.velocity_frame = t.choice("velocity_frame", {"inertial", "body"}, "inertial") == "inertial"
                          ? scvx::VelocityFrame::Inertial
                          : scvx::VelocityFrame::Body;
-  samples = static_cast<int>(t.integer("samples_per_interval", samples, 1));
+  samples = static_cast<int>(t.integer("samples_per_interval", samples, 1, kMaxRk4Substeps));
   t.finish();
 }
 
@@ -94,6 +95,7 @@ ScvxScenario builtin_scvx_scenario(std::string_view case_name) {
 }
 
 ScvxScenario parse_scvx_scenario(std::string_view text, const std::string& file) {
+  if (std::string e = toml_key_depth_error(text, file); !e.empty()) throw ScenarioError(e);
   toml::table doc;
   try {
     doc = toml::parse(text, file);

@@ -2,10 +2,12 @@
 // test, each error checked for file, line and key.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
 #include "hoclbf/io/scenario.hpp"
+#include "hoclbf/io/scenario_reader.hpp"
 #include "hoclbf/sim/events.hpp"
 
 namespace hoclbf::io {
@@ -274,6 +276,41 @@ TEST(Scenario, TomlSyntaxErrorGivesLineAndColumn) {
   const std::string e = error_of(edit("dt = 0.02", "dt = = 0.02"));
   EXPECT_EQ(e.rfind("scenarios/x.toml:20:", 0), 0u) << e;
   EXPECT_NE(e.find("TOML syntax error"), std::string::npos) << e;
+}
+
+TEST(Scenario, DottedKeyOfThirtyThousandPartsIsAnErrorNotAStackOverflow) {
+  std::string key = "a";
+  for (int i = 0; i < 30000; ++i) key += ".a";
+  const std::string e = error_of(kValid + std::string("\n[extra]\n") + key + " = 1\n");
+  EXPECT_EQ(e.rfind("scenarios/x.toml:", 0), 0u) << e.substr(0, 200);
+  EXPECT_NE(e.find(": key: a dotted key or table header with more than 128 parts"),
+            std::string::npos)
+      << e.substr(0, 200);
+}
+
+TEST(Scenario, TableHeaderOfThirtyThousandPartsIsAnErrorNamingItsLine) {
+  std::string header = "[a";
+  for (int i = 0; i < 30000; ++i) header += ".a";
+  const std::string text = kValid + std::string("\n") + header + "]\n";
+  const auto line = std::count(text.begin(), text.end(), '\n');  // the header's line
+  const std::string e = error_of(text);
+  EXPECT_EQ(e.rfind("scenarios/x.toml:" + std::to_string(line) + ": key: ", 0), 0u)
+      << e.substr(0, 200);
+}
+
+TEST(Scenario, DotsInStringsCommentsAndNumbersAreNotKeyParts) {
+  const std::string dots(500, '.');
+  const std::string text = edit("name = \"decay\"", "name = \"decay\" # " + dots);
+  EXPECT_EQ(toml_key_depth_error("d = \"" + dots + "\" # " + dots + "\n", "x.toml"), "");
+  EXPECT_EQ(error_of(text), "(no error)");
+  std::string floats = "v = [";
+  for (int i = 0; i < 500; ++i) floats += "1.5, ";
+  EXPECT_EQ(toml_key_depth_error(floats + "2.5]\nw = '''" + dots + "\n" + dots + "'''\n", "x"), "");
+}
+
+TEST(Scenario, IntegerBeyondItsLimitIsAnErrorNotAWrappedValue) {
+  EXPECT_EQ(error_of(edit("rk4_substeps = 3", "rk4_substeps = 4294967297")),
+            "scenarios/x.toml:23: simulation.rk4_substeps must be <= 100000, got 4294967297");
 }
 
 TEST(Scenario, MissingFileNamesIt) {

@@ -17,6 +17,7 @@
 #include <toml++/toml.h>
 #include <Eigen/Core>
 #include <initializer_list>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -72,7 +73,10 @@ class TableReader {
   double number(std::string_view key, double fallback, Check check = Check::Finite);
   /// A number in [lo, hi].
   double number_in(std::string_view key, double fallback, double lo, double hi);
-  long integer(std::string_view key, long fallback, long min_value);
+  /// An integer in [min_value, max_value] (checked before any narrowing cast, so a value
+  /// beyond the caller's type is an error naming it, not a wrapped number).
+  long integer(std::string_view key, long fallback, long min_value,
+               long max_value = std::numeric_limits<long>::max());
   bool boolean(std::string_view key, bool fallback);
   std::string string(std::string_view key);
   std::string string(std::string_view key, std::string fallback);
@@ -104,5 +108,23 @@ class TableReader {
   std::string file_;
   std::shared_ptr<std::vector<std::string>> used_;
 };
+
+// Upper bounds of the integer settings of hoclbf files: far above any useful value, low enough
+// that a typo (or 2^32 + 1) is an error instead of a run that never ends or a wrapped int.
+inline constexpr long kMaxRk4Substeps = 100000;       ///< RK4 steps per interval
+inline constexpr long kMaxSolverIterations = 100000;  ///< interior-point iterations
+inline constexpr long kMaxScvxIterations = 100000;    ///< SCvx iterations
+/// SCvx nodes: the subproblem has about 18 K variables and 20 K cone rows per iteration.
+inline constexpr long kMaxScvxNodes = 2000;
+
+/// The most parts a dotted key or table header may have in a hoclbf TOML file. toml++ nests one
+/// table per part and frees them recursively, so a key of tens of thousands of parts would
+/// overflow the stack; no hoclbf file needs more than a handful.
+inline constexpr int kMaxTomlKeyParts = 128;
+
+/// Scans TOML text (outside strings and comments) for a dotted key or table header with more
+/// than kMaxTomlKeyParts parts. Returns "" when there is none, else the message
+/// "file:line: key: … parts …" for the caller's error type. Call before toml::parse.
+std::string toml_key_depth_error(std::string_view text, const std::string& file);
 
 }  // namespace hoclbf::io
