@@ -407,6 +407,11 @@ void ClosedLoop::setup(const LoopParts& parts, const LoopSettings& settings,
     bad("simulation.dt must be > 0, got " + num(settings.dt));
   if (!(settings.t_max > 0.0) || !std::isfinite(settings.t_max))
     bad("simulation.t_max must be > 0, got " + num(settings.t_max));
+  // Checked before the ceil(t_max/dt) cast below, which would overflow for a huge ratio.
+  if (!(settings.t_max / settings.dt <= kMaxControlSteps))
+    bad("simulation.t_max / simulation.dt = " + num(settings.t_max / settings.dt) +
+        " control steps, more than " + num(kMaxControlSteps) +
+        " (the run log is preallocated for every step)");
   if (settings.rk4_substeps < 1)
     bad("simulation.rk4_substeps must be >= 1, got " + std::to_string(settings.rk4_substeps));
   if (!(settings.dopri5.rtol > 0.0) || !(settings.dopri5.atol > 0.0))

@@ -458,6 +458,23 @@ TEST(ClosedLoop, SetupRejectsANonPositiveDtNamingTheValue) {
   }
 }
 
+TEST(ClosedLoop, SetupRejectsMoreControlStepsThanTheLogBoundBeforeAllocating) {
+  Example1ClosedForm sys;
+  for (const auto& [t_max, dt] : {std::pair{1e5, 2e-4}, std::pair{1e308, 5e-324}}) {
+    LoopSettings s;
+    s.t_max = t_max;
+    s.dt = dt;
+    ClosedLoop loop;
+    try {
+      loop.setup(sys.plant, sys.law, s, vec({1.0, 1.0}));
+      FAIL() << "expected std::invalid_argument for t_max = " << t_max << ", dt = " << dt;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("control steps, more than 1000000"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(ClosedLoop, SetupRejectsAWrongSizedInitialState) {
   Example1ClosedForm sys;
   ClosedLoop loop;

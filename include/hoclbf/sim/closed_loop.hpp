@@ -69,6 +69,11 @@ inline constexpr int kPolicyActionCount = 6;
 /// "none", "stop", "hold_last_input", "zero_input", "fallback_input", "law_fallback".
 std::string_view to_string(PolicyAction action) noexcept;
 
+/// The most control steps a run may have (t_max/dt): setup preallocates the log for every one
+/// (a rocket row is about 50 numbers, so this bound is a few hundred MB), and a useful run is
+/// thousands of steps.
+inline constexpr double kMaxControlSteps = 1e6;
+
 /// Plain values; defaults documented in docs/simulation.md.
 struct LoopSettings {
   double dt = 0.01;     ///< control period [time units], > 0
