@@ -55,12 +55,26 @@ inline ScalarField make_clf_field(const std::shared_ptr<ClfShared>& sh) {
   });
 }
 
-// True when s^m + p̃₁s^{m−1} + … + p̃ₘ has only real negative roots (method.md §3).
+// Relative size of the coefficient perturbation the real-negative-roots check tolerates: a
+// polynomial within it of one with real negative roots passes. The documented boundaries (a
+// double root, p̃₁² = 4p̃₂; (s + λ)^m) are then accepted although rounding p̃ from decimal text
+// or from e_j(p) leaves a discriminant of −1e-15 or a companion eigenvalue with a tiny
+// imaginary part. Far above rounding (1e-16), far below any coefficient choice that matters.
+inline constexpr double kClassKRootTolerance = 1e-12;
+
+// True when s^m + p̃₁s^{m−1} + … + p̃ₘ has only real negative roots (method.md §3), up to
+// kClassKRootTolerance (docs/control.md §The program).
 inline bool real_negative_roots(const double* p, int m) {
   for (int i = 0; i < m; ++i)
     if (!(p[i] > 0.0)) return false;  // Descartes: real negative roots need all p̃ > 0
   if (m == 1) return true;
-  if (m == 2) return p[0] * p[0] >= 4.0 * p[1];
+  if (m == 2) {
+    const double a = p[0] * p[0], b = 4.0 * p[1];
+    return a - b >= -kClassKRootTolerance * (a + b);
+  }
+  // A root of multiplicity k moves by ~δ^(1/k) under a relative perturbation δ, so a repeated
+  // real root comes out of the eigenvalue solver with an imaginary part up to ~δ^(1/m).
+  const double imag_tol = std::pow(kClassKRootTolerance, 1.0 / m);
   auto check = [&](auto companion) {
     using M = decltype(companion);
     companion.setZero();
@@ -70,7 +84,7 @@ inline bool real_negative_roots(const double* p, int m) {
     if (es.info() != Eigen::Success) return false;
     for (int i = 0; i < m; ++i) {
       const auto l = es.eigenvalues()(i);
-      if (std::abs(l.imag()) > 1e-9 * (1.0 + std::abs(l)) || l.real() >= 0.0) return false;
+      if (std::abs(l.imag()) > imag_tol * (1.0 + std::abs(l)) || l.real() >= 0.0) return false;
     }
     return true;
   };

@@ -163,8 +163,9 @@ void LieDerivativeEngine::check_relative_degree(const ScalarField& h, int relati
         if (std::abs(coef) > tolerance * scale && std::abs(coef) > 1e-14) {
           std::ostringstream msg;
           msg << "relative degree of " << who << " is lower than declared (declared "
-              << relative_degree << "): input " << j << " of w appears in derivative " << k
-              << " with coefficient " << coef << " at sample state " << s;
+              << relative_degree << ", detected " << k << "): input " << j
+              << " of w appears in derivative " << k << " with coefficient " << coef
+              << " at sample state " << s;
           throw SetupError(msg.str());
         }
       }
@@ -175,6 +176,25 @@ void LieDerivativeEngine::check_relative_degree(const ScalarField& h, int relati
       throw SetupError("relative-degree check of " + who +
                        ": derivatives are not finite at sample state " + std::to_string(s));
   }
+}
+
+int LieDerivativeEngine::detect_relative_degree(const ScalarField& h, const Eigen::VectorXd& x,
+                                                double tolerance) {
+  const System& sys = *system_;
+  const int n = sys.state_dim();
+  Eigen::VectorXd grad(n);
+  Eigen::MatrixXd B = Eigen::MatrixXd::Zero(n, sys.augmented_input_dim());
+  sys.input_matrix(x, B);
+  for (int k = 1; k <= kMaxRelativeDegree; ++k) {
+    gradient(h, k - 1, x, grad);
+    if (!grad.allFinite()) return k;  // not decidable here; the declared-degree check reports it
+    for (int j = 0; j < B.cols(); ++j) {
+      const double coef = grad.dot(B.col(j));
+      if (std::abs(coef) > tolerance * grad.norm() * B.col(j).norm() && std::abs(coef) > 1e-14)
+        return k;
+    }
+  }
+  return kMaxRelativeDegree + 1;
 }
 
 }  // namespace hoclbf::control

@@ -1,6 +1,7 @@
 // The immutable part of a controller (docs/control.md §Program and workspace): spec
 // validation, the relative-degree check and the per-step program's layout and pattern
 // (docs/method.md §4).
+#include <algorithm>
 #include <random>
 #include <unordered_set>
 
@@ -201,9 +202,25 @@ void Program::Data::check_relative_degrees(const Eigen::VectorXd& x_nominal) con
     states.push_back(x);
   }
   const double tol = settings.relative_degree_tolerance;
+  // A declaration below the true degree: the input is absent from the row h⁽ᵐ⁾ at x_nominal
+  // and at every sample, so the row could not act on the system (a barrier would not hold).
+  // The detected degree is the smallest over the states (the generic one: a state where the
+  // input happens to vanish in h⁽ᵐ⁾ does not count against a right declaration).
+  auto refuse_too_low = [&](const char* kind, const std::string& name, int declared, int detected) {
+    if (detected <= declared) return;
+    std::string msg = std::string(kind) + " " + name + ": declared relative degree " +
+                      std::to_string(declared) + " is lower than its true one (detected ";
+    msg += detected > kMaxRelativeDegree ? "none: the input appears in no derivative up to order " +
+                                               std::to_string(kMaxRelativeDegree)
+                                         : std::to_string(detected);
+    msg += " at x_nominal and " + std::to_string(states.size() - 1) +
+           " sample states): the row would not contain the input";
+    throw SetupError(msg);
+  };
   for (std::size_t i = 0; i < clfs.size(); ++i) {
     // The CLF depends on s_d; a random s_d away from s(x) keeps ∇V ≠ 0 so the check bites.
     detail::ClfShared& sh = *rt.shared[i];
+    int detected = kMaxRelativeDegree + 1;
     for (const Eigen::VectorXd& x : states) {
       clfs[i].group(x, s_now[i]);
       sh.s_d = s_now[i];
@@ -211,10 +228,17 @@ void Program::Data::check_relative_degrees(const Eigen::VectorXd& x_nominal) con
         sh.s_d(j) += (0.5 + spread) * (1.0 + std::abs(sh.s_d(j))) * U(gen);
       engine->check_relative_degree(rt.field[i], clfs[i].relative_degree, clfs[i].name,
                                     std::span<const Eigen::VectorXd>(&x, 1), tol);
+      detected = std::min(detected, engine->detect_relative_degree(rt.field[i], x, tol));
     }
+    refuse_too_low("CLF", clfs[i].name, clfs[i].relative_degree, detected);
   }
-  for (const CbfSpec& c : cbfs)
+  for (const CbfSpec& c : cbfs) {
     engine->check_relative_degree(c.h, c.relative_degree, c.name, states, tol);
+    int detected = kMaxRelativeDegree + 1;
+    for (const Eigen::VectorXd& x : states)
+      detected = std::min(detected, engine->detect_relative_degree(c.h, x, tol));
+    refuse_too_low("CBF", c.name, c.relative_degree, detected);
+  }
 }
 
 // Variables: [u | t (atoms) | δ (relaxed CLFs) | c (HOCLBF) | p̃ (HOCLBF) | σ (soft CBFs)].

@@ -302,6 +302,110 @@ TEST(Controller, TooHighRelativeDegreeOfAClfIsASetupError) {
   EXPECT_THROW(Controller(double_integrator(), {clf}, {}, {}, {}, vec({0.0, 0.0})), SetupError);
 }
 
+// Declared relative degree below the true one: the row h⁽ᵐ⁾ + … ≥ 0 has no input, so it could
+// not hold the barrier (the planar lander flew through its obstacle this way).
+TEST(Controller, TooLowRelativeDegreeOfABarrierIsASetupErrorNamingBothDegrees) {
+  CbfSpec cbf = wall_cbf(1.0, 1.0, 1.0);  // h = 1 − p: ḣ = −v, ḧ = −u, true degree 2
+  cbf.relative_degree = 1;
+  cbf.base.p_fixed_k.clear();
+  try {
+    Controller ctrl(double_integrator(), {}, {cbf}, {}, {}, vec({0.0, 0.0}));
+    FAIL() << "expected SetupError";
+  } catch (const SetupError& e) {
+    EXPECT_NE(std::string(e.what()).find("CBF wall: declared relative degree 1 is lower than its "
+                                         "true one (detected 2"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("the row would not contain the input"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Controller, TooLowRelativeDegreeOfAClfIsASetupErrorNamingBothDegrees) {
+  ClfSpec clf = position_clf(0.0, 1.0, 1.0);  // V = ½p²: V̇ = pv has no input, true degree 2
+  clf.relative_degree = 1;
+  try {
+    Controller ctrl(double_integrator(), {clf}, {}, {}, {}, vec({0.0, 0.0}));
+    FAIL() << "expected SetupError";
+  } catch (const SetupError& e) {
+    EXPECT_NE(std::string(e.what()).find("CLF position: declared relative degree 1 is lower than "
+                                         "its true one (detected 2"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// A function of the state the input never reaches (h = 1 − w for a decoupled ẇ = −w).
+TEST(Controller, BarrierTheInputNeverReachesIsASetupError) {
+  const System sys(
+      3, 1, {}, [](const auto& x, auto& f) { f << x(1), 0.0 * x(1), -x(2); },
+      [](const auto&, auto& B) { B << 0.0, 1.0, 0.0; });
+  CbfSpec cbf;
+  cbf.name = "decoupled";
+  cbf.h = ScalarField([](const auto& x) { return 1.0 - x(2); });
+  try {
+    Controller ctrl(sys, {}, {cbf}, {}, {}, vec({0.0, 0.0, 0.5}));
+    FAIL() << "expected SetupError";
+  } catch (const SetupError& e) {
+    EXPECT_NE(std::string(e.what()).find("detected none: the input appears in no derivative up "
+                                         "to order 4"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// The input coefficient of the row vanishes at x_nominal only (h = 1 − p², ḧ = −2pu − 2v² at
+// p = 0): the sampled states show the true degree, so the declaration is accepted.
+TEST(Controller, RightDegreeWhoseInputVanishesAtTheNominalStateIsAccepted) {
+  CbfSpec cbf = wall_cbf(1.0, 2.0, 1.0);
+  cbf.h = ScalarField([](const auto& x) { return 1.0 - x(0) * x(0); });
+  EXPECT_NO_THROW(Controller(double_integrator(), {}, {cbf}, {}, base_mode(), vec({0.0, 0.0})));
+}
+
+TEST(Controller, TooHighRelativeDegreeMessageNamesTheDetectedDegree) {
+  CbfSpec cbf = wall_cbf(1.0, 1.0, 1.0);
+  cbf.relative_degree = 3;
+  cbf.base.p_fixed_k.clear();
+  try {
+    Controller ctrl(double_integrator(), {}, {cbf}, {}, {}, vec({0.0, 0.0}));
+    FAIL() << "expected SetupError";
+  } catch (const SetupError& e) {
+    EXPECT_NE(std::string(e.what()).find("(declared 3, detected 2)"), std::string::npos)
+        << e.what();
+  }
+}
+
+// The documented boundary p̃₁² = 4p̃₂ (a double root) counts as real negative roots although
+// the p̃ read from decimals leave a discriminant of about −1e-16 relative; a clearly complex
+// pair does not.
+TEST(Controller, ClassKRootCheckAcceptsTheDoubleRootBoundary) {
+  CbfSpec cbf = wall_cbf(1.0, 0.7, 0.1225);  // (s + 0.35)², as a user writes it
+  ASSERT_LT(0.7 * 0.7 - 4.0 * 0.1225, 0.0);  // the rounding this test is about
+  Controller boundary(double_integrator(), {}, {cbf}, {}, base_mode(), vec({0.0, 0.0}));
+  EXPECT_EQ(boundary.step(0.0, vec({0.0, 0.0})).cbf_real_negative_roots[0], 1);
+  cbf.base.p_fixed_k = {0.7, 0.1225 * (1.0 + 1e-6)};  // complex by 1e-6: reported
+  Controller complex(double_integrator(), {}, {cbf}, {}, base_mode(), vec({0.0, 0.0}));
+  EXPECT_EQ(complex.step(0.0, vec({0.0, 0.0})).cbf_real_negative_roots[0], 0);
+}
+
+// Relative degree 3: (s + 1)³ = s³ + 3s² + 3s + 1, a triple root the eigenvalue solver returns
+// with imaginary parts ~1e-5; s³ + 2s² + 2s + 1 = (s + 1)(s² + s + 1) is complex.
+TEST(Controller, ClassKRootCheckAcceptsATripleRootAndRefusesAComplexPair) {
+  const System chain(
+      3, 1, {}, [](const auto& x, auto& f) { f << x(1), x(2), 0.0 * x(2); },
+      [](const auto&, auto& B) { B << 0.0, 0.0, 1.0; });
+  CbfSpec cbf;
+  cbf.name = "wall";
+  cbf.relative_degree = 3;
+  cbf.h = ScalarField([](const auto& x) { return 1.0 - x(0); });
+  cbf.base.p_fixed_k = {3.0, 3.0, 1.0};
+  Controller triple(chain, {}, {cbf}, {}, base_mode(), vec({0.0, 0.0, 0.0}));
+  EXPECT_EQ(triple.step(0.0, vec({0.0, 0.0, 0.0})).cbf_real_negative_roots[0], 1);
+  cbf.base.p_fixed_k = {2.0, 2.0, 1.0};
+  Controller complex(chain, {}, {cbf}, {}, base_mode(), vec({0.0, 0.0, 0.0}));
+  EXPECT_EQ(complex.step(0.0, vec({0.0, 0.0, 0.0})).cbf_real_negative_roots[0], 0);
+}
+
 TEST(Controller, BadSettingIsASetupErrorNamingTheField) {
   CbfSpec cbf = wall_cbf(1.0, 1.0, 1.0);
   cbf.hoclbf.p_min_k = {0.1};  // relative degree 2 needs two
