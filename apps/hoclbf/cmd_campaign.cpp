@@ -171,6 +171,7 @@ struct Options {
   long long seed = -1;
   int threads = 0;
   bool quiet = false;
+  bool force = false;
 };
 
 int campaign(const Options& opt) {
@@ -202,7 +203,7 @@ int campaign(const Options& opt) {
   int ready = 0;
   if (root) {
     try {
-      io::prepare_campaign_dir(c.out_dir);
+      io::prepare_campaign_dir(c.out_dir, opt.force);
     } catch (const std::exception& e) {
       std::cerr << "hoclbf: error: " << e.what() << "\n";
       ready = 1;
@@ -260,7 +261,7 @@ int campaign(const Options& opt) {
   exec.keep_runs = c.keep_runs;
   exec.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  io::write_campaign_outputs(c.out_dir, c, rows, exec);
+  io::write_campaign_outputs(c.out_dir, c, rows, exec, opt.force);
 
   const nlohmann::json sum = io::campaign_summary(c, rows, exec);
   long rejected = 0, kept = 0;
@@ -341,6 +342,9 @@ const hoclbf::app::CommandRegistrar registrar{
                      "open loop) (default: [campaign] scvx)")
           ->check(CLI::IsMember({"off", "viability", "open_loop"}));
       sub.add_flag("--quiet", o->quiet, "No progress line and no summary on success");
+      sub.add_flag("--force", o->force,
+                   "Replace the output folder even when it holds files a campaign does not "
+                   "write (they are removed)");
       return [o]() { return campaign(*o); };
     }};
 

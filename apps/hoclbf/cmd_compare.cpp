@@ -148,7 +148,7 @@ std::string md_table(const std::vector<Row>& rows) {
   return o.str();
 }
 
-int compare(std::vector<std::string> files, const std::string& out_dir, bool quiet) {
+int compare(std::vector<std::string> files, const std::string& out_dir, bool quiet, bool force) {
   using namespace hoclbf;
   if (!rocket_model_registered) throw std::runtime_error("model rocket6dof is not registered");
   if (files.empty()) files = kDefaultScenarios;
@@ -159,11 +159,13 @@ int compare(std::vector<std::string> files, const std::string& out_dir, bool qui
     if (sc.model != "rocket6dof")
       throw std::runtime_error(file + ": model \"" + sc.model +
                                "\" is not rocket6dof (compare tabulates rocket runs)");
+    io::check_run_output_dir(dir / sc.name, force);
     sim::ClosedLoop loop;
     loop.setup(sc.parts.view(), sc.loop, sc.x0);
     const sim::RunSummary sum = loop.run();
     const io::RunInfo info{sc.name, sc.file, sc.model, sc.controller_mode, sc.description};
-    io::write_run_outputs(dir / sc.name, info, loop.layout(), loop.log(), sum, loop.settings());
+    io::write_run_outputs(dir / sc.name, info, loop.layout(), loop.log(), sum, loop.settings(),
+                          nlohmann::json::object(), force);
     Row r{sc.name, sc.controller_mode.empty() ? "hoclbf" : sc.controller_mode,
           io::rocket_run_metrics(loop.layout(), loop.log(), sum, loop.settings())};
     if (!quiet)
@@ -196,7 +198,11 @@ const hoclbf::app::CommandRegistrar registrar{
                      "four glide-slope files and the Szmuk case)");
       sub.add_option("--out", *out, "Output folder (default results/rocket)");
       sub.add_flag("--quiet", *quiet, "Print nothing on success");
-      return [files, out, quiet]() { return compare(*files, *out, *quiet); };
+      auto force = std::make_shared<bool>(false);
+      sub.add_flag("--force", *force,
+                   "Replace a scenario's run folder even when it holds files `hoclbf run` does "
+                   "not write (they are removed)");
+      return [files, out, quiet, force]() { return compare(*files, *out, *quiet, *force); };
     }};
 
 }  // namespace

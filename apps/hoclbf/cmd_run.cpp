@@ -1,8 +1,13 @@
 // `hoclbf run SCENARIO.toml [--out DIR]`: one closed-loop run of a scenario file
 // (docs/scenarios.md), writing run.csv + summary.json (docs/simulation.md §Outputs).
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
 #include <iostream>
+#include <stdexcept>
 #include <string>
+#include <system_error>
 
 #include "command_registry.hpp"
 #include "hoclbf/io/conic_json.hpp"
@@ -30,7 +35,6 @@ int dump_if_failed(const hoclbf::sim::ClosedLoop& loop, const hoclbf::sim::Contr
   const auto k = static_cast<std::size_t>(log.rows - 1);
   const auto* program = dynamic_cast<const sim::ProgramSource*>(&law);
   if (sim::is_ok(log.status[k]) || program == nullptr) return dumped;
-  std::filesystem::create_directories(dir);
   const std::string name = "step_" + std::to_string(k) + "_" +
                            std::string(sim::to_string(log.status[k])) + "_t" +
                            fmt(log.time(static_cast<Eigen::Index>(k)));
@@ -58,10 +62,47 @@ int run_exit_code(hoclbf::sim::Outcome outcome) {
   return 2;
 }
 
+// The --dump-failed folder, checked and created before the run so that a bad path is an error
+// up front instead of a failure that ends the run and loses its results. It must lie outside
+// the output folder, which the run's files replace as a whole.
+void prepare_dump_dir(const std::filesystem::path& dump, const std::filesystem::path& out) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path d = fs::weakly_canonical(fs::absolute(dump), ec);
+  const fs::path o = fs::weakly_canonical(fs::absolute(out), ec);
+  if (!ec) {
+    auto di = d.begin();
+    auto oi = o.begin();
+    while (oi != o.end() && !oi->empty() && di != d.end() && *oi == *di) ++oi, ++di;
+    if (oi == o.end() || oi->empty())
+      throw std::runtime_error("--dump-failed " + dump.string() + ": is inside the output folder " +
+                               out.string() +
+                               ", which the run's files replace as a whole; give a folder "
+                               "outside it");
+  }
+  const fs::file_status st = fs::status(dump, ec);
+  if (fs::exists(st) && !fs::is_directory(st))
+    throw std::runtime_error("--dump-failed " + dump.string() + ": exists and is not a folder");
+  fs::create_directories(dump, ec);
+  if (ec)
+    throw std::runtime_error("--dump-failed " + dump.string() +
+                             ": cannot create the folder: " + ec.message());
+  if (::access(dump.c_str(), W_OK | X_OK) != 0) {
+    const int error = errno;
+    throw std::runtime_error("--dump-failed " + dump.string() + ": cannot write into the folder: " +
+                             std::generic_category().message(error));
+  }
+}
+
 int run(const std::string& file, const std::string& out_dir, const std::string& dump_dir,
-        int max_dumps, bool quiet) {
+        int max_dumps, bool quiet, bool force) {
   using namespace hoclbf;
   io::Scenario sc = io::load_scenario(file);
+  const std::filesystem::path dir =
+      out_dir.empty() ? sc.output_dir : std::filesystem::path(out_dir);
+  // Every output path is checked before the run, so a long run never ends in an error.
+  io::check_run_output_dir(dir, force);
+  if (!dump_dir.empty()) prepare_dump_dir(dump_dir, dir);
   const auto* rocket = std::any_cast<io::RocketModelSettings>(&sc.model_settings);
   if (rocket != nullptr) {
     // A start inside the cone that no thrust can keep there (docs/rocket.md §Viability).
@@ -78,20 +119,26 @@ int run(const std::string& file, const std::string& out_dir, const std::string& 
   sim::ClosedLoop loop;
   loop.setup(sc.parts.view(), sc.loop, sc.x0);
   int dumped = 0;
+  bool dumping = !dump_dir.empty();
   while (loop.step()) {
-    if (!dump_dir.empty())
+    if (!dumping) continue;
+    try {
       dumped = dump_if_failed(loop, *sc.parts.law, dump_dir, dumped, max_dumps);
+    } catch (const std::exception& e) {
+      // A diagnostic aid: its failure must not cost the run its results.
+      std::cerr << "hoclbf: warning: --dump-failed: " << e.what()
+                << "; no further programs are dumped\n";
+      dumping = false;
+    }
   }
   const sim::RunSummary sum = loop.summary();
-  const std::filesystem::path dir =
-      out_dir.empty() ? sc.output_dir : std::filesystem::path(out_dir);
   const io::RunInfo info{sc.name, sc.file, sc.model, sc.controller_mode, sc.description};
   nlohmann::json extra = nlohmann::json::object();
   if (rocket != nullptr)
     extra["rocket"] =
         io::rocket_summary_json(*rocket, sc.x0, loop.layout(), loop.log(), sum, loop.settings());
-  const auto paths =
-      io::write_run_outputs(dir, info, loop.layout(), loop.log(), sum, loop.settings(), extra);
+  const auto paths = io::write_run_outputs(dir, info, loop.layout(), loop.log(), sum,
+                                           loop.settings(), extra, force);
 
   if (!quiet) {
     std::cout << "scenario " << sc.name << " (model " << sc.model
@@ -156,8 +203,12 @@ const hoclbf::app::CommandRegistrar registrar{
                      "solver failure) into this folder as a `hoclbf solve` JSON file");
       sub.add_option("--max-dumps", *max_dumps, "At most this many dumped steps (default 10)")
           ->check(CLI::PositiveNumber);
-      return [file, out, dump, max_dumps, quiet]() {
-        return run(*file, *out, *dump, *max_dumps, *quiet);
+      auto force = std::make_shared<bool>(false);
+      sub.add_flag("--force", *force,
+                   "Replace the output folder even when it holds files `hoclbf run` does not "
+                   "write (they are removed)");
+      return [file, out, dump, max_dumps, quiet, force]() {
+        return run(*file, *out, *dump, *max_dumps, *quiet, *force);
       };
     }};
 

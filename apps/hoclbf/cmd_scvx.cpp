@@ -8,6 +8,7 @@
 // Exit codes: 0 converged, 1 bad input, 4 not converged (max_iterations, socp_failed,
 // discretisation_failed).
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -32,6 +33,7 @@ struct ScvxOptions {
   int max_iterations = 0;
   int samples = 0;
   bool quiet = false;
+  bool force = false;
 };
 
 int run_scvx(const ScvxOptions& o) {
@@ -47,6 +49,17 @@ int run_scvx(const ScvxOptions& o) {
   if (o.K > 0) run.settings.K = o.K;
   if (o.max_iterations > 0) run.settings.max_iterations = o.max_iterations;
   if (o.samples > 0) run.samples_per_interval = o.samples;
+  // Every output path is checked before the solve, so its result is never lost to a bad path.
+  io::check_scvx_output_dir(run.out_dir, o.force);
+  if (!o.dump_socp.empty()) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(o.dump_socp, ec))
+      throw std::runtime_error("--dump-socp " + o.dump_socp + ": is a folder, not a file name");
+    const std::filesystem::path parent = std::filesystem::path(o.dump_socp).parent_path();
+    if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
+      throw std::runtime_error("--dump-socp " + o.dump_socp + ": the folder " + parent.string() +
+                               " does not exist");
+  }
 
   scvx::Solver solver;
   solver.setup(run.problem, run.settings);
@@ -79,7 +92,7 @@ int run_scvx(const ScvxOptions& o) {
   scvx::Trajectory dense;
   if (r.X.cols() >= 2 && r.sigma > 0.0)
     dense = scvx::reintegrate(run.problem, r, run.samples_per_interval);
-  io::write_scvx_outputs(run.out_dir, run.problem, run.settings, r, dense);
+  io::write_scvx_outputs(run.out_dir, run.problem, run.settings, r, dense, o.force);
   // The last SOCP as given to the conic solver (a failed one, when the run failed).
   if (!o.dump_socp.empty())
     io::write_conic_problem(o.dump_socp, solver.socp(), run.settings.socp,
@@ -115,6 +128,9 @@ const hoclbf::app::CommandRegistrar registrar{
       sub.add_option("--dump-socp", o->dump_socp,
                      "write the last SOCP as a conic problem file (docs/conic-json.md)");
       sub.add_flag("-q,--quiet", o->quiet, "no progress lines");
+      sub.add_flag("--force", o->force,
+                   "replace the output folder even when it holds files `hoclbf scvx` does not "
+                   "write (they are removed)");
       sub.footer("Exit codes: 0 converged, 1 bad input, 4 not converged.");
       return [o]() -> int { return run_scvx(*o); };
     }};

@@ -2,9 +2,12 @@
 #include "hoclbf/io/atomic_file.hpp"
 
 #include <fcntl.h>
+#include <pthread.h>
 #include <unistd.h>
+
 #include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <stdexcept>
 #include <string>
@@ -13,6 +16,24 @@
 namespace hoclbf::io {
 
 namespace {
+
+// The depth of the calling thread's TerminationHold levels and the mask to restore.
+thread_local int hold_depth = 0;
+thread_local sigset_t hold_saved;
+
+void hold_acquire() noexcept {
+  if (hold_depth++ > 0) return;
+  sigset_t block;
+  sigemptyset(&block);
+  for (int s : {SIGINT, SIGTERM, SIGHUP, SIGUSR1}) sigaddset(&block, s);
+  pthread_sigmask(SIG_BLOCK, &block, &hold_saved);
+}
+
+void hold_release() noexcept {
+  if (hold_depth <= 0 || --hold_depth > 0) return;
+  // A signal that arrived meanwhile is delivered here, after the clean-up.
+  pthread_sigmask(SIG_SETMASK, &hold_saved, nullptr);
+}
 
 // The text of an errno value, captured right after the failing call: any later call (the
 // clean-up of the temporary among them) may overwrite errno.
@@ -56,8 +77,17 @@ int create_temporary(const std::filesystem::path& target, std::filesystem::path&
 
 }  // namespace
 
+TerminationHold::TerminationHold() noexcept {
+  hold_acquire();
+}
+TerminationHold::~TerminationHold() {
+  hold_release();
+}
+
 StagedFile::StagedFile(std::filesystem::path target, std::string_view content)
     : target_(std::move(target)) {
+  // Held from before the temporary exists until it is renamed or removed.
+  TerminationHold creating;
   const int fd = create_temporary(target_, temporary_);
   const char* p = content.data();
   std::size_t left = content.size();
@@ -78,28 +108,33 @@ StagedFile::StagedFile(std::filesystem::path target, std::string_view content)
     fail(target_, "cannot write the temporary file " + temporary_.string(), error);
   }
   pending_ = true;
+  hold_acquire();  // released by commit() or the destructor
+  held_ = true;
 }
 
 StagedFile::StagedFile(StagedFile&& other) noexcept
     : target_(std::move(other.target_)),
       temporary_(std::move(other.temporary_)),
-      pending_(other.pending_) {
+      pending_(other.pending_),
+      held_(other.held_) {
   other.pending_ = false;
+  other.held_ = false;
 }
 
 StagedFile::~StagedFile() {
   if (pending_) ::unlink(temporary_.c_str());
+  if (held_) hold_release();
 }
 
 void StagedFile::commit() {
   if (!pending_) return;
-  if (std::rename(temporary_.c_str(), target_.c_str()) != 0) {
-    const int error = errno;
-    ::unlink(temporary_.c_str());
-    pending_ = false;
-    fail(target_, "cannot rename the temporary file into place", error);
-  }
+  const int renamed = std::rename(temporary_.c_str(), target_.c_str());
+  const int error = errno;  // before unlink() or the hold's release can change it
+  if (renamed != 0) ::unlink(temporary_.c_str());
   pending_ = false;
+  if (held_) hold_release();
+  held_ = false;
+  if (renamed != 0) fail(target_, "cannot rename the temporary file into place", error);
 }
 
 void write_file_atomically(const std::filesystem::path& path, std::string_view content) {

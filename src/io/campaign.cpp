@@ -596,13 +596,6 @@ std::string csv_field(const std::string& s) {
   return out + "\"";
 }
 
-bool is_campaign_file(const std::filesystem::path& p) {
-  const std::string n = p.filename().string();
-  return n == "campaign.csv" || n == "summary.json" || n == "runs" ||
-         (n.rfind("campaign_", 0) == 0 && p.extension() == ".png") ||
-         n.rfind(".campaign.csv.tmp", 0) == 0 || n.rfind(".summary.json.tmp", 0) == 0;
-}
-
 }  // namespace
 
 KeepRuns parse_keep_runs(const std::string& text) {
@@ -1440,46 +1433,35 @@ nlohmann::json campaign_summary(const Campaign& c, const std::vector<RunResult>&
   return out;
 }
 
-void prepare_campaign_dir(const std::filesystem::path& dir) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::exists(dir, ec)) {
-    if (!fs::is_directory(dir, ec))
-      throw CampaignError(dir.string() + ": the output folder exists and is not a folder");
-    for (const auto& e : fs::directory_iterator(dir, ec))
-      if (!is_campaign_file(e.path()))
-        throw CampaignError(dir.string() +
-                            ": the output folder holds files that are not a campaign's (\"" +
-                            e.path().filename().string() +
-                            "\"); give an empty or new folder, or a previous campaign's");
-    for (const auto& e : fs::directory_iterator(dir, ec)) fs::remove_all(e.path(), ec);
-  }
-  fs::create_directories(dir, ec);
-  if (ec || !fs::is_directory(dir))
-    throw CampaignError(dir.string() + ": cannot create the output folder: " +
-                        (ec ? ec.message() : std::string("not a folder")));
+const OutputKind& campaign_output_kind() {
+  static const OutputKind kind{"hoclbf campaign",
+                               {"campaign.csv", "summary.json", "runs", "campaign_*"}};
+  return kind;
+}
+
+void prepare_campaign_dir(const std::filesystem::path& dir, bool force) {
   try {
-    write_file_atomically(dir / ".campaign.csv.tmp.probe", "");
-  } catch (const std::exception& e) {
-    throw CampaignError(dir.string() + ": the output folder is not writable: " + e.what());
+    check_output_folder(dir, campaign_output_kind(), force);
+  } catch (const std::runtime_error& e) {
+    throw CampaignError(e.what());
   }
-  fs::remove(dir / ".campaign.csv.tmp.probe", ec);
 }
 
 void write_campaign_outputs(const std::filesystem::path& dir, const Campaign& c,
-                            const std::vector<RunResult>& rows, const CampaignExecution& exec) {
+                            const std::vector<RunResult>& rows, const CampaignExecution& exec,
+                            bool force) {
+  const std::string csv = campaign_csv(c, rows);
+  const std::string sum = campaign_summary(c, rows, exec).dump(2) + "\n";
+  std::vector<OutputFile> files;
   for (const auto& r : rows) {
     if (r.run_csv.empty()) continue;
-    const std::filesystem::path rd = dir / "runs" / std::to_string(r.index);
-    std::filesystem::create_directories(rd);
-    StagedFile a(rd / "run.csv", r.run_csv), b(rd / "summary.json", r.run_summary);
-    a.commit();
-    b.commit();
+    const std::string rd = "runs/" + std::to_string(r.index) + "/";
+    files.push_back({rd + "run.csv", r.run_csv});
+    files.push_back({rd + "summary.json", r.run_summary});
   }
-  StagedFile csv(dir / "campaign.csv", campaign_csv(c, rows));
-  StagedFile sum(dir / "summary.json", campaign_summary(c, rows, exec).dump(2) + "\n");
-  csv.commit();
-  sum.commit();
+  files.push_back({"campaign.csv", csv});
+  files.push_back({"summary.json", sum});
+  write_output_folder(dir, campaign_output_kind(), force, files);
 }
 
 }  // namespace hoclbf::io

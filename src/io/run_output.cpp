@@ -168,30 +168,26 @@ nlohmann::json run_summary_json(const RunInfo& info, const sim::SignalLayout& L,
   return j;
 }
 
+const OutputKind& run_output_kind() {
+  static const OutputKind kind{"hoclbf run", {"run.csv", "summary.json", "run.png", "figure2.png"}};
+  return kind;
+}
+
+void check_run_output_dir(const std::filesystem::path& dir, bool force) {
+  check_output_folder(dir, run_output_kind(), force);
+}
+
 RunOutputPaths write_run_outputs(const std::filesystem::path& dir, const RunInfo& info,
                                  const sim::SignalLayout& layout, const sim::RunLog& log,
                                  const sim::RunSummary& summary, const sim::LoopSettings& settings,
-                                 const nlohmann::json& extra) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw std::runtime_error(dir.string() + ": cannot create the folder: " + ec.message());
+                                 const nlohmann::json& extra, bool force) {
   RunOutputPaths p{dir / "run.csv", dir / "summary.json"};
-  // Render both documents before touching the disk, then write both temporaries, then
-  // rename: an error at any point leaves no new file.
+  // Render both documents before touching the disk; the folder is then replaced as a whole.
   const std::string csv = run_csv(layout, log);
   nlohmann::json doc = run_summary_json(info, layout, summary, settings);
   if (extra.is_object()) doc.update(extra);
   const std::string json = doc.dump(2) + "\n";
-  StagedFile csv_file(p.csv, csv);
-  StagedFile json_file(p.summary, json);
-  csv_file.commit();
-  try {
-    json_file.commit();
-  } catch (...) {
-    // Both or neither: a CSV without its summary would pass for a complete run.
-    std::filesystem::remove(p.csv, ec);
-    throw;
-  }
+  write_output_folder(dir, run_output_kind(), force, {{"run.csv", csv}, {"summary.json", json}});
   return p;
 }
 

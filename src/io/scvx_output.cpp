@@ -5,23 +5,27 @@
 #include <string>
 #include <system_error>
 
-#include "hoclbf/io/atomic_file.hpp"
+#include "hoclbf/io/output_folder.hpp"
 
 namespace hoclbf::io {
 
+const OutputKind& scvx_output_kind() {
+  static const OutputKind kind{"hoclbf scvx", {"nodes.csv", "trajectory.csv", "summary.json"}};
+  return kind;
+}
+
+void check_scvx_output_dir(const std::filesystem::path& dir, bool force) {
+  check_output_folder(dir, scvx_output_kind(), force);
+}
+
 void write_scvx_outputs(const std::filesystem::path& dir, const scvx::LandingProblem& problem,
                         const scvx::Settings& settings, const scvx::Result& result,
-                        const scvx::Trajectory& dense) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec)
-    throw std::runtime_error(dir.string() + ": cannot create the output folder: " + ec.message());
+                        const scvx::Trajectory& dense, bool force) {
   const std::string nodes = scvx::trajectory_csv(scvx::node_trajectory(result), problem);
   const std::string traj = scvx::trajectory_csv(dense, problem);
   const std::string summary = scvx::summary_json(problem, settings, result, dense);
-  StagedFile files[] = {
-      {dir / "nodes.csv", nodes}, {dir / "trajectory.csv", traj}, {dir / "summary.json", summary}};
-  for (StagedFile& f : files) f.commit();
+  write_output_folder(dir, scvx_output_kind(), force,
+                      {{"nodes.csv", nodes}, {"trajectory.csv", traj}, {"summary.json", summary}});
 }
 
 }  // namespace hoclbf::io

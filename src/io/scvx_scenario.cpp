@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "hoclbf/io/output_folder.hpp"
 #include "hoclbf/io/rocket_vehicle.hpp"
 
 namespace hoclbf::io {
@@ -109,6 +110,9 @@ ScvxScenario parse_scvx_scenario(std::string_view text, const std::string& file)
   sc.file = file;
   scvx::LandingProblem& p = sc.problem;
   p.name = meta.string("name", sc.base_case);
+  // The name makes the default output folder results/scvx_<name>: one plain component.
+  if (const std::string e = output_name_error(p.name); !e.empty())
+    meta.fail("name", e + ", got \"" + p.name + "\"");
   sc.description = meta.string("description", "");
   meta.finish();
 

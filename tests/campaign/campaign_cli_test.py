@@ -203,7 +203,7 @@ def main():
         os.makedirs(out)
         open(os.path.join(out, "notes.txt"), "w").write("mine")
         expect_error(run([cli, "campaign", e1, "--out", out]),
-                     "holds files that are not a campaign's", "notes.txt")
+                     "holds \"notes.txt\", which hoclbf campaign does not write", "--force")
         check(os.listdir(out) == ["notes.txt"], "the folder was changed")
 
     elif case == "bad_campaign_file":

@@ -3,6 +3,8 @@
 hoclbf_add_test(test_io_conic_json SOURCES test_conic_json.cpp DEPENDS hoclbf::io GTest::gmock)
 # Whole-file writes through a temporary and a rename (atomic_file.hpp).
 hoclbf_add_test(test_io_atomic_file SOURCES test_atomic_file.cpp DEPENDS hoclbf::io)
+# Output folders replaced as one unit, foreign files refused, SIGTERM mid-write (output_folder.hpp).
+hoclbf_add_test(test_io_output_folder SOURCES test_output_folder.cpp DEPENDS hoclbf::io)
 
 if(TARGET hoclbf_cli)
   find_package(nlohmann_json 3 REQUIRED)

@@ -20,3 +20,11 @@ if(TARGET hoclbf_io AND TARGET hoclbf_sim)
   target_compile_definitions(test_io_campaign_scvx PRIVATE
     HOCLBF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+# Output folders through the real program: replaced whole, foreign files refused unless --force,
+# --dump-failed checked before the run, SCvx names kept under results/ (docs/simulation.md).
+if(TARGET hoclbf_cli)
+  hoclbf_add_test(test_cli_outputs SOURCES test_cli_outputs.cpp)
+  add_dependencies(test_cli_outputs hoclbf_cli)
+  target_compile_definitions(test_cli_outputs PRIVATE
+    HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios" HOCLBF_CLI="$<TARGET_FILE:hoclbf_cli>")
+endif()

@@ -2,6 +2,7 @@
 // both files or neither.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -178,20 +179,29 @@ TEST(WriteRunOutputs, WritesBothFilesAndNoTemporaries) {
   std::filesystem::remove_all(dir.parent_path());
 }
 
-TEST(WriteRunOutputs, FailureLeavesNoFileBehind) {
+TEST(WriteRunOutputs, AFolderWithAnScvxRunsFilesIsRefusedAndKeptAsItWas) {
   RampRun run;
   const auto base = fresh_dir("blocked");
   std::filesystem::create_directories(base);
-  // summary.json exists as a non-empty folder: the rename onto it fails after the CSV is
-  // staged, and neither output nor temporary may remain.
-  std::filesystem::create_directories(base / "summary.json" / "x");
+  std::ofstream(base / "nodes.csv") << "scvx\n";
+  std::ofstream(base / "summary.json") << "scvx\n";
+  EXPECT_THROW(check_run_output_dir(base), std::runtime_error);
   EXPECT_THROW(write_run_outputs(base, RunInfo{}, run.loop.layout(), run.loop.log(), run.summary,
                                  run.loop.settings()),
                std::runtime_error);
   std::vector<std::string> names;
   for (const auto& e : std::filesystem::directory_iterator(base))
     names.push_back(e.path().filename().string());
-  EXPECT_EQ(names, std::vector<std::string>{"summary.json"});
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"nodes.csv", "summary.json"}));
+  // --force: the folder becomes the run's, with nothing of the SCvx run left in it.
+  write_run_outputs(base, RunInfo{}, run.loop.layout(), run.loop.log(), run.summary,
+                    run.loop.settings(), nlohmann::json::object(), true);
+  names.clear();
+  for (const auto& e : std::filesystem::directory_iterator(base))
+    names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"run.csv", "summary.json"}));
   std::filesystem::remove_all(base);
 }
 

@@ -183,7 +183,7 @@ TEST(RocketCli, TimeLimitExitsThree) {
   fs::create_directories(out);
   EXPECT_EQ(
       run_cli_capturing_stderr("run --quiet \"" + scenario("rocket_high_velocity_60deg_base.toml") +
-                                   "\" --out \"" + out.string() + "\"",
+                                   "\" --out \"" + out.string() + "/run\"",
                                out / "err.txt"),
       3);
   fs::remove_all(out);

@@ -7,6 +7,13 @@
 // std::runtime_error whose message names the target and the system's reason, e.g.
 // "out/run.csv: cannot rename the temporary file into place: Is a directory".
 //
+// Signals: while a temporary exists (from a StagedFile's construction to its commit or
+// destruction) the writing thread holds SIGINT, SIGTERM, SIGHUP and SIGUSR1 (TerminationHold).
+// A signal arriving then takes effect once the file is in place or removed, so a Ctrl-C or a
+// `kill` never leaves a temporary behind. The hoclbf program writes from its only thread (the
+// campaign's workers are joined first), so the hold covers the process. A signal that cannot
+// be held (SIGKILL, a crash) can leave a hidden ".<name>.tmp.<pid>.<n>" file.
+//
 // Usage:
 //   hoclbf::io::write_file_atomically("out/summary.json", text);
 //   // Several files that must appear together: stage them all, then commit them all.
@@ -19,6 +26,18 @@
 #include <string_view>
 
 namespace hoclbf::io {
+
+/// Holds (blocks) SIGINT, SIGTERM, SIGHUP and SIGUSR1 in the calling thread for its lifetime;
+/// nested holds release the signals when the outermost one ends, and a signal that arrived
+/// meanwhile is delivered then (with whatever disposition the program set: the default ends
+/// the process, the campaign's handler sets its stop flag). Not copyable; per thread.
+class TerminationHold {
+ public:
+  TerminationHold() noexcept;
+  ~TerminationHold();
+  TerminationHold(const TerminationHold&) = delete;
+  TerminationHold& operator=(const TerminationHold&) = delete;
+};
 
 /// A file written to a temporary next to its target and moved into place by commit().
 class StagedFile {
@@ -44,6 +63,7 @@ class StagedFile {
  private:
   std::filesystem::path target_, temporary_;
   bool pending_ = false;  ///< the temporary exists and is ours to rename or remove
+  bool held_ = false;     ///< this object holds one TerminationHold level (while pending_)
 };
 
 /// Writes `content` to `path` as a whole (StagedFile + commit). Throws std::runtime_error

@@ -13,7 +13,7 @@
 //   std::atomic<bool> stop{false};
 //   auto rows = hoclbf::io::run_campaign_threads(c, hoclbf::io::all_indices(c), 2,
 //                                                hoclbf::io::KeepRuns::Failed, stop, {});
-//   hoclbf::io::prepare_campaign_dir("results/x");
+//   hoclbf::io::prepare_campaign_dir("results/x");          // before the runs
 //   hoclbf::io::write_campaign_outputs("results/x", c, rows, {});
 #pragma once
 
@@ -26,6 +26,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "hoclbf/io/output_folder.hpp"
 
 namespace hoclbf::io {
 
@@ -200,12 +202,18 @@ std::pair<double, double> wilson_interval(long k, long n, double z = 1.959963984
 /// (numpy's default); NaN for none.
 double percentile(std::vector<double> values, double p);
 
-/// Makes `dir` ready for a campaign's files: creates it, refuses (CampaignError) a folder that
-/// holds anything but a campaign's own files (campaign.csv, summary.json, runs/, the plot
-/// script's campaign_*.png), removes those, and checks that a file can be written there.
-void prepare_campaign_dir(const std::filesystem::path& dir);
-/// Writes runs/<index>/ for the kept runs, then campaign.csv and summary.json, each atomically.
+/// What a campaign's folder holds: campaign.csv, summary.json, runs/ and the plot script's
+/// campaign_*.png.
+const OutputKind& campaign_output_kind();
+/// Checks `dir` before the runs (io::check_output_folder with campaign_output_kind()): refuses
+/// (CampaignError) a path that is not a folder and, unless `force`, a folder that holds
+/// anything but a campaign's own files; creates its parent and probes that it is writable.
+/// Nothing is removed yet: the old folder stays until write_campaign_outputs replaces it.
+void prepare_campaign_dir(const std::filesystem::path& dir, bool force = false);
+/// Replaces `dir`, as one unit, by a folder holding runs/<index>/ for the kept runs,
+/// campaign.csv and summary.json (io::write_output_folder).
 void write_campaign_outputs(const std::filesystem::path& dir, const Campaign& c,
-                            const std::vector<RunResult>& rows, const CampaignExecution& exec);
+                            const std::vector<RunResult>& rows, const CampaignExecution& exec,
+                            bool force = false);
 
 }  // namespace hoclbf::io

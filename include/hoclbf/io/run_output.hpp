@@ -7,8 +7,9 @@
 //                        safety function (control steps and sub-steps, with times), counts
 //                        per status and per policy action, step-time median/p99/max, settings
 //
-// Both files are written to temporaries first and renamed into place only when both are
-// complete, so an error never leaves a half-written file.
+// The folder is the run's: both files are written into a new folder beside it that replaces
+// it as one unit, and a folder holding anything else is refused unless `force`
+// (io/output_folder.hpp, docs/simulation.md §Output folders).
 //
 // Usage:
 //   hoclbf::io::RunInfo info{.scenario_name = "example1", .scenario_file = "scenarios/e.toml",
@@ -23,6 +24,7 @@
 #include <string_view>
 
 #include "hoclbf/io/atomic_file.hpp"  // write_file_atomically, used with these outputs
+#include "hoclbf/io/output_folder.hpp"
 #include "hoclbf/sim/closed_loop.hpp"
 
 namespace hoclbf::io {
@@ -47,12 +49,21 @@ std::vector<std::string> run_csv_columns(const sim::SignalLayout& layout);
 nlohmann::json run_summary_json(const RunInfo& info, const sim::SignalLayout& layout,
                                 const sim::RunSummary& summary, const sim::LoopSettings& settings);
 
-/// Creates `dir` and writes run.csv and summary.json (both or neither). Throws
-/// std::runtime_error naming the path on an I/O error.
+/// What a run's folder holds: run.csv, summary.json and the figures the plot tools write beside
+/// them by default (run.png, figure2.png), which describe the run they replace.
+const OutputKind& run_output_kind();
+
+/// check_output_folder(dir, run_output_kind(), force): call before the run.
+void check_run_output_dir(const std::filesystem::path& dir, bool force = false);
+
+/// Replaces `dir` by a folder holding run.csv and summary.json (both or neither; the old folder
+/// stays as it was on an error). Throws std::runtime_error naming the path on an I/O error or
+/// when `dir` holds other files and `force` is false.
 /// `extra` (an object) is merged into summary.json's top level (e.g. a model's own figures).
 RunOutputPaths write_run_outputs(const std::filesystem::path& dir, const RunInfo& info,
                                  const sim::SignalLayout& layout, const sim::RunLog& log,
                                  const sim::RunSummary& summary, const sim::LoopSettings& settings,
-                                 const nlohmann::json& extra = nlohmann::json::object());
+                                 const nlohmann::json& extra = nlohmann::json::object(),
+                                 bool force = false);
 
 }  // namespace hoclbf::io
