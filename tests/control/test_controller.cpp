@@ -321,6 +321,32 @@ TEST(Controller, TooLowRelativeDegreeOfABarrierIsASetupErrorNamingBothDegrees) {
   }
 }
 
+// The planar lander of the report: r̈ = u in the plane, a round obstacle h = ‖r − c‖² − R²
+// (ḣ = 2(r − c)·v has no input: degree 2) declared with degree 1 flew through the obstacle.
+TEST(Controller, PlanarObstacleDeclaredWithDegreeOneIsASetupError) {
+  const System lander(
+      4, 2, {}, [](const auto& x, auto& f) { f << x(2), x(3), 0.0 * x(2), 0.0 * x(3); },
+      [](const auto&, auto& B) { B << 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0; });
+  CbfSpec obstacle;
+  obstacle.name = "obstacle";
+  obstacle.relative_degree = 1;
+  obstacle.h = ScalarField([](const auto& x) {
+    return (x(0) - 1.0) * (x(0) - 1.0) + (x(1) - 2.0) * (x(1) - 2.0) - 0.25;
+  });
+  try {
+    Controller ctrl(lander, {}, {obstacle}, {}, {}, vec({0.0, 4.0, 0.0, 0.0}));
+    FAIL() << "expected SetupError";
+  } catch (const SetupError& e) {
+    EXPECT_NE(std::string(e.what()).find("CBF obstacle: declared relative degree 1 is lower than "
+                                         "its true one (detected 2"),
+              std::string::npos)
+        << e.what();
+  }
+  obstacle.relative_degree = 2;
+  obstacle.base.p_fixed_k = {2.0, 1.0};
+  EXPECT_NO_THROW(Controller(lander, {}, {obstacle}, {}, base_mode(), vec({0.0, 4.0, 0.0, 0.0})));
+}
+
 TEST(Controller, TooLowRelativeDegreeOfAClfIsASetupErrorNamingBothDegrees) {
   ClfSpec clf = position_clf(0.0, 1.0, 1.0);  // V = ½p²: V̇ = pv has no input, true degree 2
   clf.relative_degree = 1;
@@ -389,7 +415,7 @@ TEST(Controller, ClassKRootCheckAcceptsTheDoubleRootBoundary) {
 }
 
 // Relative degree 3: (s + 1)³ = s³ + 3s² + 3s + 1, a triple root the eigenvalue solver returns
-// with imaginary parts ~1e-5; s³ + 2s² + 2s + 1 = (s + 1)(s² + s + 1) is complex.
+// with imaginary parts of 6e-6; s³ + 2s² + 2s + 1 = (s + 1)(s² + s + 1) is complex.
 TEST(Controller, ClassKRootCheckAcceptsATripleRootAndRefusesAComplexPair) {
   const System chain(
       3, 1, {}, [](const auto& x, auto& f) { f << x(1), x(2), 0.0 * x(2); },
