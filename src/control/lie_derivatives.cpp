@@ -1,6 +1,7 @@
 // Nested forward-mode Lie derivatives (docs/method.md §2–§3; design note in docs/control.md).
 #include "hoclbf/control/lie_derivatives.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -179,13 +180,13 @@ void LieDerivativeEngine::check_relative_degree(const ScalarField& h, int relati
 }
 
 int LieDerivativeEngine::detect_relative_degree(const ScalarField& h, const Eigen::VectorXd& x,
-                                                double tolerance) {
+                                                double tolerance, int from) {
   const System& sys = *system_;
   const int n = sys.state_dim();
   Eigen::VectorXd grad(n);
   Eigen::MatrixXd B = Eigen::MatrixXd::Zero(n, sys.augmented_input_dim());
   sys.input_matrix(x, B);
-  for (int k = 1; k <= kMaxRelativeDegree; ++k) {
+  for (int k = std::max(from, 1); k <= kMaxRelativeDegree; ++k) {
     gradient(h, k - 1, x, grad);
     if (!grad.allFinite()) return k;  // not decidable here; the declared-degree check reports it
     for (int j = 0; j < B.cols(); ++j) {

@@ -228,7 +228,8 @@ void Program::Data::check_relative_degrees(const Eigen::VectorXd& x_nominal) con
         sh.s_d(j) += (0.5 + spread) * (1.0 + std::abs(sh.s_d(j))) * U(gen);
       engine->check_relative_degree(rt.field[i], clfs[i].relative_degree, clfs[i].name,
                                     std::span<const Eigen::VectorXd>(&x, 1), tol);
-      detected = std::min(detected, engine->detect_relative_degree(rt.field[i], x, tol));
+      detected = std::min(
+          detected, engine->detect_relative_degree(rt.field[i], x, tol, clfs[i].relative_degree));
     }
     refuse_too_low("CLF", clfs[i].name, clfs[i].relative_degree, detected);
   }
@@ -236,7 +237,7 @@ void Program::Data::check_relative_degrees(const Eigen::VectorXd& x_nominal) con
     engine->check_relative_degree(c.h, c.relative_degree, c.name, states, tol);
     int detected = kMaxRelativeDegree + 1;
     for (const Eigen::VectorXd& x : states)
-      detected = std::min(detected, engine->detect_relative_degree(c.h, x, tol));
+      detected = std::min(detected, engine->detect_relative_degree(c.h, x, tol, c.relative_degree));
     refuse_too_low("CBF", c.name, c.relative_degree, detected);
   }
 }

@@ -67,10 +67,12 @@ class LieDerivativeEngine {
   void check_relative_degree(const ScalarField& h, int relative_degree, std::string_view name,
                              std::span<const Eigen::VectorXd> states, double tolerance);
 
-  /// Setup: the relative degree of h at x, i.e. the smallest k ≤ kMaxRelativeDegree whose
-  /// derivative h⁽ᵏ⁾ has a w-coefficient Bᵀ∇ψ_{k−1} above tolerance·‖∇ψ_{k−1}‖‖B_j‖ (and
-  /// 1e-14); kMaxRelativeDegree + 1 when the input appears in none of them. Allocates.
-  int detect_relative_degree(const ScalarField& h, const Eigen::VectorXd& x, double tolerance);
+  /// Setup: the relative degree of h at x, i.e. the smallest k in [from, kMaxRelativeDegree]
+  /// whose derivative h⁽ᵏ⁾ has a w-coefficient Bᵀ∇ψ_{k−1} above tolerance·‖∇ψ_{k−1}‖‖B_j‖ (and
+  /// 1e-14); kMaxRelativeDegree + 1 when the input appears in none of them. `from` > 1 skips
+  /// orders already known to be input-free (check_relative_degree). Allocates.
+  int detect_relative_degree(const ScalarField& h, const Eigen::VectorXd& x, double tolerance,
+                             int from = 1);
 
   const System& system() const { return *system_; }
 
