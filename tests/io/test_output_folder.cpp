@@ -158,6 +158,23 @@ TEST(OutputFolder, AFailedWriteLeavesTheOldFolderAndNoHiddenFolder) {
   fs::remove_all(root);
 }
 
+// The system's reason is captured right after the failing call (not "Success").
+TEST(OutputFolder, AnUnwritablePlaceIsAnErrorWithTheSystemsReason) {
+  const fs::path root = scratch_dir();
+  const fs::path dir = root / std::string(250, 'n');  // ".<name>.tmp.<pid>.<n>" is too long
+  try {
+    check_output_folder(dir, kRun, false);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot create a folder beside the output folder"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find(": File name too long"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(names_in(root), std::vector<std::string>{});
+  fs::remove_all(root);
+}
+
 TEST(OutputFolder, FilesInSubFoldersAreWritten) {
   const fs::path root = scratch_dir();
   const OutputKind campaign{"hoclbf campaign", {"campaign.csv", "runs"}};
