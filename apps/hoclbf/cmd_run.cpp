@@ -1,5 +1,6 @@
-// `hoclbf run SCENARIO.toml [--out DIR]`: one closed-loop run of a scenario file
-// (docs/scenarios.md), writing run.csv + summary.json (docs/simulation.md §Outputs).
+// `hoclbf run SCENARIO.toml [--out DIR] [--force] [--dump-failed DIR]`: one closed-loop run of a
+// scenario file (docs/scenarios.md), writing run.csv + summary.json into an output folder that
+// is replaced as one unit (docs/simulation.md §Outputs, §Output folders).
 #include <unistd.h>
 
 #include <cerrno>
@@ -67,10 +68,10 @@ int run_exit_code(hoclbf::sim::Outcome outcome) {
 // the output folder, which the run's files replace as a whole.
 void prepare_dump_dir(const std::filesystem::path& dump, const std::filesystem::path& out) {
   namespace fs = std::filesystem;
-  std::error_code ec;
+  std::error_code ec, ec_out;
   const fs::path d = fs::weakly_canonical(fs::absolute(dump), ec);
-  const fs::path o = fs::weakly_canonical(fs::absolute(out), ec);
-  if (!ec) {
+  const fs::path o = fs::weakly_canonical(fs::absolute(out), ec_out);
+  if (!ec && !ec_out) {
     auto di = d.begin();
     auto oi = o.begin();
     while (oi != o.end() && !oi->empty() && di != d.end() && *oi == *di) ++oi, ++di;

@@ -1,4 +1,4 @@
-// `hoclbf scvx [SCENARIO.toml | --case szmuk|paper60] --out DIR`: the successive-
+// `hoclbf scvx [SCENARIO.toml | --case szmuk|paper60] --out DIR [--force]`: the successive-
 // convexification baseline (docs/scvx.md). Prints one progress line per iteration, then
 // writes DIR/nodes.csv, DIR/trajectory.csv (dense re-integration) and DIR/summary.json.
 //
