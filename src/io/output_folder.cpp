@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <system_error>
 
@@ -187,6 +188,11 @@ void check_output_folder(const fs::path& dir, const OutputKind& kind, bool force
     while (t != canon.end() && c != cwd.end() && *t == *c) ++t, ++c;
     if (t == canon.end())
       fail(dir, "the output folder is the working folder or holds it; give a folder of its own");
+  }
+  if (const char* home = std::getenv("HOME"); home != nullptr && *home != '\0') {
+    const fs::path h = fs::weakly_canonical(fs::path(home), ec);
+    if (!ec && h == canon)
+      fail(dir, "the output folder is the home folder; give a folder of its own");
   }
   const fs::file_status st = fs::symlink_status(target, ec);
   if (fs::exists(st)) {

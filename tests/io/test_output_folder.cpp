@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -130,7 +131,7 @@ TEST(OutputFolder, APathThatIsAFileIsRefused) {
   fs::remove_all(root);
 }
 
-TEST(OutputFolder, TheWorkingFolderAndItsParentsAreRefusedEvenWithForce) {
+TEST(OutputFolder, TheWorkingFolderItsParentsAndHomeAreRefusedEvenWithForce) {
   const fs::path root = scratch_dir();
   const fs::path old = fs::current_path();
   fs::create_directories(root / "w");
@@ -140,6 +141,10 @@ TEST(OutputFolder, TheWorkingFolderAndItsParentsAreRefusedEvenWithForce) {
   EXPECT_THROW(check_output_folder("/", kRun, true), std::runtime_error);
   EXPECT_NO_THROW(check_output_folder("out", kRun, false));
   fs::current_path(old);
+  const char* home = std::getenv("HOME");
+  if (home != nullptr && *home != '\0' && fs::is_directory(home)) {
+    EXPECT_THROW(check_output_folder(home, kRun, true), std::runtime_error);
+  }
   EXPECT_EQ(names_in(root / "w"), std::vector<std::string>{});  // the probe left nothing
   fs::remove_all(root);
 }

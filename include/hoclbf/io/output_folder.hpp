@@ -5,10 +5,11 @@
 // nodes.csv, trajectory.csv + summary.json, a campaign campaign.csv, summary.json and runs/.
 //
 //  - check_output_folder(), called before the work that fills the folder, refuses a path that
-//    is not a folder, a folder that is (or holds) the working folder, and a folder holding an
-//    entry the command does not write (another command's outputs, a file of the user's, a
-//    sub-folder) unless `force`. It creates the parent folders and probes that a folder can be
-//    made beside the target, so a long run does not end in an unwritable place.
+//    is not a folder, "/", the home folder, a folder that is (or holds) the working folder,
+//    and, unless `force`, a folder holding an entry the command does not write (another
+//    command's outputs, a file of the user's, a sub-folder). It creates the parent folders and
+//    probes that a folder can be made beside the target, so a long run does not end in an
+//    unwritable place.
 //  - write_output_folder() writes every file into a new hidden folder beside the target
 //    (".<name>.tmp.<pid>.<n>") and moves it into place with one rename: renameat2's
 //    RENAME_EXCHANGE swaps it with an existing folder atomically (on a file system without it,
