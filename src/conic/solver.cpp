@@ -83,6 +83,7 @@ Solver& Solver::operator=(Solver&&) noexcept = default;
 void Solver::setup(const Problem& problem, const Settings& settings) {
   detail::validate(problem);
   detail::validate(settings);
+  detail::validate_psd(problem);
   auto impl = std::make_unique<Impl>();
   Impl& d = *impl;
   d.prob = problem;
@@ -97,6 +98,7 @@ void Solver::setup(const Problem& problem, const Settings& settings) {
   d.degree = detail::cone_degree(L);
   d.eq.setup(d.prob, L);
   d.allocate();
+  d.allocate_classification();
 
   d.kkt = detail::make_kkt_solver(settings.backend, d.n, d.m, settings.dense_max_size);
   if (!d.kkt)
@@ -140,6 +142,17 @@ bool Solver::update_P(std::span<const double> v) noexcept {
     d.bad_message = "update_P: a value is NaN or Inf";
     return false;
   }
+  // P ⪰ 0 needs P_jj ≥ 0: a cheap necessary check (the full one is setup's, docs/conic.md
+  // §Problem checks); the tolerance never rejects a P that setup's check accepts.
+  double max_abs = 0.0;
+  for (double x : v) max_abs = std::max(max_abs, std::abs(x));
+  const double floor = -detail::kPsdTolerance * static_cast<double>(d.n) * max_abs;
+  for (int k : d.P_diag_pos)
+    if (v[static_cast<std::size_t>(k)] < floor) {
+      d.bad_P = true;
+      d.bad_message = "update_P: a diagonal entry is negative (P must be positive semidefinite)";
+      return false;
+    }
   std::copy(v.begin(), v.end(), d.prob.P.valuePtr());
   d.bad_P = false;
   d.data_changed = true;

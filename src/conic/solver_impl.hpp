@@ -5,6 +5,8 @@
 //   solver_validate.cpp     setup's checks of Problem and Settings
 //   solver_iteration.cpp    the predictor–corrector iteration run() and its Newton steps
 //   solver_termination.cpp  unscaled metrics, stopping tests, certificates, the Result
+//   solver_classify.cpp     certificates of stalled solves: unbounded lines, inconsistent
+//                           equality rows (least-squares residuals of the data)
 //
 // Algorithm summary and every constant: docs/conic.md.
 #pragma once
@@ -12,6 +14,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <string_view>
+#include <vector>
 
 #include "cones.hpp"
 #include "equilibration.hpp"
@@ -25,6 +28,12 @@ namespace detail {
 /// Throw InvalidProblem naming the first invalid field and index (solver_validate.cpp).
 void validate(const Problem& p);
 void validate(const Settings& s);
+/// Throw InvalidProblem unless P is positive semidefinite within kPsdTolerance
+/// (solver_validate.cpp; docs/conic.md §Problem checks).
+void validate_psd(const Problem& p);
+/// The relative tolerance of the P ⪰ 0 checks: setup factors P + δI, δ = this·‖P‖∞, and
+/// update_P rejects a diagonal entry below −this·n·max|P_ij| (a necessary condition).
+inline constexpr double kPsdTolerance = 1e-9;
 
 }  // namespace detail
 
@@ -69,7 +78,20 @@ struct Solver::Impl {
 
   Result result;
 
+  // Classification of stalled solves (solver_classify.cpp). Dense least-squares workspace,
+  // allocated at setup when the problem is small enough (kClassifyMaxEntries), else empty.
+  bool classify_dense = false;
+  int m_eq = 0;  // zero-cone rows
+  VectorXd cls_B, cls_c, cls_norms, cls_beta, cls_d, cls_qs;
+  bool in_rerun = false;        // run() called by classify_stall with the line removed from q
+  std::vector<int> eq_pos;      // per row: its index among the zero-cone rows, or −1
+  std::vector<int> P_diag_pos;  // index in P's values of each stored diagonal entry
+
   void allocate();
+  void allocate_classification();
+  bool classify_stall() noexcept;
+  Status certify_zero_rows() noexcept;
+  void write_line_certificate(Status status) noexcept;
   void compute_residuals() noexcept;
   void compute_costs() noexcept;
   void compute_norms() noexcept;

@@ -228,6 +228,10 @@ const Result& Solver::Impl::run() noexcept {
     }
     return result;
   };
+  auto finish_classified = [&]() -> const Result& {
+    result.solve_time_s = std::chrono::duration<double>(clock::now() - t0).count();
+    return result;
+  };
   if (bad_P || bad_q || bad_A || bad_b) {
     result.status = Status::InvalidData;
     result.message = bad_message;
@@ -250,6 +254,7 @@ const Result& Solver::Impl::run() noexcept {
   if (!initial_point()) {
     compute_residuals();
     compute_metrics();
+    if (!in_rerun && classify_stall()) return finish_classified();
     return finish(Status::NumericalError, "KKT factorisation failed at the initial point");
   }
 
@@ -409,8 +414,10 @@ const Result& Solver::Impl::run() noexcept {
     kappa += step * dkappa;
   }
 
-  // Reduced-accuracy fallbacks at the last iterate.
+  // Reduced-accuracy fallbacks at the last iterate, after the certificates the data decide
+  // (inconsistent equality rows, lines of unbounded cost: solver_classify.cpp).
   if (!norms_current) compute_norms();
+  if (stop != Stop::Time && !in_rerun && classify_stall()) return finish_classified();
   if (std::isfinite(met.pcost) && std::isfinite(met.dcost)) {
     if (test_solved(st.reduced_tol_gap_abs, st.reduced_tol_gap_rel, st.reduced_tol_feas,
                     st.reduced_tol_ktratio))

@@ -131,6 +131,13 @@ Status Solver::Impl::equality_certificate() noexcept {
     }
   }
   if (!any) return Status::Unsolved;
+  return certify_zero_rows();
+}
+
+// The candidate ẑ in t3 (scaled, zero off the zero-cone rows) tested as a primal infeasibility
+// certificate with the criteria of test_primal_infeasible (full, then reduced tolerances); on
+// success z holds it and met the values write_result needs.
+Status Solver::Impl::certify_zero_rows() noexcept {
   // Unscaled z̃ = Eẑ: bᵀz̃ = b̂ᵀẑ, Aᵀz̃ = D⁻¹Âᵀẑ (Â = EAD).
   const SparseMatrix& A = eq.As;
   double atz = 0.0, zn = 0.0, bz = 0.0;

@@ -1,4 +1,6 @@
 // Setup-time validation of Problem and Settings: every error names the field and index.
+#include <Eigen/SparseCholesky>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -74,6 +76,43 @@ void validate(const Problem& p) {
   if (total != p.A.rows())
     fail("Problem.cones: dimensions add up to " + std::to_string(total) + " but A has " +
          std::to_string(p.A.rows()) + " rows");
+}
+
+// P ⪰ 0 within the tolerance: the LDLᵀ factorisation of P̃ + δI, P̃ = P/max|P_ij| (no overflow),
+// δ = kPsdTolerance·‖P̃‖∞, has only positive pivots exactly when P̃ + δI is positive definite
+// (Sylvester), i.e. when λ_min(P) > −kPsdTolerance·‖P‖∞. Exact PSD matrices pass with margin: the
+// factorisation's backward error is about n·eps·‖P‖, and P given by rounded entries has
+// eigenvalues off by about as much. Called after validate(Problem): P is square, upper, finite.
+void validate_psd(const Problem& p) {
+  const int n = static_cast<int>(p.q.size());
+  double max_abs = 0.0;
+  for (int k = 0; k < p.P.nonZeros(); ++k) max_abs = std::max(max_abs, std::abs(p.P.valuePtr()[k]));
+  if (max_abs == 0.0) return;
+  SparseMatrix U = p.P / max_abs;
+  VectorXd row_sum = VectorXd::Zero(n);
+  for (int j = 0; j < U.outerSize(); ++j)
+    for (SparseMatrix::InnerIterator it(U, j); it; ++it) {
+      row_sum[it.row()] += std::abs(it.value());
+      if (it.row() != j) row_sum[j] += std::abs(it.value());
+    }
+  const double delta = kPsdTolerance * row_sum.maxCoeff();
+  SparseMatrix I(n, n);
+  I.setIdentity();
+  const SparseMatrix S = U + delta * I;
+  const Eigen::SimplicialLDLT<SparseMatrix, Eigen::Upper> ldlt(S);
+  static_assert(kPsdTolerance == 1e-9, "the message below spells the tolerance");
+  const std::string what =
+      "Problem.P is not positive semidefinite: the LDL^T factorisation of P + delta I, delta = "
+      "1e-9 * ||P||_inf = " +
+      fmt_value(delta * max_abs) + ", has ";
+  if (ldlt.info() != Eigen::Success) fail(what + "a zero pivot (an eigenvalue of P is -delta)");
+  const VectorXd& D = ldlt.vectorD();
+  for (int k = 0; k < n; ++k)
+    if (!(D[k] > 0.0)) {
+      const int var = ldlt.permutationPinv().indices()[k];
+      fail(what + "the pivot " + fmt_value(D[k] * max_abs) + " <= 0 at variable " +
+           std::to_string(var) + " (an eigenvalue of P is below -delta)");
+    }
 }
 
 void validate(const Settings& s) {
