@@ -8,12 +8,14 @@
 //  * A line of unbounded cost. q ∉ range([P Aᵀ]) exactly when some d has Pd = 0, Ad = 0 (every
 //    row), qᵀd < 0; d = −(q − [P Aᵀ]w_ls), the least-squares residual, has qᵀd = −‖d‖². Along
 //    such a d the KKT matrix is singular with an inconsistent right-hand side, so the iteration
-//    stalls at once. d certifies dual infeasibility. Whether the problem is also primal
-//    infeasible is decided by solving it again with q replaced by q + d (the component of q along
-//    the lines removed, so nothing is unbounded along them): a primal infeasibility certificate
-//    of that solve holds for the original problem (A and b are unchanged) and wins, as the usual
-//    convention wants (unbounded means feasible with no finite optimum); any other outcome leaves
-//    the line's DualInfeasible.
+//    stalls at once. d certifies dual infeasibility.
+//
+// A dual infeasibility certificate (a line, or a ray the iteration found) does not say whether
+// the problem is feasible. Primal infeasibility wins, the usual convention (unbounded means
+// feasible with no finite optimum): the feasibility problem — the same rows with q = 0, whose
+// objective ½xᵀPx is bounded below — is solved, and its primal infeasibility certificate
+// (A and b unchanged) becomes the answer; when it is solved the problem is unbounded, otherwise
+// the dual certificate stands with primal feasibility undecided.
 //
 // Both least-squares residuals come from a Householder QR with column pivoting of the scaled data
 // (P̂, Â, q̂, b̂), in a dense workspace allocated at setup for problems up to kClassifyMaxEntries
@@ -106,12 +108,16 @@ void ls_residual(double* B, int rows, int cols, double* c, double* norms, double
 constexpr std::string_view kMsgEquality =
     "the equality (zero-cone) rows are inconsistent: z on them (their least-squares residual) "
     "certifies it";
-constexpr std::string_view kMsgUnbounded =
-    "unbounded along a line: x has Px = 0, Ax = 0, qᵀx = −1 and the problem is feasible";
 constexpr std::string_view kMsgLine =
     "dual infeasible along a line (Px = 0, Ax = 0, qᵀx = −1); primal feasibility undecided";
-constexpr std::string_view kMsgPrimalAndLine =
-    "primal infeasible; the problem also has a line of unbounded cost (dual infeasible too)";
+constexpr std::string_view kMsgRay =
+    "dual infeasible (Px = 0, −Ax ∈ K, qᵀx = −1); primal feasibility undecided";
+constexpr std::string_view kMsgUnboundedLine =
+    "unbounded: feasible, and x is a line of unbounded cost (Px = 0, Ax = 0, qᵀx = −1)";
+constexpr std::string_view kMsgUnboundedRay =
+    "unbounded: feasible, and x is a direction of unbounded cost (Px = 0, −Ax ∈ K, qᵀx = −1)";
+constexpr std::string_view kMsgPrimalAndDual =
+    "primal infeasible; the problem is dual infeasible too (a direction of unbounded cost)";
 
 }  // namespace
 
@@ -134,6 +140,9 @@ void Solver::Impl::allocate_classification() {
   }
   cls_d.setZero(n);
   cls_qs.setZero(n);
+  cls_saved.x.setZero(n);
+  cls_saved.s.setZero(m);
+  cls_saved.z.setZero(m);
   P_diag_pos.clear();
   const SparseMatrix& P = prob.P;
   for (int j = 0; j < P.outerSize(); ++j)
@@ -155,9 +164,8 @@ void Solver::Impl::write_line_certificate(Status status) noexcept {
   r.primal_residual = r.dual_residual = r.gap = std::numeric_limits<double>::quiet_NaN();
 }
 
-// Called by run() when the iteration stopped without an answer (not on the time limit). True when
-// the Result now holds a verified certificate (it may come from a second solve, see the top).
-bool Solver::Impl::classify_stall() noexcept {
+// Called by run() (not on the time limit, not in the feasibility solve itself).
+bool Solver::Impl::classify(bool dual_found) noexcept {
   const Settings& st = settings;
   const SparseMatrix& A = eq.As;
   const SparseMatrix& P = eq.Ps;
@@ -191,82 +199,87 @@ bool Solver::Impl::classify_stall() noexcept {
     const Status status = certify_zero_rows();
     if (status != Status::Unsolved) {
       write_result(status);
-      result.message = kMsgEquality;
+      result.message = dual_found ? kMsgPrimalAndDual : kMsgEquality;
       return true;
     }
   }
 
-  // A line: d̂ = −(q̂ − [P̂ Âᵀ] w_ls) into cls_d.
-  const int* Pp = P.outerIndexPtr();
-  const int* Pi = P.innerIndexPtr();
-  const double* Pv = P.valuePtr();
-  if (classify_dense) {
-    double* B = cls_B.data();
-    const long rows = n;
-    for (long k = 0; k < rows * (n + m); ++k) B[k] = 0.0;
-    for (int j = 0; j < n; ++j)
-      for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
-        B[Pi[k] + j * rows] = Pv[k];
-        B[j + Pi[k] * rows] = Pv[k];
+  bool line = false;
+  if (!dual_found) {
+    // A line: d̂ = −(q̂ − [P̂ Âᵀ] w_ls) into cls_d.
+    const int* Pp = P.outerIndexPtr();
+    const int* Pi = P.innerIndexPtr();
+    const double* Pv = P.valuePtr();
+    if (classify_dense) {
+      double* B = cls_B.data();
+      const long rows = n;
+      for (long k = 0; k < rows * (n + m); ++k) B[k] = 0.0;
+      for (int j = 0; j < n; ++j)
+        for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+          B[Pi[k] + j * rows] = Pv[k];
+          B[j + Pi[k] * rows] = Pv[k];
+        }
+      for (int j = 0; j < n; ++j)
+        for (int k = Ap[j]; k < Ap[j + 1]; ++k) B[j + (n + Ai[k]) * rows] = Av[k];
+      for (int j = 0; j < n; ++j) cls_c[j] = eq.qs[j];
+      ls_residual(B, n, n + m, cls_c.data(), cls_norms.data(), cls_beta.data(), kRankTolerance);
+      for (int j = 0; j < n; ++j) cls_d[j] = -cls_c[j];
+    } else {
+      // Structural only: a variable in no row of P and A.
+      for (int j = 0; j < n; ++j) v_n[j] = 0.0;
+      for (int j = 0; j < n; ++j) {
+        for (int k = Pp[j]; k < Pp[j + 1]; ++k)
+          if (Pv[k] != 0.0) v_n[j] = v_n[Pi[k]] = 1.0;
+        for (int k = Ap[j]; k < Ap[j + 1]; ++k)
+          if (Av[k] != 0.0) v_n[j] = 1.0;
       }
-    for (int j = 0; j < n; ++j)
-      for (int k = Ap[j]; k < Ap[j + 1]; ++k) B[j + (n + Ai[k]) * rows] = Av[k];
-    for (int j = 0; j < n; ++j) cls_c[j] = eq.qs[j];
-    ls_residual(B, n, n + m, cls_c.data(), cls_norms.data(), cls_beta.data(), kRankTolerance);
-    for (int j = 0; j < n; ++j) cls_d[j] = -cls_c[j];
-  } else {
-    // Structural only: a variable in no row of P and A.
-    for (int j = 0; j < n; ++j) v_n[j] = 0.0;
+      for (int j = 0; j < n; ++j) cls_d[j] = v_n[j] == 0.0 ? -eq.qs[j] : 0.0;
+    }
+    // Verified in unscaled terms with s = 0 (test_dual_infeasible's criteria): d = D d̂,
+    // qᵀd = q̂ᵀd̂/c, Pd = D⁻¹P̂d̂/c, Ad = E⁻¹Âd̂.
+    double qd = 0.0, dn = 0.0, pdn = 0.0, adn = 0.0;
     for (int j = 0; j < n; ++j) {
-      for (int k = Pp[j]; k < Pp[j + 1]; ++k)
-        if (Pv[k] != 0.0) v_n[j] = v_n[Pi[k]] = 1.0;
-      for (int k = Ap[j]; k < Ap[j + 1]; ++k)
-        if (Av[k] != 0.0) v_n[j] = 1.0;
+      qd += eq.qs[j] * cls_d[j];
+      dn = std::max(dn, std::abs(eq.D[j] * cls_d[j]));
+      Pv_n[j] = 0.0;
     }
-    for (int j = 0; j < n; ++j) cls_d[j] = v_n[j] == 0.0 ? -eq.qs[j] : 0.0;
-  }
-  // Verified in unscaled terms with s = 0 (test_dual_infeasible's criteria): d = D d̂,
-  // qᵀd = q̂ᵀd̂/c, Pd = D⁻¹P̂d̂/c, Ad = E⁻¹Âd̂.
-  double qd = 0.0, dn = 0.0, pdn = 0.0, adn = 0.0;
-  for (int j = 0; j < n; ++j) {
-    qd += eq.qs[j] * cls_d[j];
-    dn = std::max(dn, std::abs(eq.D[j] * cls_d[j]));
-    Pv_n[j] = 0.0;
-  }
-  for (int i = 0; i < m; ++i) t1[i] = 0.0;
-  for (int j = 0; j < n; ++j) {
-    for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
-      Pv_n[Pi[k]] += Pv[k] * cls_d[j];
-      if (Pi[k] != j) Pv_n[j] += Pv[k] * cls_d[Pi[k]];
+    for (int i = 0; i < m; ++i) t1[i] = 0.0;
+    for (int j = 0; j < n; ++j) {
+      for (int k = Pp[j]; k < Pp[j + 1]; ++k) {
+        Pv_n[Pi[k]] += Pv[k] * cls_d[j];
+        if (Pi[k] != j) Pv_n[j] += Pv[k] * cls_d[Pi[k]];
+      }
+      for (int k = Ap[j]; k < Ap[j + 1]; ++k) t1[Ai[k]] += Av[k] * cls_d[j];
     }
-    for (int k = Ap[j]; k < Ap[j + 1]; ++k) t1[Ai[k]] += Av[k] * cls_d[j];
-  }
-  for (int j = 0; j < n; ++j) pdn = std::max(pdn, std::abs(Pv_n[j] * eq.Dinv[j]));
-  for (int i = 0; i < m; ++i) adn = std::max(adn, std::abs(t1[i] * eq.Einv[i]));
-  const double c = eq.cost_scale;
-  qd /= c;
-  pdn /= c;
-  if (!std::isfinite(qd) || !std::isfinite(pdn) || !std::isfinite(adn)) return false;
-  const auto certifies = [&](double abs_tol, double rel_tol) {
-    return qd < -abs_tol * std::max(dn, 1e-300) && std::max(pdn, adn) <= -rel_tol * qd;
-  };
-  Status line;
-  if (certifies(st.tol_infeas_abs, st.tol_infeas_rel)) {
-    line = Status::DualInfeasible;
-  } else if (certifies(st.reduced_tol_infeas_abs, st.reduced_tol_infeas_rel)) {
-    line = Status::AlmostDualInfeasible;
-  } else {
-    return false;
+    for (int j = 0; j < n; ++j) pdn = std::max(pdn, std::abs(Pv_n[j] * eq.Dinv[j]));
+    for (int i = 0; i < m; ++i) adn = std::max(adn, std::abs(t1[i] * eq.Einv[i]));
+    const double c = eq.cost_scale;
+    qd /= c;
+    pdn /= c;
+    if (!std::isfinite(qd) || !std::isfinite(pdn) || !std::isfinite(adn)) return false;
+    const auto certifies = [&](double abs_tol, double rel_tol) {
+      return qd < -abs_tol * std::max(dn, 1e-300) && std::max(pdn, adn) <= -rel_tol * qd;
+    };
+    if (certifies(st.tol_infeas_abs, st.tol_infeas_rel)) {
+      write_line_certificate(Status::DualInfeasible);
+    } else if (certifies(st.reduced_tol_infeas_abs, st.reduced_tol_infeas_rel)) {
+      write_line_certificate(Status::AlmostDualInfeasible);
+    } else {
+      return false;
+    }
+    line = true;
   }
 
-  // Primal infeasible too? Solve again with q̂ + d̂ (the lines' component of q̂ removed).
+  // The Result holds a dual certificate: is the problem feasible? The feasibility problem, q̂ = 0.
+  cls_saved = result;  // same sizes: no allocation
   const int iterations = result.iterations;
   for (int j = 0; j < n; ++j) {
     cls_qs[j] = eq.qs[j];
-    eq.qs[j] += cls_d[j];
-    neg_q[j] = -eq.qs[j];
+    eq.qs[j] = 0.0;
+    neg_q[j] = 0.0;
   }
-  if (st.verbose) std::printf("a line of unbounded cost: solving again with it removed from q\n");
+  if (st.verbose)
+    std::printf("dual infeasible: solving the feasibility problem (q = 0) for the primal\n");
   in_rerun = true;
   run();
   in_rerun = false;
@@ -274,17 +287,17 @@ bool Solver::Impl::classify_stall() noexcept {
     eq.qs[j] = cls_qs[j];
     neg_q[j] = -eq.qs[j];
   }
-  const Status second = result.status;
-  result.iterations += iterations;
-  if (is_infeasible(second)) {
-    result.message = kMsgPrimalAndLine;
+  const Status feasibility = result.status;
+  const int total = iterations + result.iterations;
+  if (is_infeasible(feasibility)) {
+    result.message = kMsgPrimalAndDual;
   } else {
-    write_line_certificate(line);
-    result.message = is_solved(second) ? kMsgUnbounded : kMsgLine;
+    const bool feasible = is_solved(feasibility);
+    result = cls_saved;
+    result.message =
+        feasible ? (line ? kMsgUnboundedLine : kMsgUnboundedRay) : (line ? kMsgLine : kMsgRay);
   }
-  if (st.verbose)
-    std::printf("status: %s (%.*s)\n", std::string_view(to_string(result.status)).data(),
-                static_cast<int>(result.message.size()), result.message.data());
+  result.iterations = total;
   return true;
 }
 

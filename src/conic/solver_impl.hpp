@@ -83,13 +83,16 @@ struct Solver::Impl {
   bool classify_dense = false;
   int m_eq = 0;  // zero-cone rows
   VectorXd cls_B, cls_c, cls_norms, cls_beta, cls_d, cls_qs;
-  bool in_rerun = false;        // run() called by classify_stall with the line removed from q
-  std::vector<int> eq_pos;      // per row: its index among the zero-cone rows, or −1
+  Result cls_saved;         // a dual infeasibility certificate kept across the feasibility solve
+  bool in_rerun = false;    // run() called by classify() for the feasibility problem (q = 0)
+  std::vector<int> eq_pos;  // per row: its index among the zero-cone rows, or −1
   std::vector<int> P_diag_pos;  // index in P's values of each stored diagonal entry
 
   void allocate();
   void allocate_classification();
-  bool classify_stall() noexcept;
+  /// dual_found: the Result holds a dual infeasibility certificate of the iteration; otherwise
+  /// the iteration stopped without an answer. True when the Result is final.
+  bool classify(bool dual_found) noexcept;
   Status certify_zero_rows() noexcept;
   void write_line_certificate(Status status) noexcept;
   void compute_residuals() noexcept;

@@ -216,21 +216,22 @@ const Result& Solver::Impl::run() noexcept {
   const Settings& st = settings;
   result.backend_used = kkt->kind();
   result.message = {};
-  auto finish = [&](Status status, std::string_view msg) -> const Result& {
-    write_result(status);
-    result.message = msg;
+  // The Result already written (by finish, or by classify): its time, the verbose status line.
+  auto finish_classified = [&]() -> const Result& {
     result.solve_time_s = std::chrono::duration<double>(clock::now() - t0).count();
     if (st.verbose) {
       // %.*s with a null pointer is undefined even at precision 0: {} has no data().
+      const std::string_view msg = result.message;
       std::printf("status: %s (%.*s), iterations %d, time %.3e s\n",
-                  std::string_view(to_string(status)).data(), static_cast<int>(msg.size()),
+                  std::string_view(to_string(result.status)).data(), static_cast<int>(msg.size()),
                   msg.empty() ? "" : msg.data(), result.iterations, result.solve_time_s);
     }
     return result;
   };
-  auto finish_classified = [&]() -> const Result& {
-    result.solve_time_s = std::chrono::duration<double>(clock::now() - t0).count();
-    return result;
+  auto finish = [&](Status status, std::string_view msg) -> const Result& {
+    write_result(status);
+    result.message = msg;
+    return finish_classified();
   };
   if (bad_P || bad_q || bad_A || bad_b) {
     result.status = Status::InvalidData;
@@ -254,7 +255,7 @@ const Result& Solver::Impl::run() noexcept {
   if (!initial_point()) {
     compute_residuals();
     compute_metrics();
-    if (!in_rerun && classify_stall()) return finish_classified();
+    if (!in_rerun && classify(false)) return finish_classified();
     return finish(Status::NumericalError, "KKT factorisation failed at the initial point");
   }
 
@@ -280,8 +281,12 @@ const Result& Solver::Impl::run() noexcept {
       return finish(Status::Solved, {});
     if (test_primal_infeasible(st.tol_infeas_abs, st.tol_infeas_rel))
       return finish(Status::PrimalInfeasible, {});
-    if (test_dual_infeasible(st.tol_infeas_abs, st.tol_infeas_rel))
-      return finish(Status::DualInfeasible, {});
+    if (test_dual_infeasible(st.tol_infeas_abs, st.tol_infeas_rel)) {
+      if (in_rerun) return finish(Status::DualInfeasible, {});
+      write_result(Status::DualInfeasible);
+      classify(true);  // primal infeasibility wins (solver_classify.cpp)
+      return finish_classified();
+    }
     if (stop != Stop::None) break;
     if (iter >= st.max_iter) {
       stop = Stop::MaxIter;
@@ -417,15 +422,20 @@ const Result& Solver::Impl::run() noexcept {
   // Reduced-accuracy fallbacks at the last iterate, after the certificates the data decide
   // (inconsistent equality rows, lines of unbounded cost: solver_classify.cpp).
   if (!norms_current) compute_norms();
-  if (stop != Stop::Time && !in_rerun && classify_stall()) return finish_classified();
+  if (stop != Stop::Time && !in_rerun && classify(false)) return finish_classified();
   if (std::isfinite(met.pcost) && std::isfinite(met.dcost)) {
     if (test_solved(st.reduced_tol_gap_abs, st.reduced_tol_gap_rel, st.reduced_tol_feas,
                     st.reduced_tol_ktratio))
       return finish(Status::AlmostSolved, "reduced accuracy");
     if (test_primal_infeasible(st.reduced_tol_infeas_abs, st.reduced_tol_infeas_rel))
       return finish(Status::AlmostPrimalInfeasible, "reduced accuracy");
-    if (test_dual_infeasible(st.reduced_tol_infeas_abs, st.reduced_tol_infeas_rel))
-      return finish(Status::AlmostDualInfeasible, "reduced accuracy");
+    if (test_dual_infeasible(st.reduced_tol_infeas_abs, st.reduced_tol_infeas_rel)) {
+      if (in_rerun) return finish(Status::AlmostDualInfeasible, "reduced accuracy");
+      write_result(Status::AlmostDualInfeasible);
+      result.message = "reduced accuracy";
+      classify(true);
+      return finish_classified();
+    }
   }
   if (stop == Stop::Progress || stop == Stop::Numerical) {
     const Status cert = equality_certificate();

@@ -2,6 +2,9 @@ set(HOCLBF_GEN_DIR ${PROJECT_SOURCE_DIR}/tools/gen)
 
 hoclbf_add_test(test_conic_analytic SOURCES test_conic_analytic.cpp DEPENDS hoclbf::conic)
 hoclbf_add_test(test_conic_certificates SOURCES test_conic_certificates.cpp DEPENDS hoclbf::conic)
+# Generated infeasible, unbounded and degenerate families, certificates checked from the data.
+hoclbf_add_test(test_conic_classification SOURCES test_conic_classification.cpp
+  DEPENDS hoclbf::conic)
 hoclbf_add_test(test_conic_setup SOURCES test_conic_setup.cpp DEPENDS hoclbf::conic)
 hoclbf_add_test(test_conic_control_step
   SOURCES test_conic_control_step.cpp ${HOCLBF_GEN_DIR}/control_step_problem.cpp
