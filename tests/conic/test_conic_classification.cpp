@@ -16,9 +16,12 @@
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "allocation_counter.hpp"
 #include "conic_test_util.hpp"
 
 namespace hoclbf::conic {
@@ -440,6 +443,48 @@ TEST(ConicClassification, SmallestLineIsDualInfeasibleWithItsDirection) {
     expect_dual_certificate(p, r);
     EXPECT_NEAR(r.x[0], 0.0, 1e-12);
     EXPECT_NEAR(r.x[1], 1.0, 1e-12);
+  }
+}
+
+// The classification path — least-squares certificates and the feasibility solve — allocates
+// nothing and never throws: a line, inconsistent equalities, a line with a primal conflict and a
+// ray the iteration finds, each re-solved through the update path.
+TEST(ConicClassification, ClassificationPathAllocatesNothing) {
+  MatrixXd A_line(1, 2);
+  A_line << -1, 0;
+  MatrixXd A_eq(4, 2);
+  A_eq << 1, 1, 1, 1, -1, 0, 0, -1;
+  MatrixXd A_both(3, 3);
+  A_both << -1, 0, 0, 1, 0, 0, 0, -1, 0;  // x₁ ≥ 1, x₁ ≤ 0, x₂ ≥ 0; x₃ free
+  const std::vector<std::pair<Problem, Status>> cases = {
+      {make_problem(MatrixXd::Zero(2, 2), (VectorXd(2) << 0, -1).finished(), A_line,
+                    VectorXd::Zero(1), {{ConeType::Nonnegative, 1}}),
+       Status::DualInfeasible},
+      {make_problem(MatrixXd::Zero(2, 2), VectorXd::Ones(2), A_eq,
+                    (VectorXd(4) << 1, 2, 0, 0).finished(),
+                    {{ConeType::Zero, 2}, {ConeType::Nonnegative, 2}}),
+       Status::PrimalInfeasible},
+      {make_problem(MatrixXd::Zero(3, 3), (VectorXd(3) << 0, 0, -1).finished(), A_both,
+                    (VectorXd(3) << -1, 0, 0).finished(), {{ConeType::Nonnegative, 3}}),
+       Status::PrimalInfeasible},
+      {make_problem(MatrixXd::Zero(1, 1), -VectorXd::Ones(1), -MatrixXd::Ones(1, 1),
+                    VectorXd::Zero(1), {{ConeType::Nonnegative, 1}}),
+       Status::DualInfeasible},
+  };
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const auto& [p, expected] = cases[k];
+    for (const Backend backend : {Backend::Dense, Backend::Sparse}) {
+      SCOPED_TRACE("case " + std::to_string(k) +
+                   (backend == Backend::Dense ? " dense" : " sparse"));
+      Solver s;
+      ASSERT_EQ(solve(s, p, backend).status, expected);
+      testing::AllocationCounter counter;
+      const std::span<const double> q(p.q.data(), static_cast<std::size_t>(p.q.size()));
+      ASSERT_TRUE(s.update_q(q));
+      const Result& r = s.solve();
+      EXPECT_EQ(counter.count(), 0u);
+      EXPECT_EQ(r.status, expected) << to_string(r.status) << ": " << r.message;
+    }
   }
 }
 
