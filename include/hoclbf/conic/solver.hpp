@@ -3,7 +3,8 @@
 //   minimise ½xᵀPx + qᵀx   subject to   Ax + s = b,  s ∈ K,
 //
 // K a product of the zero cone (equalities), the nonnegative orthant and second-order
-// cones {(t, u) : ‖u‖ ≤ t}. P is positive semidefinite; only its upper triangle is read.
+// cones {(t, u) : ‖u‖ ≤ t}. P is positive semidefinite (setup checks it, docs/conic.md §Problem
+// checks); only its upper triangle is read.
 // The homogeneous embedding handles the quadratic objective natively (Clarabel's
 // algorithm), so infeasibility and unboundedness end in a certificate, not a failure.
 //
@@ -139,7 +140,9 @@ struct Result {
   Status status = Status::Unsolved;
   // On Solved: the optimal point. On PrimalInfeasible: z is the certificate
   // (Aᵀz ≈ 0, bᵀz < 0, z ∈ K*), normalised so bᵀz = −1. On DualInfeasible: x is the
-  // certificate (Px ≈ 0, Ax ∈ −K, qᵀx < 0), normalised so qᵀx = −1.
+  // certificate (Px ≈ 0, Ax ∈ −K, qᵀx < 0), normalised so qᵀx = −1. A problem that is both
+  // is reported PrimalInfeasible when a feasibility solve certifies it; message says which
+  // (docs/conic.md §Certificates).
   Eigen::VectorXd x, s, z;
   double objective = std::numeric_limits<double>::quiet_NaN();
   double dual_objective = std::numeric_limits<double>::quiet_NaN();
@@ -153,7 +156,8 @@ struct Result {
   double kappa_tau_ratio = std::numeric_limits<double>::quiet_NaN();  ///< κ/τ at exit
 };
 
-/// Thrown by setup() (never by update/solve). what() names the field and index.
+/// Thrown by setup() (never by update/solve). what() names the field and index; also thrown
+/// for a P that is not positive semidefinite within 1e-9·‖P‖∞.
 class InvalidProblem : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
@@ -173,7 +177,9 @@ class Solver {
 
   /// New numbers with the pattern given at setup: values in the order of the CSC
   /// valuePtr() of P (upper triangle) and A. Return false (and mark the data invalid
-  /// for the next solve) when a length is wrong. Never allocate, never throw.
+  /// for the next solve) when a length is wrong, a value is not finite, or (update_P) a
+  /// diagonal entry is negative — update_P checks only that necessary condition of P ⪰ 0.
+  /// Never allocate, never throw.
   bool update_P(std::span<const double> P_values) noexcept;
   bool update_q(std::span<const double> q) noexcept;
   bool update_A(std::span<const double> A_values) noexcept;
