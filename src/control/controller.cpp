@@ -12,7 +12,7 @@ void Controller::Impl::set_cbf_active(int k, bool active) noexcept {
   const auto uk = static_cast<std::size_t>(k);
   cbf_on[uk] = active ? 1 : 0;
   if (settings.mode != Mode::Hoclbf) return;
-  for (int j = 0; j < cbfs[uk].relative_degree; ++j)
+  for (int j = 0; j < class_k_count(cbfs[uk]); ++j)
     q(layout.p_offset + layout.cbf_p_offset[uk] + j) = active ? -p_reward[uk](j) : 0.0;
 }
 
@@ -93,7 +93,7 @@ void Controller::Impl::step(double t, const Eigen::VectorXd& x) {
       // boundary).
       for (int j = 0; j < n_w; ++j) A_values(cbf_w_slot[k * n_w + j]) = 0.0;
       if (opt)
-        for (int j = 1; j <= m; ++j) A_values(cbf_p_slot[pslot++]) = 0.0;
+        for (int j = 0; j < class_k_count(cbfs[k]); ++j) A_values(cbf_p_slot[pslot++]) = 0.0;
       b(L.cbf_row[k]) = 1.0;
       if (invariance_p_slot[k] >= 0) {
         A_values(invariance_p_slot[k]) = 0.0;
@@ -101,13 +101,32 @@ void Controller::Impl::step(double t, const Eigen::VectorXd& x) {
       }
       continue;
     }
-    // Invariance row ḣ + (p̃₁/2)h ≥ 0  ⇔  −(h/2)·p̃₁ ≤ ḣ (HOCLBF, relative degree 2).
-    if (invariance_p_slot[k] >= 0) {
+    // Invariance row ḣ + (p̃₁/2)h ≥ 0  ⇔  −(h/2)·p̃₁ ≤ ḣ (HOCLBF, relative degree 2); with
+    // alpha1 the invariant set does not depend on p̃₁ and the row is ψ₁ = ḣ + α₁(h) ≥ 0, set
+    // below (its p̃₁ entry is 0 in the same pattern).
+    if (invariance_p_slot[k] >= 0 && !cbfs[k].alpha1) {
       A_values(invariance_p_slot[k]) = -0.5 * d.psi(0);
       b(L.invariance_row[k]) = d.psi(1);
     }
     for (int j = 0; j < n_w; ++j) A_values(cbf_w_slot[k * n_w + j]) = -d.a(j);
     double rhs = d.a0;
+    if (cbfs[k].alpha1) {
+      // ḧ + α₁'(h)ḣ + p̃₁ψ₁ ≥ 0 with ψ₁ = ḣ + α₁(h)  ⇔  −aᵀw − ψ₁p̃₁ ≤ a₀ + α₁'(h)ḣ.
+      double alpha = 0.0, slope = 0.0;
+      cbfs[k].alpha1.evaluate(d.psi(0), alpha, slope);
+      const double psi1 = d.psi(1) + alpha;
+      rhs += slope * d.psi(1);
+      if (invariance_p_slot[k] >= 0) {  // ψ₁ ≥ 0  ⇔  0·p̃₁ ≤ ψ₁
+        A_values(invariance_p_slot[k]) = 0.0;
+        b(L.invariance_row[k]) = psi1;
+      }
+      if (opt)
+        A_values(cbf_p_slot[pslot++]) = -psi1;
+      else
+        rhs += p_fixed[k](0) * psi1;
+      b(L.cbf_row[k]) = rhs;
+      continue;
+    }
     for (int j = 1; j <= m; ++j) {
       if (opt)
         A_values(cbf_p_slot[pslot++]) = -d.psi(m - j);
@@ -199,7 +218,7 @@ Controller::Impl::Impl(std::shared_ptr<const Program> prog)
   r.delta = Eigen::VectorXd::Constant(nc, kNaN);
   r.c = Eigen::VectorXd::Constant(nc, kNaN);
   int np = 0, nd = 0;
-  for (const CbfSpec& c : cbfs) np += c.relative_degree;
+  for (const CbfSpec& c : cbfs) np += class_k_count(c);
   for (const ClfSpec& c : clfs) nd += c.group_dim;
   r.p = Eigen::VectorXd::Constant(np, kNaN);
   r.clf_value = Eigen::VectorXd::Constant(nc, kNaN);

@@ -113,7 +113,7 @@ void Controller::Impl::fill_solution(const conic::Result& r) {
     result.clf_margin(i) = r.s(L.clf_row[i]);
   }
   for (std::size_t k = 0; k < cbfs.size(); ++k) {
-    const int m = cbfs[k].relative_degree;
+    const int m = class_k_count(cbfs[k]);  // with alpha1: one p̃ (> 0 is all it needs)
     const int off = L.cbf_p_offset[k];
     result.cbf_slack(k) = 0.0;
     for (int v : {L.slack_index[k], L.invariance_slack_index[k]})

@@ -92,11 +92,29 @@ void Program::Data::validate_specs() {
       throw SetupError(where + ": relative_degree = " + std::to_string(c.relative_degree) +
                        " outside [1, " + std::to_string(kMaxRelativeDegree) + "]");
     if (!c.h) throw SetupError(where + ": h is empty");
-    const int m = c.relative_degree;
+    if (c.alpha1) {
+      if (c.relative_degree != 2)
+        throw SetupError(where + ": alpha1 needs relative_degree = 2, got " +
+                         std::to_string(c.relative_degree));
+      // Extended class-K at a few points: α(0) = 0 and a positive, finite slope.
+      double a0 = 0.0, s0 = 0.0;
+      c.alpha1.evaluate(0.0, a0, s0);
+      if (!(std::abs(a0) <= 1e-12))
+        throw SetupError(where + ": alpha1(0) = " + num(a0) + ", expected 0 (class-K)");
+      for (double h : {-1.0, 0.0, 1e-3, 1.0, 10.0, 100.0}) {
+        double a = 0.0, slope = 0.0;
+        c.alpha1.evaluate(h, a, slope);
+        if (!std::isfinite(a) || !(slope > 0.0) || !std::isfinite(slope))
+          throw SetupError(where + ": alpha1 is not increasing and finite at h = " + num(h) +
+                           " (alpha1 = " + num(a) + ", slope " + num(slope) + ")");
+      }
+    }
+    const int m = class_k_count(c);
     auto expand = [&](double scalar, const std::vector<double>& v, const char* field) {
       if (!v.empty() && static_cast<int>(v.size()) != m)
         throw SetupError(where + ": " + field + " has size " + std::to_string(v.size()) +
-                         ", expected relative_degree = " + std::to_string(m));
+                         (c.alpha1 ? ", expected 1 (one class-K coefficient with alpha1)"
+                                   : ", expected relative_degree = " + std::to_string(m)));
       Eigen::VectorXd out = Eigen::VectorXd::Constant(m, scalar);
       for (std::size_t j = 0; j < v.size(); ++j) out(static_cast<Eigen::Index>(j)) = v[j];
       for (int j = 0; j < m; ++j)
@@ -238,7 +256,7 @@ void Program::Data::build_program() {
   int np = 0;
   for (const CbfSpec& c : cbfs) {
     L.cbf_p_offset.push_back(np);
-    np += c.relative_degree;
+    np += class_k_count(c);
   }
   if (opt) nv += np;
   L.slack_offset = nv;
@@ -265,7 +283,7 @@ void Program::Data::build_program() {
   }
   if (opt)
     for (std::size_t k = 0; k < cbfs.size(); ++k)
-      for (int j = 0; j < cbfs[k].relative_degree; ++j)
+      for (int j = 0; j < class_k_count(cbfs[k]); ++j)
         L.variable_names[L.p_offset + L.cbf_p_offset[k] + j] =
             "p[" + cbfs[k].name + "][" + std::to_string(j + 1) + "]";
   for (std::size_t k = 0; k < cbfs.size(); ++k)
@@ -306,7 +324,7 @@ void Program::Data::build_program() {
     L.cbf_row.push_back(r);
     for (int j = 0; j < n_w; ++j) entries.push_back({r, j, 1.0});
     if (opt)
-      for (int j = 0; j < cbfs[k].relative_degree; ++j)
+      for (int j = 0; j < class_k_count(cbfs[k]); ++j)
         entries.push_back({r, L.p_offset + L.cbf_p_offset[k] + j, 1.0});
     // ψ_m + σ ≥ 0 ⇔ −aᵀw − … − σ ≤ a₀: a constant entry, also in the switched-off 0 ≤ 1.
     if (L.slack_index[k] >= 0) entries.push_back({r, L.slack_index[k], -1.0});
@@ -336,7 +354,7 @@ void Program::Data::build_program() {
     }
     for (std::size_t k = 0; k < cbfs.size(); ++k) {
       const int id = new_constraint("p_bounds[" + cbfs[k].name + "]");
-      for (int j = 0; j < cbfs[k].relative_degree; ++j) {
+      for (int j = 0; j < class_k_count(cbfs[k]); ++j) {
         const int col = L.p_offset + L.cbf_p_offset[k] + j;
         int r = new_row(constraint_names[id], id, p_max[k](j));
         entries.push_back({r, col, 1.0});
@@ -426,7 +444,7 @@ void Program::Data::build_program() {
   for (std::size_t k = 0; k < cbfs.size(); ++k) {
     for (int j = 0; j < n_w; ++j) cbf_w_slot.push_back(slot(L.cbf_row[k], j));
     if (opt)
-      for (int j = 0; j < cbfs[k].relative_degree; ++j)
+      for (int j = 0; j < class_k_count(cbfs[k]); ++j)
         cbf_p_slot.push_back(slot(L.cbf_row[k], L.p_offset + L.cbf_p_offset[k] + j));
   }
   for (std::size_t k = 0; k < cbfs.size(); ++k)
@@ -454,7 +472,7 @@ void Program::Data::build_program() {
   if (opt) {
     for (std::size_t i = 0; i < clfs.size(); ++i) q(L.c_index[i]) = -clfs[i].hoclbf.rate_reward;
     for (std::size_t k = 0; k < cbfs.size(); ++k)
-      for (int j = 0; j < cbfs[k].relative_degree; ++j)
+      for (int j = 0; j < class_k_count(cbfs[k]); ++j)
         q(L.p_offset + L.cbf_p_offset[k] + j) = -p_reward[k](j);
   }
   problem.q = q;
@@ -477,6 +495,20 @@ void Program::Data::build_program() {
   } catch (const conic::InvalidProblem& e) {
     throw SetupError(std::string("controller program rejected by the conic solver: ") + e.what());
   }
+}
+
+ClassK braking_class_k(double braking, double linear_rate) {
+  if (!(braking > 0.0) || !std::isfinite(braking) || !(linear_rate > 0.0) ||
+      !std::isfinite(linear_rate))
+    throw SetupError("braking class-K function: braking = " + num(braking) +
+                     ", linear_rate = " + num(linear_rate) + " must be finite and > 0");
+  const double k = std::sqrt(2.0 * braking);
+  const double h0 = 2.0 * braking / (linear_rate * linear_rate);
+  return ClassK([k, h0, linear_rate](const math::Dual<double>& h) {
+    using std::sqrt;
+    if (h.v < 0.0) return linear_rate * h;
+    return k * h / sqrt(h + h0);
+  });
 }
 
 ClfRuntime::ClfRuntime(const std::vector<ClfSpec>& clfs) {

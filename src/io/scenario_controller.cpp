@@ -74,7 +74,8 @@ void read_clf_tables(TableReader& c, std::vector<control::ClfSpec>& clfs) {
   }
 }
 
-void read_cbf_tables(TableReader& c, std::vector<control::CbfSpec>& cbfs) {
+void read_cbf_tables(TableReader& c, std::vector<control::CbfSpec>& cbfs,
+                     const CbfTableKeys& model_keys) {
   TableReader cbf_tables = c.table("cbf");
   for (const auto& key : cbf_tables.keys()) {
     auto it = std::find_if(cbfs.begin(), cbfs.end(), [&](const auto& x) { return x.name == key; });
@@ -82,7 +83,8 @@ void read_cbf_tables(TableReader& c, std::vector<control::CbfSpec>& cbfs) {
       cbf_tables.fail(key, "is not a CBF of this model (CBFs: " + names_of(cbfs) + ")");
     TableReader t = cbf_tables.table(key);
     control::CbfSpec& spec = *it;
-    const int m = spec.relative_degree;
+    if (model_keys) model_keys(t, spec);
+    const int m = control::class_k_count(spec);
     read_coefficients(t, "reward", m, spec.hoclbf.reward, spec.hoclbf.reward_k, Check::NonNegative);
     read_coefficients(t, "p_min", m, spec.hoclbf.p_min, spec.hoclbf.p_min_k, Check::NonNegative);
     read_coefficients(t, "p_max", m, spec.hoclbf.p_max, spec.hoclbf.p_max_k, Check::Positive);

@@ -93,13 +93,42 @@ void read_rocket_clf_cbf_tables(TableReader& controller, models::RocketHoclbfSet
     for (control::CbfSpec& c : models::rocket_cbfs(with_cone))
       if (c.name == "glide_slope") cbfs.push_back(std::move(c));
   }
-  read_cbf_tables(controller, cbfs);
+  // [controller.cbf.glide_slope] braking / linear_rate: the braking class-K function of the
+  // HOCLBF mode (docs/rocket.md §1), read before the coefficients. With it the HOCLBF program
+  // has ONE coefficient, so reward, p_min and p_max must be numbers; p_fixed stays the base
+  // mode's two (the base controller keeps the paper's linear HOCBF).
+  auto glide_keys = [&s](TableReader& t, control::CbfSpec& spec) {
+    if (spec.name != "glide_slope") return;
+    models::RocketCbfTuning& g = s.glide_slope;
+    const bool was_braking = g.braking > 0.0;
+    g.braking = t.number("braking", g.braking, Check::NonNegative);
+    g.linear_rate = t.number("linear_rate", g.linear_rate, Check::Positive);
+    const bool braking = g.braking > 0.0;
+    if (!braking && t.has("linear_rate")) t.fail("linear_rate", "needs braking > 0");
+    if (!braking) return;
+    for (const char* key : {"reward", "p_min", "p_max"})
+      if (t.is_array(key))
+        t.fail(key,
+               "must be a number with braking > 0 (the braking HOCBF has one class-K "
+               "coefficient)");
+    if (was_braking) return;
+    // Switched on here: start from the braking form's coefficient (the file's come next).
+    const models::RocketCbfTuning& d = models::kGlideSlopeBrakingTuning;
+    spec.hoclbf.reward = d.reward[0];
+    spec.hoclbf.p_min = d.p_min[0];
+    spec.hoclbf.p_max = d.p_max[0];
+    spec.hoclbf.reward_k.clear();
+    spec.hoclbf.p_min_k.clear();
+    spec.hoclbf.p_max_k.clear();
+  };
+  read_cbf_tables(controller, cbfs, glide_keys);
   for (const control::CbfSpec& spec : cbfs) {
     models::RocketCbfTuning& t = cbf_tuning(s, spec.name);
     const int m = spec.relative_degree;
-    t.reward = per_coefficient(spec.hoclbf.reward, spec.hoclbf.reward_k, m);
-    t.p_min = per_coefficient(spec.hoclbf.p_min, spec.hoclbf.p_min_k, m);
-    t.p_max = per_coefficient(spec.hoclbf.p_max, spec.hoclbf.p_max_k, m);
+    const int m_hoclbf = t.braking > 0.0 ? 1 : m;  // the HOCLBF program's coefficients
+    t.reward = per_coefficient(spec.hoclbf.reward, spec.hoclbf.reward_k, m_hoclbf);
+    t.p_min = per_coefficient(spec.hoclbf.p_min, spec.hoclbf.p_min_k, m_hoclbf);
+    t.p_max = per_coefficient(spec.hoclbf.p_max, spec.hoclbf.p_max_k, m_hoclbf);
     t.p_fixed = per_coefficient(spec.base.p_fixed, spec.base.p_fixed_k, m);
   }
 }

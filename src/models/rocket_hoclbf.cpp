@@ -7,6 +7,7 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <string_view>
 
 #include "hoclbf/math/quaternion.hpp"
 
@@ -51,11 +52,21 @@ void check_clf(const RocketClfTuning& c, const std::string& name) {
 }
 
 void check_cbf(const RocketCbfTuning& c, const std::string& name, std::size_t m) {
+  check_nonnegative(c.braking, name + ".braking");
+  check_positive(c.linear_rate, name + ".linear_rate");
+  if (c.braking > 0.0 && m != 2)
+    throw SetupError("rocket settings: " + name + ".braking = " + num(c.braking) +
+                     " needs a CBF of relative degree 2");
+  // The HOCLBF program has one coefficient with the braking class-K function; the base
+  // mode's fixed p̃ keep the relative degree (the paper's linear HOCBF).
+  const std::size_t m_base = m;
   auto vec = [&](const std::vector<double>& v, const char* field, bool positive) {
+    const std::size_t m = std::string_view(field) == "p_fixed" || !(c.braking > 0.0) ? m_base : 1;
     if (v.size() != m)
-      throw SetupError("rocket settings: " + name + "." + field + " has " +
-                       std::to_string(v.size()) + " entries, expected " + std::to_string(m) +
-                       " (the relative degree)");
+      throw SetupError(
+          "rocket settings: " + name + "." + field + " has " + std::to_string(v.size()) +
+          " entries, expected " + std::to_string(m) +
+          (m < m_base ? " (one coefficient with braking > 0)" : " (the relative degree)"));
     for (std::size_t j = 0; j < m; ++j) {
       const std::string f = name + "." + field + "[" + std::to_string(j) + "]";
       if (positive)
@@ -68,7 +79,7 @@ void check_cbf(const RocketCbfTuning& c, const std::string& name, std::size_t m)
   vec(c.p_min, "p_min", true);
   vec(c.p_max, "p_max", true);
   vec(c.p_fixed, "p_fixed", true);
-  for (std::size_t j = 0; j < m; ++j)
+  for (std::size_t j = 0; j < c.p_min.size(); ++j)
     if (c.p_min[j] > c.p_max[j])
       throw SetupError("rocket settings: " + name + ".p_min[" + std::to_string(j) +
                        "] = " + num(c.p_min[j]) + " > p_max = " + num(c.p_max[j]));
@@ -244,9 +255,25 @@ std::vector<control::CbfSpec> rocket_cbfs(const RocketHoclbfSettings& s) {
                        s.glide_slope));
     // Off until the vehicle is inside the cone (RocketGuidanceSource, docs/rocket.md §1).
     out.back().active = false;
-    // The p̃ of each step must keep the state inside that p̃'s invariant set (ḣ + λ₁h ≥ 0),
-    // or h crosses 0 through feasible steps (docs/rocket.md §1, "Invariance row").
+    // The state must be inside the invariant set of the step's class-K functions (linear:
+    // ḣ + λ₁h ≥ 0 for the p̃ chosen; braking: ḣ + α₁(h) ≥ 0), or h crosses 0 through
+    // feasible steps (docs/rocket.md §1, "Invariance row").
     out.back().hoclbf.invariance_row = true;
+    // The braking class-K function is the HOCLBF mode's; the base controller keeps the
+    // paper's linear HOCBF with its fixed p̃ (docs/rocket.md §1, "Braking HOCBF").
+    if (s.glide_slope.braking > 0.0) {
+      control::CbfSpec& c = out.back();
+      if (s.mode == control::Mode::Hoclbf) {
+        c.alpha1 = control::braking_class_k(s.glide_slope.braking, s.glide_slope.linear_rate);
+        c.base.p_fixed_k.clear();  // unused in this mode; one coefficient
+      } else {
+        c.hoclbf.reward_k.clear();  // unused in base mode; two fixed coefficients
+        c.hoclbf.p_min_k.clear();
+        c.hoclbf.p_max_k.clear();
+        c.hoclbf.p_min = 0.0;
+        c.hoclbf.p_max = 1.0;
+      }
+    }
   }
   return out;
 }

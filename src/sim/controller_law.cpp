@@ -46,11 +46,12 @@ ControllerLaw::ControllerLaw(control::Controller controller)
   for (const auto& c : controller_->cbfs()) {
     layout_.cbf.push_back(c.name);
     // p̃ has one coefficient per order (method.md §3): name them <cbf>_1 … <cbf>_m.
-    if (c.relative_degree == 1) {
+    // With a nonlinear first class-K function (alpha1) there is one: <cbf>.
+    const int count = control::class_k_count(c);
+    if (count == 1) {
       layout_.class_k.push_back(c.name);
     } else {
-      for (int k = 1; k <= c.relative_degree; ++k)
-        layout_.class_k.push_back(c.name + "_" + std::to_string(k));
+      for (int k = 1; k <= count; ++k) layout_.class_k.push_back(c.name + "_" + std::to_string(k));
     }
   }
 }

@@ -22,3 +22,7 @@ if(TARGET hoclbf_control AND TARGET hoclbf_conic)
   hoclbf_add_test(control_adaptive_cruise_test SOURCES test_adaptive_cruise.cpp
     DEPENDS hoclbf::control)
 endif()
+if(TARGET hoclbf_control AND TARGET hoclbf_conic)
+  # Nonlinear first class-K functions (CbfSpec::alpha1, braking_class_k).
+  hoclbf_add_test(control_class_k_test SOURCES test_class_k.cpp DEPENDS hoclbf::control)
+endif()

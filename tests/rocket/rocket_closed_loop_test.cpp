@@ -369,6 +369,60 @@ TEST(RocketFallback, StartOutsideTheInvariantSetOfItsPStaysInsideTheCone) {
   }
 }
 
+// The entry grid of docs/rocket.md §1 (Braking HOCBF): the paper's start r₀ = (3, 3, 4), 60°,
+// with v₀ = (0, 0, −2). The linear HOCBF's row demands ḧ ≥ p̃₁|ḣ| − p̃₂h = 3·16 − 2.25·10 = 25.5
+// at t = 0, more than the thrust gives; the braking HOCBF's ψ₁ = ḣ + α(h) is ≥ 0 there and the
+// run lands inside the cone on the primary program alone.
+std::string entry_v0_minus_two(bool braking) {
+  std::ifstream in(rocket_test::scenario_path("rocket_high_velocity_60deg.toml"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  auto replace = [&](const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  };
+  replace("v = [0.0, 0.0, -1.5]", "v = [0.0, 0.0, -2.0]");
+  if (!braking) {  // the linear HOCBF of the same file: p̃₁ ∈ [3, 6], p̃₂ ∈ [0.01, 2.25]
+    const std::size_t from = text.find("braking = ");
+    const std::size_t to = text.find("p_fixed = [2.0, 1.0]");
+    EXPECT_TRUE(from != std::string::npos && to != std::string::npos);
+    text.replace(from, to - from,
+                 "reward = [0.01, 1.0]\np_min = [3.0, 0.01]\np_max = [6.0, 2.25]\n");
+  }
+  return text;
+}
+
+TEST(RocketBrakingHocbf, GridStartInfeasibleAtTZeroForTheLinearHocbfLandsSafely) {
+  io::Scenario linear = io::parse_scenario(entry_v0_minus_two(false), "linear.toml");
+  const control::StepResult& first = rocket_test::controller_of(linear).step(0.0, linear.x0);
+  EXPECT_EQ(first.status, control::StepStatus::Infeasible) << first.message;
+
+  io::Scenario sc = io::parse_scenario(entry_v0_minus_two(true), "braking.toml");
+  ASSERT_TRUE(rocket_test::controller_of(sc).cbfs()[models::kRocketCbfGlideSlope].alpha1);
+  sim::ClosedLoop loop;
+  loop.setup(sc.parts.view(), sc.loop, sc.x0);
+  const sim::RunSummary sum = loop.run();
+  EXPECT_EQ(sum.outcome, sim::Outcome::Landed) << sum.reason;
+  EXPECT_EQ(sum.fallback_steps, 0);
+  EXPECT_TRUE(sum.violated.empty());
+  for (const auto& m : sum.safety) {
+    EXPECT_GE(m.at_steps.value, 0.0) << m.name;
+    EXPECT_GE(m.at_substeps.value, 0.0) << m.name;
+  }
+}
+
+TEST(RocketBrakingHocbf, BaseModeKeepsTheLinearHocbfWithItsFixedPair) {
+  std::string text = entry_v0_minus_two(true);
+  text.replace(text.find("mode = \"hoclbf\""), 15, "mode = \"base\"  ");
+  io::Scenario sc = io::parse_scenario(text, "base.toml");
+  const control::Controller& c = rocket_test::controller_of(sc);
+  const control::CbfSpec& glide = c.cbfs()[models::kRocketCbfGlideSlope];
+  EXPECT_FALSE(glide.alpha1);
+  ASSERT_EQ(glide.base.p_fixed_k.size(), 2u);
+  EXPECT_EQ(glide.base.p_fixed_k[0], 2.0);
+  EXPECT_EQ(glide.base.p_fixed_k[1], 1.0);
+}
+
 // γ = 45°, r = (1, 0, 2), upright, m = 2, T_max = 5, g = (0, 0, −1), α = 0.01: the wall's
 // inward normal is n = (−1, 0, 1)/√2, so d = n·r = 1/√2. With v = (s, 0, 0): c = s/√2,
 // t_wall = d/c = 1/s, m_low = 2 − 0.05/s, a_n = 5/m_low − 1/√2, margin = d − c²/(2a_n).

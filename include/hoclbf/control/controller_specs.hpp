@@ -5,13 +5,16 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include "hoclbf/conic/solver.hpp"
 #include "hoclbf/control/planner.hpp"
 #include "hoclbf/control/system.hpp"
+#include "hoclbf/math/autodiff.hpp"
 
 namespace hoclbf::control {
 
@@ -62,6 +65,37 @@ struct ClfSpec {
   } base{};
 };
 
+/// An extended class-K function α: ℝ → ℝ (α(0) = 0, strictly increasing), written once over
+/// the scalar type like a ScalarField — `ClassK([](const auto& h) { return …; })` with h a
+/// double or a math::Dual<double> — so its slope α'(h) comes from forward-mode AD. Calls
+/// never allocate (the callable is type-erased once, at construction).
+class ClassK {
+ public:
+  ClassK() = default;
+  template <class F>
+  requires(!std::is_same_v<std::remove_cvref_t<F>, ClassK>) explicit ClassK(F f)
+      : fn_([f = std::move(f)](const math::Dual<double>& h) { return math::Dual<double>(f(h)); }) {}
+  /// α(h) into value, α'(h) into slope.
+  void evaluate(double h, double& value, double& slope) const {
+    const math::Dual<double> a = fn_(math::Dual<double>(h, 1.0));
+    value = a.v;
+    slope = a.d;
+  }
+  explicit operator bool() const { return static_cast<bool>(fn_); }
+
+ private:
+  std::function<math::Dual<double>(const math::Dual<double>&)> fn_;
+};
+
+/// The braking class-K function of docs/method.md §3 (nonlinear first class-K function):
+///   α(h) = √(2ā)·h/√(h + h₀) for h ≥ 0, with h₀ = 2ā/λ₀²;  α(h) = λ₀h for h < 0.
+/// α'(0) = λ₀ (linear near the boundary), α(h) → √(2āh) far from it, and
+/// α·α' = ā(h² + 2hh₀)/(h + h₀)² ≤ ā: on the boundary ψ₁ = ḣ + α(h) = 0 of its invariant set the
+/// row ψ̇₁ + p̃₁ψ₁ ≥ 0 asks for ḧ ≥ α(h)α'(h) ≤ ā, the braking "acceleration" of h (where the
+/// linear ψ₁ = ḣ + λ₁h asks for ḧ ≥ ḣ²/h, twice the exact braking requirement ḣ²/(2h)).
+/// braking = ā > 0, linear_rate = λ₀ > 0 (SetupError otherwise).
+ClassK braking_class_k(double braking, double linear_rate);
+
 /// One CBF h(x) ≥ 0 of relative degree m. With the re-parametrised class-K coefficients
 /// p̃ = (p̃₁ … p̃ₘ) (elementary symmetric polynomials of the paper's p₁ … pₘ, method.md §3):
 ///   h⁽ᵐ⁾ + p̃₁ h⁽ᵐ⁻¹⁾ + … + p̃ₘ h ≥ 0       (m = 1: ḣ + p̃₁h; m = 2: ḧ + p̃₁ḣ + p̃₂h)
@@ -88,12 +122,26 @@ struct CbfSpec {
     double p_fixed = 1.0;
     std::vector<double> p_fixed_k{};
   } base{};
+  /// Relative degree 2 only (optional): a nonlinear first class-K function α₁ (docs/method.md
+  /// §3). The row is then ψ̇₁ + p̃₁ψ₁ ≥ 0 with ψ₁ = ḣ + α₁(h), i.e.
+  ///   ḧ + α₁'(h)ḣ + p̃₁(ḣ + α₁(h)) ≥ 0,
+  /// with ONE class-K coefficient p̃₁ (class_k_count() = 1; p_min_k etc. have size 1). Its
+  /// invariant set {h ≥ 0, ψ₁ ≥ 0} does not depend on p̃₁; invariance_row then adds the row
+  /// ψ₁ ≥ 0 (the state is in that set), so a state outside it is an infeasible step rather
+  /// than a feasible one from which h may still cross 0.
+  ClassK alpha1{};
   bool active = true;  ///< initial state of the row (Controller::set_cbf_active)
   /// > 0: the row is softened by a slack σ ≥ 0, h⁽ᵐ⁾ + … + p̃ₘh + σ ≥ 0, with the cost
   /// slack_weight·σ² (a fallback program's minimal relaxation, docs/control.md §Fallback
   /// programs); 0 (default): a hard row with no slack variable.
   double slack_weight = 0.0;
 };
+
+/// Number of class-K coefficients p̃ of a CBF in the program: relative_degree, or 1 with a
+/// nonlinear first class-K function (alpha1).
+inline int class_k_count(const CbfSpec& c) {
+  return c.alpha1 && c.relative_degree == 2 ? 1 : c.relative_degree;
+}
 
 /// a u ≤ b; an `a` shorter than m_u is zero-padded.
 struct LinearInputLimit {

@@ -18,6 +18,7 @@
 // read_cbf_tables — and reads its own extra keys beside them.
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include "hoclbf/conic/solver.hpp"
@@ -45,9 +46,15 @@ void read_solver_table(TableReader& controller, conic::Settings& solver);
 void read_clf_tables(TableReader& controller, std::vector<control::ClfSpec>& clfs);
 
 /// [controller.cbf.<name>] for the CBFs in `cbfs` (reward, p_min, p_max, p_fixed: a number
-/// for every coefficient, or an array of relative_degree numbers). A number, or an array of
+/// for every coefficient, or an array of control::class_k_count numbers — the relative
+/// degree, or 1 with a nonlinear first class-K function). A number, or an array of
 /// one for relative degree 1, sets the scalar and clears the per-coefficient vector; an
 /// array of m > 1 sets the vector. A name not in `cbfs` is an error that lists them.
-void read_cbf_tables(TableReader& controller, std::vector<control::CbfSpec>& cbfs);
+/// `model_keys`, when set, is called with each table and its spec before the coefficients
+/// are read: a model reads its own keys there (the rocket's glide-slope `braking`), which
+/// may change the spec's number of coefficients (control::class_k_count).
+using CbfTableKeys = std::function<void(TableReader& table, control::CbfSpec& spec)>;
+void read_cbf_tables(TableReader& controller, std::vector<control::CbfSpec>& cbfs,
+                     const CbfTableKeys& model_keys = {});
 
 }  // namespace hoclbf::io

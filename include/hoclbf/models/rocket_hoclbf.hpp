@@ -54,7 +54,21 @@ struct RocketCbfTuning {
   std::vector<double> p_min{0.1};
   std::vector<double> p_max{10.0};
   std::vector<double> p_fixed{1.0};  ///< base CLF-CBF mode
+  /// The glide slope only (relative degree 2): braking = ā > 0 gives its HOCBF the braking
+  /// first class-K function α₁ = control::braking_class_k(ā, linear_rate) (docs/method.md §3,
+  /// docs/rocket.md §1), ψ₁ = ḣ + α₁(h), with ONE coefficient (reward, p_min, p_max, p_fixed of
+  /// size 1) and no invariance row. 0: the paper's linear HOCBF with two coefficients.
+  double braking = 0.0;
+  double linear_rate = 1.5;  ///< α₁'(0) = λ₀ of the braking class-K function
 };
+
+/// The glide slope's linear HOCBF: p̃₁ ∈ [3, 6], p̃₂ ∈ [0.01, 2.25] (p̃₁,min² ≥ 4 p̃₂,max, so every
+/// pair the program may pick has real negative roots, method.md §3); base p₁ = p₂ = 1.
+inline const RocketCbfTuning kGlideSlopeLinearTuning{{0.01, 1.0}, {3.0, 0.01}, {6.0, 2.25},
+                                                     {2.0, 1.0},  0.0,         1.5};
+/// The glide slope's braking HOCBF (docs/rocket.md §1): ā, λ₀ and the one coefficient
+/// p̃₁ (the rate of ψ̇₁ + p̃₁ψ₁ ≥ 0), the values a file with `braking` starts from.
+inline const RocketCbfTuning kGlideSlopeBrakingTuning{{1.0}, {0.01}, {3.0}, {2.0, 1.0}, 20.0, 4.0};
 
 /// The guidance law that produces the CLF targets each step (docs/rocket.md §3).
 struct RocketGuidance {
@@ -95,7 +109,7 @@ struct RocketHoclbfSettings {
   RocketCbfTuning dry_mass, rate_limit;
   /// p̃₁ ∈ [3, 6], p̃₂ ∈ [0.01, 2.25]: p̃₁,min² ≥ 4 p̃₂,max, so every pair the program may
   /// pick has real negative roots (method.md §3). Base: p₁ = p₂ = 1 → p̃ = (2, 1).
-  RocketCbfTuning glide_slope{{0.01, 1.0}, {3.0, 0.01}, {6.0, 2.25}, {2.0, 1.0}};
+  RocketCbfTuning glide_slope = kGlideSlopeLinearTuning;
   double thrust_weight = 0.01;  ///< H = diag(thrust_weight·I₃, roll_torque_weight) in uᵀHu
   /// H entry of τ_roll (> 0: the only cost on τ). 1e4 makes the limit torque 2e-3 cost what
   /// the wet hover thrust (2) costs at thrust_weight 0.01: 1e4·(2e-3)² = 0.01·2².
