@@ -173,6 +173,29 @@ TEST(RocketGrammar, GenericRangeCheckAppliesToTheRocket) {
             "3 > 2");
 }
 
+TEST(RocketGrammar, BrakingGlideSlopeHasOneCoefficientInHoclbfMode) {
+  const Scenario sc =
+      parse(rocket_file("[controller.cbf.glide_slope]\nbraking = 20.0\np_max = 2.0\n"));
+  const auto& gs = controller_of(sc).cbfs().at(models::kRocketCbfGlideSlope);
+  EXPECT_TRUE(gs.alpha1);
+  EXPECT_EQ(gs.hoclbf.p_max_k, (std::vector<double>{2.0}));
+  EXPECT_EQ(gs.hoclbf.p_min_k, (std::vector<double>{0.01}));  // the braking form's default
+  EXPECT_EQ(controller_of(sc).result().p.size(), 3);          // dry mass, rate limit, glide slope
+}
+
+TEST(RocketGrammar, BrakingGlideSlopeRejectsACoefficientArrayNamingTheKey) {
+  const std::string text =
+      rocket_file("[controller.cbf.glide_slope]\nbraking = 20.0\np_max = [6.0, 2.25]\n");
+  const std::string m = error_of(text);
+  EXPECT_NE(m.find("controller.cbf.glide_slope.p_max must be a number with braking > 0"),
+            std::string::npos)
+      << m;
+  EXPECT_EQ(m.rfind("bad.toml:" + std::to_string(line_of(text, "p_max = [6.0")) + ":", 0), 0u) << m;
+  const std::string m2 = error_of(rocket_file("[controller.cbf.glide_slope]\nlinear_rate = 2.0\n"));
+  EXPECT_NE(m2.find("controller.cbf.glide_slope.linear_rate needs braking > 0"), std::string::npos)
+      << m2;
+}
+
 TEST(RocketGrammar, GlideSlopeTuningIsAcceptedWithoutAGlideSlope) {
   // γ = 90°: no glide-slope CBF, yet the table stays valid (a file may keep it).
   const Scenario sc = parse(rocket_file("[controller.cbf.glide_slope]\np_max = 5.0\n",

@@ -4,6 +4,7 @@
 // controller number of a scenario file reaching the controller.
 #include <gtest/gtest.h>
 
+#include <any>
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -396,6 +397,23 @@ TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
     const control::CbfSpec& c = ctrl.cbfs()[static_cast<std::size_t>(cbf_index[i])];
     for (auto&& [key, node] : *orig["cbf"][cbf_tables[i]].as_table()) {
       const std::string k(key.str());
+      const std::string what0 = std::string(cbf_tables[i]) + "." + k;
+      if (k == "braking" || k == "linear_rate" || (k == "p_fixed" && c.alpha1)) {
+        // Settings of the rocket rather than of the built spec: the braking class-K function
+        // is a function, and the base mode's p_fixed is unused by the braking HOCLBF program.
+        const models::RocketCbfTuning& g =
+            std::any_cast<const io::RocketModelSettings&>(sc.model_settings).controller.glide_slope;
+        if (k == "p_fixed") {
+          const toml::array& a = *node.as_array();
+          ASSERT_EQ(g.p_fixed.size(), a.size()) << what0;
+          for (std::size_t j = 0; j < a.size(); ++j)
+            expect(what0 + "[" + std::to_string(j) + "]", g.p_fixed[j],
+                   a[j].value<double>().value());
+        } else {
+          expect(what0, k == "braking" ? g.braking : g.linear_rate, node.value<double>().value());
+        }
+        continue;
+      }
       const std::vector<double>* got = k == "reward"    ? &c.hoclbf.reward_k
                                        : k == "p_min"   ? &c.hoclbf.p_min_k
                                        : k == "p_max"   ? &c.hoclbf.p_max_k
@@ -404,6 +422,11 @@ TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
       const std::string what = std::string(cbf_tables[i]) + "." + k;
       if (got == nullptr) {
         ADD_FAILURE() << "unchecked key " << what;
+        continue;
+      }
+      if (!node.is_array()) {  // a number: one coefficient (the braking HOCBF)
+        ASSERT_EQ(got->size(), 1u) << what;
+        expect(what, (*got)[0], node.value<double>().value());
         continue;
       }
       const toml::array& a = *node.as_array();
