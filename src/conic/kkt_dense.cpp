@@ -10,17 +10,6 @@
 
 namespace hoclbf::conic::detail {
 
-namespace {
-
-// See DenseKkt::factor: a reduced solve whose estimated relative error is below this skips the
-// K₀ residual check (the check costs as much as the solve itself). The estimate can undershoot
-// (the pivot spread is only a lower bound of the condition number), so the threshold is no
-// looser than the default refinement tolerance (abstol 1e-12): a looser one lets too inaccurate
-// directions through in the last iterations.
-constexpr double kSkipRefine = 1e-12;
-
-}  // namespace
-
 KktStatus DenseKkt::setup(const SparseMatrix& P, const SparseMatrix& A, const ConeLayout& layout,
                           const KktSettings& settings) {
   if (!P.isCompressed() || !A.isCompressed()) return KktStatus::SetupError;
@@ -247,8 +236,17 @@ KktStatus DenseKkt::update_scaling(const ConeScaling& scaling) noexcept {
     inv_eta_[k] = 1.0 / eta_[k];
   }
   std::copy(scaling.soc_w.begin(), scaling.soc_w.end(), w_.begin());
-  for (int k = 0; k < layout_->num_soc; ++k)
-    inv_1pw0_[k] = 1.0 / (1.0 + w_[layout_->soc_w_offset[k]]);
+  // κ(H_k) = ((w̄₀ + ‖w̄₁‖)/(w̄₀ − ‖w̄₁‖))² = (w̄₀ + ‖w̄₁‖)⁴ (w̄ᵀJw̄ = 1) bounds the relative error
+  // of H_k(H_k⁻¹v) by u·κ: below a tenth of the skip threshold (the tolerance is at least
+  // 1e-13·‖rhs‖∞) a skipped K₀ check needs no look at the SOC rows (refine_reduced_answer).
+  double kappa = 1.0;
+  for (int k = 0; k < layout_->num_soc; ++k) {
+    const double w0 = w_[layout_->soc_w_offset[k]];
+    inv_1pw0_[k] = 1.0 / (1.0 + w0);
+    const double r = w0 + std::sqrt(std::max(0.0, w0 * w0 - 1.0));
+    kappa = std::max(kappa, (r * r) * (r * r));
+  }
+  check_soc_rows_ = std::numeric_limits<double>::epsilon() * kappa > 0.1 * kSkipRefine;
   std::copy(scaling.soc_H.begin(), scaling.soc_H.end(), soc_H_.begin());
   factored_ = false;
   return KktStatus::Ok;

@@ -44,6 +44,14 @@
 
 namespace hoclbf::conic::detail {
 
+// See DenseKkt::factor: a reduced solve whose estimated relative error is below this skips the
+// K₀ residual check (the check costs as much as the solve itself) unless its SOC rows' residual
+// exceeds it (refine_reduced_answer). The estimate can undershoot (the pivot spread is only a
+// lower bound of the condition number), so the threshold is no looser than the default
+// refinement tolerance (abstol 1e-12): a looser one lets too inaccurate directions through in
+// the last iterations.
+inline constexpr double kSkipRefine = 1e-12;
+
 class DenseKkt final : public KktSolver {
  public:
   KktStatus setup(const SparseMatrix& P, const SparseMatrix& A, const ConeLayout& layout,
@@ -77,6 +85,10 @@ class DenseKkt final : public KktSolver {
   // ax_minus_rhs: A sx − rhs_z from that solve's recover().
   KktStatus refine_reduced_answer(const double* rhs_x, const double* rhs_z, double* sx, double* sz,
                                   const double* ax_minus_rhs) noexcept;
+  // max |K₀ residual| over the SOC rows of a reduced answer (ax_minus_rhs: A dx − rhs_z); rhs_max
+  // gets max |rhs_z| over those rows.
+  double soc_rows_residual(const double* sz, const double* rhs_z, const double* ax_minus_rhs,
+                           double& rhs_max) noexcept;
   // Solve and refine (to tol) with the full K̃; when reduced_norm is finite, alt_x_/alt_z_ hold
   // a reduced answer of that K₀ residual and the better one is kept.
   KktStatus refined_full_solve(const double* rhs_x, const double* rhs_z, double* sx, double* sz,
@@ -161,6 +173,7 @@ class DenseKkt final : public KktSolver {
   bool reduced_ok_ = true;
   double est_rel_error_ = 0.0;       // a-priori relative error estimate of a reduced solve
   bool skip_refine_ = false;         // see factor(): the a-priori error estimate is below tolerance
+  bool check_soc_rows_ = false;      // some κ(H_k) is large (update_scaling)
   bool has_pert_ = true;             // the factor is of M₀ + diag(pert) with pert ≠ 0
   LdlFactorFn factor_fn_ = nullptr;  // LDLᵀ kernels for N_ (unrolled when N_ ≤ kFixedMax)
   LdlSolveFn solve_fn_ = nullptr;

@@ -340,14 +340,54 @@ KktStatus DenseKkt::solve2(std::span<const double> rhs1_x, std::span<const doubl
                                tmp_m2_.data());
 }
 
+double DenseKkt::soc_rows_residual(const double* sz, const double* rhs_z,
+                                   const double* ax_minus_rhs, double& rhs_max) noexcept {
+  // K₀'s z rows are rhs_z − A dx + H dz = H dz − ax_minus_rhs; try_rz_ is free until refine().
+  const ConeLayout& L = *layout_;
+  double r = 0.0, b = 0.0;
+  for (int k = 0; k < L.num_soc; ++k) {
+    const int d = L.soc_dim[k], r0 = L.soc_row[k];
+    const double* w = w_.data() + L.soc_w_offset[k];
+    double* t = try_rz_.data() + r0;
+    dispatch_soc_dim(d, [&](auto D) {
+      const int dd = soc_dim(D, d);
+      soc_mul_H(w, eta_[k], inv_1pw0_[k], dd, sz + r0, t);
+      for (int i = 0; i < dd; ++i) {
+        r = std::max(r, std::abs(t[i] - ax_minus_rhs[r0 + i]));
+        b = std::max(b, std::abs(rhs_z[r0 + i]));
+      }
+    });
+  }
+  rhs_max = b;
+  return r;
+}
+
 KktStatus DenseKkt::refine_reduced_answer(const double* rhs_x, const double* rhs_z, double* sx,
                                           double* sz, const double* ax_minus_rhs) noexcept {
-  if (skip_refine_) return finite_or_error(sx, sz);
+  // The a-priori estimate covers the reduced factor, not the recovery: dz = H⁻¹(A dx − r_z) on a
+  // second-order cone near its boundary is known only to u·‖dz‖, and H·dz then misses A dx − r_z
+  // by up to u·λ_max(H)·‖dz‖ — K₀ residuals of 1e-9 … 1e-5 on 1- and 2-variable programs whose
+  // M is perfectly conditioned. So a skip also needs those rows' residual (a product with each
+  // H_k) within the bound; for skip_refine_ a lower bound than max(tol, kSkipRefine·‖rhs‖∞)
+  // that needs no pass over the whole right-hand side.
+  if (skip_refine_ && !check_soc_rows_) return finite_or_error(sx, sz);
+  if (skip_refine_) {
+    double rhs_soc = 0.0;
+    const double r_soc = soc_rows_residual(sz, rhs_z, ax_minus_rhs, rhs_soc);
+    const double bound =
+        std::max({refinement_floor_, settings_.iterative_refinement_abstol, kSkipRefine * rhs_soc});
+    if (!(r_soc > bound)) return finite_or_error(sx, sz);
+  }
   const double rhs_norm = std::max(inf_norm(rhs_x, n_), inf_norm(rhs_z, m_));
   const double tol = refinement_tolerance(settings_, rhs_norm);
-  // The same heuristic as skip_refine_, against this solve's tolerance: with the IPM's floor
-  // (inexact Newton, kkt.hpp) most solves of the early iterations need no K₀ residual.
-  if (est_rel_error_ * rhs_norm <= tol) return finite_or_error(sx, sz);
+  // The same estimate against this solve's tolerance: with the IPM's floor (inexact Newton,
+  // kkt.hpp) most solves of the early iterations need no K₀ residual.
+  if (!skip_refine_ && est_rel_error_ * rhs_norm <= tol) {
+    if (!check_soc_rows_) return finite_or_error(sx, sz);
+    double rhs_soc = 0.0;
+    if (!(soc_rows_residual(sz, rhs_z, ax_minus_rhs, rhs_soc) > tol))
+      return finite_or_error(sx, sz);
+  }
   const double norm = residual(rhs_x, rhs_z, sx, sz, res_x_.data(), res_z_.data(), ax_minus_rhs);
   const double reduced_norm = refine(rhs_x, rhs_z, sx, sz, norm, tol, false);
   if (reduced_norm <= std::max(tol, kFullFallbackResidual * (1.0 + rhs_norm)))
