@@ -3,6 +3,8 @@ set(HOCLBF_GEN_DIR ${PROJECT_SOURCE_DIR}/tools/gen)
 hoclbf_add_test(test_conic_analytic SOURCES test_conic_analytic.cpp DEPENDS hoclbf::conic)
 hoclbf_add_test(test_conic_certificates SOURCES test_conic_certificates.cpp DEPENDS hoclbf::conic)
 hoclbf_add_test(test_conic_setup SOURCES test_conic_setup.cpp DEPENDS hoclbf::conic)
+# Tiny programs with the optimum on a cone boundary, against closed forms.
+hoclbf_add_test(test_conic_accuracy SOURCES test_conic_accuracy.cpp DEPENDS hoclbf::conic)
 hoclbf_add_test(test_conic_control_step
   SOURCES test_conic_control_step.cpp ${HOCLBF_GEN_DIR}/control_step_problem.cpp
   DEPENDS hoclbf::conic)
