@@ -21,4 +21,7 @@ endif()
 if(TARGET hoclbf_control AND TARGET hoclbf_conic)
   hoclbf_add_test(control_adaptive_cruise_test SOURCES test_adaptive_cruise.cpp
     DEPENDS hoclbf::control)
+  # Two small user systems' per-step programs over many states (conic accuracy).
+  hoclbf_add_test(control_tiny_programs_test SOURCES test_tiny_programs.cpp
+    DEPENDS hoclbf::control)
 endif()
