@@ -9,6 +9,7 @@
 // discretisation_failed).
 #include <cstdio>
 #include <memory>
+#include <new>
 #include <stdexcept>
 #include <string>
 
@@ -49,7 +50,18 @@ int run_scvx(const ScvxOptions& o) {
   if (o.samples > 0) run.samples_per_interval = o.samples;
 
   scvx::Solver solver;
-  solver.setup(run.problem, run.settings);
+  // A problem or subproblem the scenario's numbers make invalid: the message names the file.
+  const std::string source = !o.scenario.empty() ? o.scenario : "--case " + run.base_case;
+  const auto named = [&](const std::exception& e) {
+    return std::runtime_error(source + ": scvx: " + e.what());
+  };
+  try {
+    solver.setup(run.problem, run.settings);
+  } catch (const std::bad_alloc&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw named(e);
+  }
   if (!o.quiet) {
     // Adaptive trust region: the radius r of the SOCP, ρ, and whether the step was taken.
     const bool adaptive = run.settings.trust_region != scvx::TrustRegion::Penalty;
@@ -75,7 +87,15 @@ int run_scvx(const ScvxOptions& o) {
       std::fflush(stdout);
     });
   }
-  const scvx::Result& r = solver.solve();
+  const scvx::Result* solved = nullptr;
+  try {
+    solved = &solver.solve();
+  } catch (const std::bad_alloc&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw named(e);
+  }
+  const scvx::Result& r = *solved;
   scvx::Trajectory dense;
   if (r.X.cols() >= 2 && r.sigma > 0.0)
     dense = scvx::reintegrate(run.problem, r, run.samples_per_interval);

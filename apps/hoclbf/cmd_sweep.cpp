@@ -21,6 +21,10 @@
 
 namespace {
 
+// Each cell is a whole closed-loop run (about a second for the rocket): 10,000 cells are hours
+// of work, more is a typo (1:1:1000000).
+constexpr long kMaxSweepCells = 10000;
+
 struct Grid {
   double lo = 0.0, hi = 0.0;
   int n = 1;
@@ -60,6 +64,11 @@ int sweep(const std::string& file, const std::string& out_dir, const std::string
   using namespace hoclbf;
   io::register_rocket6dof_model();
   const Grid g1 = parse_grid(p1s, "p1"), g2 = parse_grid(p2s, "p2");
+  if (static_cast<long>(g1.n) * g2.n > kMaxSweepCells)
+    throw std::runtime_error(
+        "--p1 and --p2 ask for " + std::to_string(g1.n) + " x " + std::to_string(g2.n) + " = " +
+        std::to_string(static_cast<long>(g1.n) * g2.n) + " cells, more than the " +
+        std::to_string(kMaxSweepCells) + " a sweep may have");
   // Read the file once; each cell changes the settings struct and rebuilds the parts.
   io::Scenario sc = io::load_scenario(file);
   auto* settings = std::any_cast<io::RocketModelSettings>(&sc.model_settings);
@@ -108,9 +117,9 @@ int sweep(const std::string& file, const std::string& out_dir, const std::string
   std::filesystem::create_directories(dir);
   io::write_file_atomically(dir / "feasibility_map.csv", csv);
   if (!quiet)
-    std::cout << feasible_cells << " of " << g1.n * g2.n << " cells feasible throughout, "
-              << landed_cells << " landed; wrote " << (dir / "feasibility_map.csv").string()
-              << "\n";
+    std::cout << feasible_cells << " of " << static_cast<long>(g1.n) * g2.n
+              << " cells feasible throughout, " << landed_cells << " landed; wrote "
+              << (dir / "feasibility_map.csv").string() << "\n";
   return 0;
 }
 

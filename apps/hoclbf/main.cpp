@@ -1,7 +1,9 @@
 // The `hoclbf` command-line program: one subcommand per cmd_<name>.cpp file.
 #include <algorithm>
 #include <exception>
+#include <filesystem>
 #include <iostream>
+#include <new>
 
 #include "command_registry.hpp"
 
@@ -33,6 +35,13 @@ int main(int argc, char** argv) {
     for (auto& [sub, action] : actions) {
       if (sub->parsed()) return action();
     }
+  } catch (const std::bad_alloc&) {
+    std::cerr << "hoclbf: error: out of memory (the input asks for more than can be allocated)\n";
+    return 1;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // what() reads "filesystem error: <operation>: <reason> [path]": the path leads instead.
+    std::cerr << "hoclbf: error: " << e.path1().string() << ": " << e.code().message() << "\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "hoclbf: error: " << e.what() << "\n";
     return 1;

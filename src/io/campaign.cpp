@@ -14,6 +14,7 @@
 
 #include "hoclbf/io/atomic_file.hpp"
 #include "hoclbf/io/campaign_scvx.hpp"
+#include "hoclbf/io/input_file.hpp"
 #include "hoclbf/io/run_output.hpp"
 #include "hoclbf/io/scenario.hpp"
 #include "hoclbf/io/scenario_rocket6dof.hpp"
@@ -111,93 +112,43 @@ struct Where {
   [[noreturn]] void fail(const std::string& message) const {
     throw CampaignError(line_prefix(file, line) + ": " + key + ": " + message);
   }
-  Where sub(const std::string& k, const toml::node* n) const {
-    return {file, key + "." + k, n != nullptr && node_line(*n) > 0 ? node_line(*n) : line};
-  }
 };
 
-// Strict reading of one table of the campaign file (unknown keys are errors).
-class Reader {
- public:
-  Reader(const toml::table& t, Where w) : t_(t), w_(std::move(w)) {}
-  const toml::node* get(const std::string& k) {
-    used_.push_back(k);
-    return t_.get(k);
-  }
-  Where at(const std::string& k) const { return w_.sub(k, t_.get(k)); }
-  bool has(const std::string& k) const { return t_.get(k) != nullptr; }
-  double number(const std::string& k, std::optional<double> fallback) {
-    const toml::node* n = get(k);
-    if (n == nullptr) {
-      if (!fallback) at(k).fail("is required (a number)");
-      return *fallback;
-    }
-    double v = 0.0;
-    if (const auto* i = n->as_integer())
-      v = static_cast<double>(i->get());
-    else if (const auto* f = n->as_floating_point())
-      v = f->get();
-    else
-      at(k).fail("must be a number, got " + type_name(*n));
-    if (!std::isfinite(v)) at(k).fail("must be a finite number, got " + format_number(v));
-    return v;
-  }
-  long integer(const std::string& k, long fallback, long min_value,
-               long max_value = std::numeric_limits<long>::max()) {
-    const toml::node* n = get(k);
-    if (n == nullptr) return fallback;
-    const auto* i = n->as_integer();
-    if (i == nullptr) at(k).fail("must be an integer, got " + type_name(*n));
-    if (i->get() < min_value)
-      at(k).fail("must be >= " + std::to_string(min_value) + ", got " + std::to_string(i->get()));
-    if (i->get() > max_value)
-      at(k).fail("must be <= " + std::to_string(max_value) + ", got " + std::to_string(i->get()));
-    return static_cast<long>(i->get());
-  }
-  std::string string(const std::string& k, std::optional<std::string> fallback) {
-    const toml::node* n = get(k);
-    if (n == nullptr) {
-      if (!fallback) at(k).fail("is required (a string)");
-      return *fallback;
-    }
-    if (!n->is_string()) at(k).fail("must be a string, got " + type_name(*n));
-    return n->as_string()->get();
-  }
-  const toml::table& table(const std::string& k) {
-    const toml::node* n = get(k);
-    if (n == nullptr) at(k).fail("is required (a distribution table)");
-    if (!n->is_table()) at(k).fail("must be a table, got " + type_name(*n));
-    return *n->as_table();
-  }
-  void finish() const {
-    for (auto&& [k, v] : t_) {
-      const std::string name(k.str());
-      if (std::find(used_.begin(), used_.end(), name) == used_.end())
-        w_.sub(name, &v).fail("is not a known key here");
-    }
-  }
-  const Where& where() const { return w_; }
+[[noreturn]] void throw_campaign_error(const std::string& message) {
+  throw CampaignError(message);
+}
 
- private:
-  const toml::table& t_;
-  Where w_;
-  std::vector<std::string> used_;
-};
+// A table of the campaign file, read strictly (unknown keys are errors) by io::TableReader;
+// its errors are CampaignErrors "FILE:LINE: KEY: message".
+TableReader reader(const toml::table* t, const std::string& key, const std::string& file) {
+  return TableReader(t, key, file, &throw_campaign_error);
+}
 
-Distribution parse_distribution(const toml::table& t, const Where& w) {
-  Reader r(t, w);
+// The location of one key of a table, for the helpers that report through a Where.
+Where at(const TableReader& r, std::string_view key) {
+  return {r.file(), r.key_path(key), r.line(key)};
+}
+
+// A required distribution table.
+TableReader dist_table(TableReader& r, std::string_view key) {
+  TableReader t = r.table(key);
+  if (!t.present()) r.fail(key, "is required (a distribution table)");
+  return t;
+}
+
+Distribution parse_distribution(TableReader r) {
   Distribution d;
-  const std::string kind = r.string("dist", std::nullopt);
+  const std::string kind = r.string("dist");
   const auto bounds = [&] {
-    d.min = r.number("min", std::nullopt);
-    d.max = r.number("max", std::nullopt);
+    d.min = r.number("min");
+    d.max = r.number("max");
     if (!(d.min < d.max))
-      r.at("max").fail("must be > min (" + format_number(d.min) + "), got " + format_number(d.max));
+      r.fail("max", "must be > min (" + format_number(d.min) + "), got " + format_number(d.max));
   };
   const auto moments = [&] {
-    d.mean = r.number("mean", std::nullopt);
-    d.std = r.number("std", std::nullopt);
-    if (!(d.std > 0.0)) r.at("std").fail("must be > 0, got " + format_number(d.std));
+    d.mean = r.number("mean");
+    d.std = r.number("std");
+    if (!(d.std > 0.0)) r.fail("std", "must be > 0, got " + format_number(d.std));
   };
   if (kind == "uniform") {
     d.kind = Distribution::Kind::Uniform;
@@ -211,61 +162,59 @@ Distribution parse_distribution(const toml::table& t, const Where& w) {
     bounds();
     const double mass = normal_mass(d.mean, d.std, d.min, d.max);
     if (!(mass >= kMinMass))
-      r.at("min").fail("[min, max] = [" + format_number(d.min) + ", " + format_number(d.max) +
-                       "] holds only " + format_number(mass) + " of N(" + format_number(d.mean) +
-                       ", " + format_number(d.std) + "); at least " + format_number(kMinMass) +
-                       " is needed");
+      r.fail("min", "[min, max] = [" + format_number(d.min) + ", " + format_number(d.max) +
+                        "] holds only " + format_number(mass) + " of N(" + format_number(d.mean) +
+                        ", " + format_number(d.std) + "); at least " + format_number(kMinMass) +
+                        " is needed");
   } else if (kind == "choice") {
     d.kind = Distribution::Kind::Choice;
-    const toml::node* vn = r.get("values");
-    if (vn == nullptr) r.at("values").fail("is required (an array of numbers or of strings)");
+    const toml::node* vn = r.value("values");
+    if (vn == nullptr) r.fail("values", "is required (an array of numbers or of strings)");
     const toml::array* arr = vn->as_array();
     if (arr == nullptr || arr->empty())
-      r.at("values").fail("must be a non-empty array of numbers or of strings");
+      r.fail("values", "must be a non-empty array of numbers or of strings");
     d.integers = true;
     for (std::size_t i = 0; i < arr->size(); ++i) {
       const toml::node& e = *arr->get(i);
-      const Where we = r.at("values");
       if (e.is_string() && d.numbers.empty()) {
         d.strings.push_back(e.as_string()->get());
       } else if ((e.is_integer() || e.is_floating_point()) && d.strings.empty()) {
         const double v = e.is_integer() ? static_cast<double>(e.as_integer()->get())
                                         : e.as_floating_point()->get();
-        if (!std::isfinite(v))
-          we.fail("[" + std::to_string(i) + "] must be finite, got " + format_number(v));
+        if (!std::isfinite(v)) r.fail_entry("values", i, "must be finite, got " + format_number(v));
         d.integers = d.integers && e.is_integer();
         d.numbers.push_back(v);
       } else {
-        we.fail("[" + std::to_string(i) + "] is a " + type_name(e) +
-                ": values must be all numbers or all strings");
+        r.fail_entry("values", i,
+                     "is a " + type_name(e) + ": values must be all numbers or all strings");
       }
     }
     const std::size_t count = std::max(d.numbers.size(), d.strings.size());
     std::vector<double> weights(count, 1.0);
-    if (const toml::node* wn = r.get("weights")) {
+    if (const toml::node* wn = r.value("weights")) {
       const toml::array* wa = wn->as_array();
-      const Where ww = r.at("weights");
       if (wa == nullptr || wa->size() != count)
-        ww.fail("must be an array of " + std::to_string(count) + " numbers (one per value)");
+        r.fail("weights",
+               "must be an array of " + std::to_string(count) + " numbers (one per value)");
       for (std::size_t i = 0; i < count; ++i) {
         const toml::node& e = *wa->get(i);
         const double v = e.is_integer()          ? static_cast<double>(e.as_integer()->get())
                          : e.is_floating_point() ? e.as_floating_point()->get()
                                                  : kNaN;
         if (!(v >= 0.0) || !std::isfinite(v))
-          ww.fail("[" + std::to_string(i) + "] must be a finite number >= 0");
+          r.fail_entry("weights", i, "must be a finite number >= 0");
         weights[i] = v;
       }
     }
     double total = 0.0;
     for (double v : weights) total += v;
-    if (!(total > 0.0)) r.at("weights").fail("must not all be 0");
+    if (!(total > 0.0)) r.fail("weights", "must not all be 0");
     double acc = 0.0;
     for (double v : weights) d.cumulative.push_back((acc += v) / total);
     d.cumulative.back() = 1.0;
   } else {
-    r.at("dist").fail("is not a known distribution: \"" + kind +
-                      "\" (known: \"uniform\", \"normal\", \"truncated_normal\", \"choice\")");
+    r.fail("dist", "is not a known distribution: \"" + kind +
+                       "\" (known: \"uniform\", \"normal\", \"truncated_normal\", \"choice\")");
   }
   r.finish();
   return d;
@@ -396,7 +345,7 @@ Dispersion parse_dispersion(const std::string& key, const toml::node& node, cons
   const toml::node* sampler = t.get("sampler");
   if (sampler == nullptr) {
     d.kind = Dispersion::Kind::Scalar;
-    d.dist = parse_distribution(t, w);
+    d.dist = parse_distribution(reader(&t, w.key, w.file));
     const toml::node* n = find_node(base, d.key, &w);
     if (d.key.index >= 0) {
       const toml::array* a = n != nullptr ? n->as_array() : nullptr;
@@ -420,49 +369,48 @@ Dispersion parse_dispersion(const std::string& key, const toml::node& node, cons
     }
     return d;
   }
-  Reader r(t, w);
-  const std::string kind = r.string("sampler", std::nullopt);
+  TableReader r = reader(&t, w.key, w.file);
+  const std::string kind = r.string("sampler");
   if (kind == "tilt") {
     d.kind = Dispersion::Kind::Tilt;
-    d.dist = parse_distribution(r.table("angle_deg"), r.at("angle_deg"));
-    if (!d.dist.strings.empty()) r.at("angle_deg").fail("must be numeric");
+    d.dist = parse_distribution(dist_table(r, "angle_deg"));
+    if (!d.dist.strings.empty()) r.fail("angle_deg", "must be numeric");
     check_array_key(base, d, 4, w, scenario);
     for (int i = 0; i < 4; ++i) d.columns.push_back(key + "[" + std::to_string(i) + "]");
     d.columns.push_back(key + ".tilt_deg");
     d.columns.push_back(key + ".axis_deg");
   } else if (kind == "cone_position" || kind == "inertial_velocity") {
-    d.x = parse_distribution(r.table("x"), r.at("x"));
-    d.y = parse_distribution(r.table("y"), r.at("y"));
-    d.z = parse_distribution(r.table("z"), r.at("z"));
+    d.x = parse_distribution(dist_table(r, "x"));
+    d.y = parse_distribution(dist_table(r, "y"));
+    d.z = parse_distribution(dist_table(r, "z"));
     for (const auto* c : {&d.x, &d.y, &d.z})
       if (!c->strings.empty()) w.fail("x, y and z must be numeric");
     check_array_key(base, d, 3, w, scenario);
     for (int i = 0; i < 3; ++i) d.columns.push_back(key + "[" + std::to_string(i) + "]");
     if (kind == "cone_position") {
       d.kind = Dispersion::Kind::ConePosition;
-      const toml::node* cn = r.get("cone_deg");
+      const toml::node* cn = r.value("cone_deg");
       if (cn == nullptr)
-        r.at("cone_deg").fail("is required (degrees, or a key such as \"model.glide_slope_deg\")");
+        r.fail("cone_deg", "is required (degrees, or a key such as \"model.glide_slope_deg\")");
       if (cn->is_string()) {
-        d.cone_key = parse_key(cn->as_string()->get(), r.at("cone_deg"));
+        d.cone_key = parse_key(cn->as_string()->get(), at(r, "cone_deg"));
       } else {
-        d.cone_deg = r.number("cone_deg", std::nullopt);
+        d.cone_deg = r.number("cone_deg");
         if (!(d.cone_deg > 0.0 && d.cone_deg < 90.0))
-          r.at("cone_deg").fail("must be in (0, 90), got " + format_number(d.cone_deg));
+          r.fail("cone_deg", "must be in (0, 90), got " + format_number(d.cone_deg));
       }
       d.margin_deg = r.number("margin_deg", 0.0);
       if (!(d.margin_deg >= 0.0))
-        r.at("margin_deg").fail("must be >= 0, got " + format_number(d.margin_deg));
+        r.fail("margin_deg", "must be >= 0, got " + format_number(d.margin_deg));
       if (d.cone_key.segments.empty() && !(d.margin_deg < d.cone_deg))
-        r.at("margin_deg")
-            .fail("must be < cone_deg (" + format_number(d.cone_deg) + "), got " +
-                  format_number(d.margin_deg));
-      if (const toml::node* an = r.get("apex")) {
+        r.fail("margin_deg", "must be < cone_deg (" + format_number(d.cone_deg) + "), got " +
+                                 format_number(d.margin_deg));
+      if (const toml::node* an = r.value("apex")) {
         const toml::array* a = an->as_array();
-        if (a == nullptr || a->size() != 3) r.at("apex").fail("must be an array of 3 numbers");
+        if (a == nullptr || a->size() != 3) r.fail("apex", "must be an array of 3 numbers");
         for (int i = 0; i < 3; ++i) {
           const auto v = a->get(static_cast<std::size_t>(i))->value<double>();
-          if (!v || !std::isfinite(*v)) r.at("apex").fail("must be an array of 3 finite numbers");
+          if (!v || !std::isfinite(*v)) r.fail("apex", "must be an array of 3 finite numbers");
           d.apex[i] = *v;
         }
       }
@@ -470,12 +418,12 @@ Dispersion parse_dispersion(const std::string& key, const toml::node& node, cons
     } else {
       d.kind = Dispersion::Kind::InertialVelocity;
       const std::string att = r.string("attitude", std::string("initial.q"));
-      if (!att.empty()) d.attitude = parse_key(att, r.at("attitude"));
+      if (!att.empty()) d.attitude = parse_key(att, at(r, "attitude"));
       for (int i = 0; i < 3; ++i) d.columns.push_back(key + ".inertial[" + std::to_string(i) + "]");
     }
   } else {
-    r.at("sampler").fail("is not a known sampler: \"" + kind +
-                         "\" (known: \"tilt\", \"cone_position\", \"inertial_velocity\")");
+    r.fail("sampler", "is not a known sampler: \"" + kind +
+                          "\" (known: \"tilt\", \"cone_position\", \"inertial_velocity\")");
   }
   r.finish();
   return d;
@@ -652,11 +600,13 @@ std::uint64_t run_seed(std::uint64_t seed, long index) {
 }
 
 Campaign load_campaign(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw CampaignError(file.string() + ": cannot open the campaign file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_campaign(text.str(), file.string());
+  std::string text;
+  try {
+    text = read_input_file(file, "campaign", kMaxTomlFileBytes);
+  } catch (const InputFileError& e) {
+    throw CampaignError(e.what());
+  }
+  return parse_campaign(text, file.string());
 }
 
 Campaign parse_campaign(std::string_view text, const std::string& file) {
@@ -673,48 +623,57 @@ Campaign parse_campaign(std::string_view text, const std::string& file) {
   c.file = file;
   for (auto&& [k, v] : doc)
     if (k.str() != "campaign" && k.str() != "dispersions")
-      throw CampaignError(line_prefix(file, node_line(v)) + ": [" + std::string(k.str()) +
-                          "] is not a known table of a campaign (known: [campaign], "
+      throw CampaignError(line_prefix(file, std::max(node_line(v), 1)) + ": " +
+                          std::string(k.str()) +
+                          ": is not a known table of a campaign (known: [campaign], "
                           "[dispersions])");
   const toml::table* ct = doc["campaign"].as_table();
-  if (ct == nullptr) throw CampaignError(file + ": missing [campaign] table");
-  Reader r(*ct, Where{file, "campaign", node_line(*ct)});
+  if (ct == nullptr)
+    throw CampaignError(
+        line_prefix(file, doc.get("campaign") != nullptr
+                              ? std::max(node_line(*doc.get("campaign")), 1)
+                              : 1) +
+        ": campaign: " +
+        (doc.get("campaign") != nullptr ? "must be a table" : "is required (a table)"));
+  TableReader r = reader(ct, "campaign", file);
   c.name = r.string("name", std::filesystem::path(file).stem().string());
   if (c.name.empty() || c.name.find_first_of("/\\") != std::string::npos || c.name == "." ||
       c.name == "..")
-    r.at("name").fail("must be a plain name (it names the output folder), got \"" + c.name + "\"");
-  const std::string scenario = r.string("scenario", std::nullopt);
+    r.fail("name", "must be a plain name (it names the output folder), got \"" + c.name + "\"");
+  const std::string scenario = r.string("scenario");
   std::filesystem::path sp(scenario);
   if (sp.is_relative()) sp = std::filesystem::path(file).parent_path() / sp;
   c.scenario_file = sp.lexically_normal().string();
-  c.runs = r.integer("runs", 100, 1);
+  c.runs = r.integer("runs", 100, 1, kMaxCampaignRuns);
   c.seed = static_cast<std::uint64_t>(r.integer("seed", 0, 0));
   c.out_dir = r.string("out", "results/" + c.name);
-  if (c.out_dir.empty()) r.at("out").fail("must not be empty");
+  if (c.out_dir.empty()) r.fail("out", "must not be empty");
   const std::string keep = r.string("keep_runs", std::string("failed"));
   try {
     c.keep_runs = parse_keep_runs(keep);
   } catch (const CampaignError& e) {
-    r.at("keep_runs").fail(std::string(e.what()).substr(std::string("keep_runs ").size()));
+    r.fail("keep_runs", std::string(e.what()).substr(std::string("keep_runs ").size()));
   }
   const std::string scvx = r.string("scvx", std::string("off"));
   try {
     c.scvx = parse_scvx_mode(scvx);
   } catch (const CampaignError& e) {
-    r.at("scvx").fail(std::string(e.what()).substr(std::string("scvx ").size()));
+    r.fail("scvx", std::string(e.what()).substr(std::string("scvx ").size()));
   }
-  c.scvx_line = r.at("scvx").line;
+  c.scvx_line = r.line("scvx");
   c.scvx_nodes = static_cast<int>(r.integer("scvx_nodes", 50, 3, kMaxScvxNodes));
   r.finish();
 
-  std::ifstream sin(c.scenario_file, std::ios::binary);
-  if (!sin) r.at("scenario").fail("cannot open the base scenario " + c.scenario_file);
-  std::ostringstream stext;
-  stext << sin.rdbuf();
-  if (std::string e = toml_key_depth_error(stext.str(), c.scenario_file); !e.empty())
+  std::string stext;
+  try {
+    stext = read_input_file(c.scenario_file, "scenario", kMaxTomlFileBytes);
+  } catch (const InputFileError& e) {
+    r.fail("scenario", std::string("the base scenario: ") + e.what());
+  }
+  if (std::string e = toml_key_depth_error(stext, c.scenario_file); !e.empty())
     throw CampaignError(e);
   try {
-    c.base = toml::parse(stext.str(), c.scenario_file);
+    c.base = toml::parse(stext, c.scenario_file);
   } catch (const toml::parse_error& e) {
     throw CampaignError(c.scenario_file + ":" + std::to_string(e.source().begin.line) + ":" +
                         std::to_string(e.source().begin.column) +
@@ -723,7 +682,8 @@ Campaign parse_campaign(std::string_view text, const std::string& file) {
 
   if (const toml::node* dn = doc.get("dispersions")) {
     if (!dn->is_table())
-      throw CampaignError(line_prefix(file, node_line(*dn)) + ": dispersions must be a table");
+      throw CampaignError(line_prefix(file, std::max(node_line(*dn), 1)) +
+                          ": dispersions: must be a table");
     for (auto&& [k, v] : *dn->as_table()) {
       const std::string key(k.str());
       const int line = node_line(v) > 0 ? node_line(v) : static_cast<int>(k.source().begin.line);
@@ -777,7 +737,7 @@ void precheck_campaign(const Campaign& c) {
     try {
       (void)parse_scenario(base, c.scenario_file);
     } catch (const ScenarioError& e) {
-      throw CampaignError(c.file + ": the base scenario is not valid: " + e.what());
+      throw CampaignError(std::string(e.what()) + " (in the base scenario of " + c.file + ")");
     }
     // Which dispersion: run 0's value of each alone on the base.
     std::size_t col = 0;
@@ -803,7 +763,9 @@ void precheck_campaign(const Campaign& c) {
         w.fail("the scenario rejects run 0's value (" + shown + "): " + e.what());
       }
     }
-    throw CampaignError(c.file + ": run 0: the scenario rejects the sample: " + whole.what());
+    // No dispersion alone: their combination (reported at the first one).
+    const Where w{c.file, "dispersions", c.dispersions.empty() ? 1 : c.dispersions.front().line};
+    w.fail("run 0: the scenario rejects the combined sample: " + std::string(whole.what()));
   }
   if (c.scvx != ScvxMode::Off && model != "rocket6dof")
     throw CampaignError((c.scvx_line > 0 ? line_prefix(c.file, c.scvx_line) + ": campaign.scvx"

@@ -51,7 +51,16 @@ models::Rocket6DoFParameters read_rocket_vehicle(TableReader& t,
   try {
     models::validate(v);
   } catch (const std::invalid_argument& e) {
-    t.fail_table(e.what());
+    // "Rocket6DoFParameters.gimbal_max = …": at the key that sets the field.
+    const std::string msg = e.what();
+    std::string field = msg.substr(msg.find('.') + 1);
+    field = field.substr(0, field.find_first_of(" =("));
+    for (const auto& [name, key] :
+         {std::pair{"J", "J_diag"}, std::pair{"gimbal_max", "gimbal_max_deg"},
+          std::pair{"omega_max", "omega_max_deg"}, std::pair{"glide_slope", "glide_slope_deg"}})
+      if (field == name) field = key;
+    if (t.has(field)) t.fail(field, msg);
+    t.fail_table(msg);
   }
   return v;
 }

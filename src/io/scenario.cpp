@@ -2,10 +2,12 @@
 #include "hoclbf/io/scenario.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
 
+#include "hoclbf/io/input_file.hpp"
 #include "hoclbf/io/scenario_uncertainty.hpp"
 
 namespace hoclbf::io {
@@ -14,13 +16,6 @@ namespace hoclbf::io {
 void register_builtin_models();
 
 namespace {
-// Concatenation by appends: GCC 12 reports a false -Wrestrict for `"lit" + std::string&&`.
-std::string cat(std::initializer_list<std::string_view> parts) {
-  std::string out;
-  for (auto p : parts) out += p;
-  return out;
-}
-
 std::map<std::string, ModelDefinition, std::less<>>& registry_storage() {
   static std::map<std::string, ModelDefinition, std::less<>> r;
   return r;
@@ -96,11 +91,13 @@ std::vector<std::string> model_names() {
 }
 
 Scenario load_scenario(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw ScenarioError(file.string() + ": cannot open the scenario file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_scenario(text.str(), file.string());
+  std::string text;
+  try {
+    text = read_input_file(file, "scenario", kMaxTomlFileBytes);
+  } catch (const InputFileError& e) {
+    throw ScenarioError(e.what());
+  }
+  return parse_scenario(text, file.string());
 }
 
 Scenario parse_scenario(std::string_view text, const std::string& file) {
@@ -123,7 +120,7 @@ Scenario parse_scenario(const toml::table& doc, const std::string& file) {
 
   // [scenario]
   TableReader meta = root.table("scenario");
-  if (!meta.present()) throw ScenarioError(file + ": missing [scenario] table");
+  if (!meta.present()) meta.fail_table("is required (a table)");
   sc.name = meta.string("name");
   meta.require(valid_name(sc.name), "name",
                "must use only letters, digits, '_', '-' and '.' (it names the output folder), "
@@ -143,7 +140,7 @@ Scenario parse_scenario(const toml::table& doc, const std::string& file) {
   TableReader initial = root.table("initial");
   TableReader target = root.table("target");
   TableReader plant = root.table("plant");
-  ModelContext ctx{model, controller, plant, initial, target, sc.name};
+  ModelContext ctx{model, controller, plant, initial, target, sc.name, {}};
   try {
     sc.model_settings = builder->read(ctx);
     sc.parts = builder->build(sc.model_settings);
@@ -151,7 +148,7 @@ Scenario parse_scenario(const toml::table& doc, const std::string& file) {
     throw;
   } catch (const std::exception& e) {
     // A setup error of the control or models layer: name the file and the model.
-    throw ScenarioError(file + ": model \"" + sc.model + "\" rejected the scenario: " + e.what());
+    model.fail_table("model \"" + sc.model + "\" rejected the scenario: " + e.what());
   }
   if (!sc.parts.plant || !sc.parts.law)
     throw ScenarioError(file + ": model \"" + sc.model + "\" built no plant or no control law");
@@ -171,7 +168,7 @@ Scenario parse_scenario(const toml::table& doc, const std::string& file) {
   for (const auto& g : L.state_groups) group_names.push_back(g.name);
 
   // [initial]: every state group.
-  if (!initial.present()) throw ScenarioError(file + ": missing [initial] table");
+  if (!initial.present()) initial.fail_table("is required (a table)");
   sc.x0 = Eigen::VectorXd::Zero(n);
   for (const auto& g : L.state_groups) {
     if (!initial.has(g.name))
@@ -179,6 +176,16 @@ Scenario parse_scenario(const toml::table& doc, const std::string& file) {
                                (g.size == 1 ? "" : "s") + "; state groups: " + join(group_names) +
                                ")");
     sc.x0.segment(g.offset, g.size) = initial.vector(g.name, g.size);
+    if (g.size == 4 &&
+        std::find(ctx.unit_quaternion_groups.begin(), ctx.unit_quaternion_groups.end(), g.name) !=
+            ctx.unit_quaternion_groups.end()) {
+      const double norm = sc.x0.segment(g.offset, 4).norm();
+      initial.require(std::abs(norm - 1.0) <= kQuaternionNormTolerance, g.name,
+                      "must be a unit quaternion (norm within " +
+                          format_number(kQuaternionNormTolerance) + " of 1), got norm " +
+                          format_number(norm));
+      sc.x0.segment(g.offset, 4) /= norm;
+    }
   }
   initial.finish();
 
@@ -202,7 +209,7 @@ Scenario parse_scenario(const toml::table& doc, const std::string& file) {
       s.dt <= s.t_max, "dt",
       "must be <= simulation.t_max (" + format_number(s.t_max) + "), got " + format_number(s.dt));
   simt.require(s.t_max / s.dt <= sim::kMaxControlSteps, "t_max",
-               "/ simulation.dt = " + format_number(s.t_max / s.dt) + " control steps, more than " +
+               "asks for t_max / dt = " + format_number(s.t_max / s.dt) + " control steps, more than " +
                    std::to_string(static_cast<long>(sim::kMaxControlSteps)) +
                    " (the run log is preallocated for every step); got t_max = " +
                    format_number(s.t_max) + ", dt = " + format_number(s.dt));
@@ -252,9 +259,10 @@ Scenario parse_scenario(const toml::table& doc, const std::string& file) {
   for (std::size_t i = 0; i < events.size(); ++i) {
     const auto it = std::find(L.events.begin(), L.events.end(), events[i]);
     if (it == L.events.end())
-      simt.fail("stop_events", cat({"[", std::to_string(i), "] is not an event of model \""}) +
-                                   sc.model + "\": \"" + events[i] + "\" (events: " +
-                                   (L.events.empty() ? std::string("none") : join(L.events)) + ")");
+      simt.fail_entry(
+          "stop_events", i,
+          "is not an event of model \"" + sc.model + "\": \"" + events[i] +
+              "\" (events: " + (L.events.empty() ? std::string("none") : join(L.events)) + ")");
     s.stop_events.push_back(static_cast<int>(it - L.events.begin()));
   }
   simt.finish();

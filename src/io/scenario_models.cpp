@@ -91,8 +91,7 @@ sim::OwnedLoopParts build_adaptive_cruise(ModelContext& ctx) {
     } else if (which[i] == "gap") {
       cbfs.push_back(acc::gap_cbf(p));
     } else {
-      t.fail("cbfs", "[" + std::to_string(i) + "] must be \"headway\" or \"gap\", got \"" +
-                         which[i] + "\"");
+      t.fail_entry("cbfs", i, "must be \"headway\" or \"gap\", got \"" + which[i] + "\"");
     }
   }
   std::vector<control::ClfSpec> clfs{acc::make_clf(p)};

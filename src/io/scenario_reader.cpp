@@ -33,11 +33,26 @@ std::string quoted(std::string_view s) {
 }
 }  // namespace
 
-TableReader::TableReader(const toml::table* table, std::string path, std::string file)
+void throw_scenario_error(const std::string& message) {
+  throw ScenarioError(message);
+}
+
+TableReader::TableReader(const toml::table* table, std::string path, std::string file,
+                         ErrorThrower thrower)
     : table_(table),
       path_(std::move(path)),
       file_(std::move(file)),
+      thrower_(thrower != nullptr ? thrower : &throw_scenario_error),
       used_(std::make_shared<std::vector<std::string>>()) {}
+
+void TableReader::raise(const std::string& message) const {
+  thrower_(message);
+  throw ScenarioError(message);  // a thrower that returns
+}
+
+const toml::node* TableReader::value(std::string_view key) {
+  return node(key);
+}
 
 bool TableReader::has(std::string_view key) const {
   return table_ != nullptr && table_->get(key) != nullptr;
@@ -60,25 +75,38 @@ std::string TableReader::key_path(std::string_view key) const {
 }
 
 int TableReader::line(std::string_view key) const {
-  if (table_ == nullptr) return 0;
+  if (table_ == nullptr) return 1;
   if (const toml::node* n = table_->get(key)) {
     if (const int l = node_line(*n); l > 0) return l;
   }
-  return node_line(*table_);
+  return std::max(node_line(*table_), 1);
+}
+
+std::string TableReader::located(int line, std::string_view key, std::string_view message) const {
+  return cat({file_, ":", std::to_string(std::max(line, 1)), ": ", key, ": ", message});
 }
 
 void TableReader::fail(std::string_view key, std::string_view message) const {
-  const int l = line(key);
-  std::string where = file_;
-  if (l > 0) where += cat({":", std::to_string(l)});
-  throw ScenarioError(where + ": " + key_path(key) + " " + std::string(message));
+  raise(located(line(key), key_path(key), message));
+}
+
+void TableReader::fail_at(std::string_view key, int line, std::string_view message) const {
+  raise(located(line > 0 ? line : this->line(key), key_path(key), message));
+}
+
+void TableReader::fail_entry(std::string_view key, std::size_t index,
+                             std::string_view message) const {
+  int l = line(key);
+  const toml::node* n = table_ != nullptr ? table_->get(key) : nullptr;
+  if (const toml::array* a = n != nullptr ? n->as_array() : nullptr;
+      a != nullptr && index < a->size())
+    if (const int el = node_line(*a->get(index)); el > 0) l = el;
+  raise(located(l, cat({key_path(key), "[", std::to_string(index), "]"}), message));
 }
 
 void TableReader::fail_table(std::string_view message) const {
-  std::string where = file_;
-  if (table_ != nullptr && node_line(*table_) > 0)
-    where += cat({":", std::to_string(node_line(*table_))});
-  throw ScenarioError(where + ": [" + path_ + "] " + std::string(message));
+  const int l = table_ != nullptr ? node_line(*table_) : 1;
+  raise(located(l, path_, message));
 }
 
 void TableReader::require(bool ok, std::string_view key, std::string_view message) const {
@@ -98,11 +126,7 @@ void TableReader::mark_used(std::string_view key) {
 
 double TableReader::to_number(const toml::node& n, const std::string& name, int l,
                               Check check) const {
-  auto failure = [&](const std::string& msg) {
-    std::string where = file_;
-    if (l > 0) where += cat({":", std::to_string(l)});
-    throw ScenarioError(where + ": " + name + " " + msg);
-  };
+  auto failure = [&](const std::string& msg) { raise(located(l, name, msg)); };
   double v = 0.0;
   if (const auto* i = n.as_integer()) {
     v = static_cast<double>(i->get());
@@ -226,8 +250,11 @@ std::vector<std::string> TableReader::strings(std::string_view key,
   std::vector<std::string> out;
   for (std::size_t i = 0; i < arr->size(); ++i) {
     const auto* s = arr->get(i)->as_string();
-    if (s == nullptr)
-      fail(key, cat({"[", std::to_string(i), "] must be a string, got ", type_name(*arr->get(i))}));
+    if (s == nullptr) {
+      const int l = node_line(*arr->get(i));
+      raise(located(l > 0 ? l : line(key), cat({key_path(key), "[", std::to_string(i), "]"}),
+                    "must be a string, got " + type_name(*arr->get(i))));
+    }
     out.push_back(s->get());
   }
   return out;
@@ -236,7 +263,7 @@ std::vector<std::string> TableReader::strings(std::string_view key,
 TableReader TableReader::table(std::string_view key) {
   const toml::node* n = node(key);
   if (n != nullptr && !n->is_table()) fail(key, "must be a table, got " + type_name(*n));
-  return TableReader(n != nullptr ? n->as_table() : nullptr, key_path(key), file_);
+  return TableReader(n != nullptr ? n->as_table() : nullptr, key_path(key), file_, thrower_);
 }
 
 void TableReader::finish() const {
@@ -245,12 +272,10 @@ void TableReader::finish() const {
     const std::string_view name = k.str();
     if (std::find(used_->begin(), used_->end(), name) == used_->end()) {
       const int l = node_line(v) > 0 ? node_line(v) : static_cast<int>(k.source().begin.line);
-      std::string where = file_;
-      if (l > 0) where += cat({":", std::to_string(l)});
       if (path_.empty())
-        throw ScenarioError(where + ": [" + std::string(name) + "] is not a known " +
-                            (v.is_table() ? "table" : "top-level key"));
-      throw ScenarioError(where + ": " + key_path(name) + " is not a known key of [" + path_ + "]");
+        raise(located(l, name,
+                      v.is_table() ? "is not a known table" : "is not a known top-level key"));
+      raise(located(l, key_path(name), "is not a known key of [" + path_ + "]"));
     }
   }
 }

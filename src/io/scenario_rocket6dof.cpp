@@ -104,6 +104,39 @@ void read_rocket_clf_cbf_tables(TableReader& controller, models::RocketHoclbfSet
   }
 }
 
+// models::validate(RocketHoclbfSettings) names the setting it refuses ("rocket settings:
+// rate.rate_fixed = 0 must be > 0", "… guidance.omega_fraction = 0 …", "… dry_mass.p_min[0] …"):
+// reported at that key of [controller] (at its table's line when the file leaves it at the
+// model's default).
+[[noreturn]] void fail_rocket_setting(TableReader& controller, const std::string& msg) {
+  constexpr std::string_view kPrefix = "rocket settings: ";
+  std::string field = msg.rfind(kPrefix, 0) == 0 ? msg.substr(kPrefix.size()) : msg;
+  field = field.substr(0, field.find_first_of(" ="));
+  field = field.substr(0, field.find('['));
+  std::vector<std::string> parts;
+  for (std::size_t start = 0;;) {
+    const std::size_t dot = field.find('.', start);
+    parts.push_back(field.substr(start, dot == std::string::npos ? dot : dot - start));
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  const auto is = [&](const auto& names) {
+    return std::find(std::begin(names), std::end(names), parts[0]) != std::end(names);
+  };
+  if (parts.size() == 2 && (is(kClfNames) || is(kCbfNames)))
+    parts.insert(parts.begin(), is(kClfNames) ? "clf" : "cbf");
+  if (parts.size() == 2 && parts[0] == "guidance" && parts[1] == "tilt_max")
+    parts[1] = "tilt_max_deg";
+  // Down the tables of the path while they exist, then the key (or the deepest table).
+  TableReader t = controller;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    if (!t.has(parts[i])) t.fail_table(msg);
+    t = t.table(parts[i]);
+  }
+  if (t.has(parts.back())) t.fail(parts.back(), msg);
+  t.fail_table(msg);
+}
+
 }  // namespace
 
 models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReader& controller) {
@@ -148,7 +181,7 @@ models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReade
   try {
     models::validate(s);
   } catch (const std::exception& e) {
-    controller.fail_table(e.what());
+    fail_rocket_setting(controller, e.what());
   }
   return s;
 }
@@ -173,9 +206,11 @@ Eigen::VectorXd read_initial(TableReader& init, const models::RocketHoclbfSettin
   const double m0 = init.number("m", s.vehicle.m_wet, Check::Positive);
   const Eigen::Vector3d r0 = init.vector("r", 3);
   const Eigen::Vector3d v0 = init.vector("v", 3);
-  const Eigen::Vector4d q0 = init.vector("q", 4, Eigen::Vector4d(1.0, 0.0, 0.0, 0.0));
-  init.require(std::abs(q0.norm() - 1.0) < 1e-9, "q",
+  Eigen::Vector4d q0 = init.vector("q", 4, Eigen::Vector4d(1.0, 0.0, 0.0, 0.0));
+  // As the generic parser reads it (ModelContext::unit_quaternion_groups).
+  init.require(std::abs(q0.norm() - 1.0) <= kQuaternionNormTolerance, "q",
                "must be a unit quaternion, got norm " + format_number(q0.norm()));
+  q0.normalize();
   const Eigen::Vector3d w0 = init.vector("omega", 3, Eigen::Vector3d::Zero());
   return models::Rocket6DoF::make_state(m0, r0, v0, q0, w0);
 }
@@ -268,6 +303,7 @@ std::optional<models::RocketMismatch> read_rocket_plant(TableReader& t,
 
 std::any read_rocket6dof(ModelContext& ctx) {
   RocketModelSettings out;
+  ctx.unit_quaternion_groups = {"q"};
   models::RocketHoclbfSettings& s = out.controller;
   s = read_rocket_settings(ctx.model, ctx.controller);
   out.landing = read_rocket_landing(ctx.model);

@@ -113,13 +113,13 @@ std::optional<sim::NoisySensing::Settings> read_sensing_table(TableReader& table
     for (std::size_t i = 0; i < quats.size(); ++i) {
       const sim::StateGroup* g = find_group(quats[i]);
       if (g == nullptr)
-        table.fail("quaternion_groups", "[" + std::to_string(i) + "] is not a state group: \"" +
-                                            quats[i] + "\" (state groups: " + join(group_names) +
-                                            ")");
+        table.fail_entry(
+            "quaternion_groups", i,
+            "is not a state group: \"" + quats[i] + "\" (state groups: " + join(group_names) + ")");
       if (g->size != 4)
-        table.fail("quaternion_groups", "[" + std::to_string(i) + "] \"" + quats[i] + "\" has " +
-                                            std::to_string(g->size) +
-                                            " entries; a quaternion group has 4");
+        table.fail_entry("quaternion_groups", i,
+                         "\"" + quats[i] + "\" has " + std::to_string(g->size) +
+                             " entries; a quaternion group has 4");
     }
   }
 

@@ -3,11 +3,14 @@
 
 #include <toml++/toml.h>
 #include <array>
+#include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
 
+#include "hoclbf/io/input_file.hpp"
 #include "hoclbf/io/rocket_vehicle.hpp"
 
 namespace hoclbf::io {
@@ -30,6 +33,13 @@ void read_state(TableReader& t, scvx::StateVector& x, std::array<bool, scvx::kNx
   group("position", Rocket6DoF::kPosition, 3);
   group("velocity", Rocket6DoF::kVelocity, 3);  // body frame, as the model's state
   group("attitude", Rocket6DoF::kAttitude, 4);
+  if (t.has("attitude")) {  // as a rocket scenario's [initial] q (kQuaternionNormTolerance)
+    const double norm = x.segment<4>(Rocket6DoF::kAttitude).norm();
+    t.require(std::abs(norm - 1.0) <= kQuaternionNormTolerance, "attitude",
+              "must be a unit quaternion (norm within " + format_number(kQuaternionNormTolerance) +
+                  " of 1), got norm " + format_number(norm));
+    x.segment<4>(Rocket6DoF::kAttitude) /= norm;
+  }
   group("rate", Rocket6DoF::kRate, 3);
   t.finish();
 }
@@ -78,6 +88,37 @@ void read_settings(TableReader& t, scvx::Settings& s, scvx::LandingProblem& p, i
   t.finish();
 }
 
+// scvx::validate's message names a field of LandingProblem or Settings ("Settings.rho2 = 0.9:
+// must be …", "LandingProblem.x_initial(0) (mass) = -2: …"): reported at the key of the file
+// that sets it (the table's line when the file leaves it at the case's value).
+[[noreturn]] void fail_at_field(const std::string& msg, TableReader& vehicle, TableReader& initial,
+                                TableReader& target, TableReader& settings) {
+  const auto starts = [&](std::string_view prefix) { return msg.rfind(prefix, 0) == 0; };
+  const auto at = [&](TableReader& t, const std::string& key) {
+    if (t.has(key)) t.fail(key, msg);
+    t.fail_table(msg);
+  };
+  if (starts("Settings.")) {
+    const std::size_t end = msg.find_first_of(" =:", 9);
+    at(settings, msg.substr(9, end == std::string::npos ? end : end - 9));
+  }
+  const bool initial_state = starts("LandingProblem.x_initial(");
+  if (initial_state || starts("LandingProblem.x_final(")) {
+    const std::size_t open = msg.find('(');
+    const int i = std::atoi(msg.c_str() + open + 1);
+    const char* group = i == Rocket6DoF::kMass      ? "mass"
+                        : i < Rocket6DoF::kVelocity ? "position"
+                        : i < Rocket6DoF::kAttitude ? "velocity"
+                        : i < Rocket6DoF::kRate     ? "attitude"
+                                                    : "rate";
+    at(initial_state ? initial : target, group);
+  }
+  if (starts("LandingProblem.t_f_guess")) at(settings, "t_f_guess");
+  if (starts("LandingProblem.final_fixed")) target.fail_table(msg);
+  if (starts("LandingProblem.tilt_max")) at(vehicle, "tilt_max_deg");
+  vehicle.fail_table(msg);
+}
+
 }  // namespace
 
 ScvxScenario builtin_scvx_scenario(std::string_view case_name) {
@@ -100,7 +141,8 @@ ScvxScenario parse_scvx_scenario(std::string_view text, const std::string& file)
   try {
     doc = toml::parse(text, file);
   } catch (const toml::parse_error& e) {
-    throw ScenarioError(file + ":" + std::to_string(e.source().begin.line) +
+    throw ScenarioError(file + ":" + std::to_string(e.source().begin.line) + ":" +
+                        std::to_string(e.source().begin.column) +
                         ": TOML syntax error: " + std::string(e.description()));
   }
   TableReader root(&doc, "", file);
@@ -136,17 +178,19 @@ ScvxScenario parse_scvx_scenario(std::string_view text, const std::string& file)
     scvx::validate(p);
     scvx::validate(sc.settings);
   } catch (const std::invalid_argument& e) {
-    throw ScenarioError(file + ": " + e.what());
+    fail_at_field(e.what(), vehicle, initial, target, settings);
   }
   return sc;
 }
 
 ScvxScenario load_scvx_scenario(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw ScenarioError(file.string() + ": cannot open the scenario file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_scvx_scenario(text.str(), file.string());
+  std::string text;
+  try {
+    text = read_input_file(file, "scenario", kMaxTomlFileBytes);
+  } catch (const InputFileError& e) {
+    throw ScenarioError(e.what());
+  }
+  return parse_scvx_scenario(text, file.string());
 }
 
 }  // namespace hoclbf::io

@@ -41,12 +41,17 @@ if(TARGET hoclbf_cli)
   hoclbf_cli_test(cli.solve_sparse_backend_option_is_used
     ARGS "solve|${examples}/lp_production.json|--backend|sparse" EXIT 0 STATUS solved OBJECTIVE -36)
   hoclbf_cli_test(cli.solve_nan_in_file_exits_1_naming_field
-    ARGS "solve|${data}/nan_value.json" EXIT 1 STDERR "nan_value.json: A.vals[3] is NaN")
+    ARGS "solve|${data}/nan_value.json" EXIT 1 STDERR "nan_value.json:7: A.vals[3]: is NaN")
   hoclbf_cli_test(cli.solve_zero_size_cone_exits_1_naming_field
-    ARGS "solve|${data}/zero_cone.json" EXIT 1 STDERR "zero_cone.json: cones[1].dim must be ≥ 1, got 0")
+    ARGS "solve|${data}/zero_cone.json" EXIT 1 STDERR "zero_cone.json:9: cones[1].dim: must be ≥ 1, got 0")
   hoclbf_cli_test(cli.solve_malformed_json_exits_1
-    ARGS "solve|${data}/malformed.json" EXIT 1 STDERR "malformed.json: malformed JSON")
+    ARGS "solve|${data}/malformed.json" EXIT 1 STDERR "JSON syntax error")
   hoclbf_cli_test(cli.solve_missing_file_exits_1
     ARGS "solve|${CMAKE_CURRENT_BINARY_DIR}/no_such_problem.json" EXIT 1
-    STDERR "no_such_problem.json: cannot open file")
+    STDERR "no_such_problem.json: cannot open the problem file (No such file or directory)")
+  # An endless stream is refused at the size limit (docs/scenarios.md §Limits), not read forever.
+  hoclbf_cli_test(cli.solve_dev_zero_exits_1_at_the_size_limit
+    ARGS "solve|/dev/zero" EXIT 1 STDERR "/dev/zero: the file is larger than the limit of problem files, 256 MiB")
+  hoclbf_cli_test(cli.run_dev_zero_exits_1_at_the_size_limit
+    ARGS "run|/dev/zero" EXIT 1 STDERR "/dev/zero: the file is larger than the limit of scenario files, 16 MiB")
 endif()

@@ -362,106 +362,110 @@ TEST(ConicJsonReadErrors, MissingFileIsNamed) {
     hoclbf::io::read_conic_problem("/nonexistent/dir/problem.json");
     FAIL() << "no exception";
   } catch (const ConicFileError& e) {
-    EXPECT_THAT(e.what(), StartsWith("/nonexistent/dir/problem.json: cannot open file"));
+    EXPECT_THAT(e.what(),
+                StartsWith("/nonexistent/dir/problem.json: cannot open the problem file"));
   }
 }
 
 TEST(ConicJsonReadErrors, MalformedJsonGivesLineAndColumn) {
   const std::string msg = parse_error_of_text("{\"n\": 3,\n \"m\": ,}");
-  EXPECT_THAT(msg, StartsWith("problem.json: malformed JSON"));
+  EXPECT_THAT(msg, StartsWith("problem.json:2:7: JSON syntax error: "));
   EXPECT_THAT(msg, HasSubstr("line 2"));
 }
 
 TEST(ConicJsonReadErrors, TopLevelThatIsNotAnObject) {
   EXPECT_THAT(parse_error_of(json::array({1, 2})),
-              StartsWith("problem.json: the top level must be an object"));
+              StartsWith("problem.json:1: (document): must be an object"));
 }
 
 TEST(ConicJsonReadErrors, MissingRequiredField) {
   for (const char* key : {"n", "m", "q", "A", "b", "cones"}) {
     json doc = valid_document();
     doc.erase(key);
-    EXPECT_EQ(parse_error_of(doc), std::string("problem.json: missing field \"") + key + "\"");
+    EXPECT_EQ(parse_error_of(doc),
+              std::string("problem.json:1: ") + key + ": is required (a missing field)");
   }
 }
 
 TEST(ConicJsonReadErrors, MissingTripletArray) {
   json doc = valid_document();
   doc["A"].erase("vals");
-  EXPECT_EQ(parse_error_of(doc), "problem.json: missing field \"A.vals\"");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: A.vals: is required (a missing field)");
 }
 
 TEST(ConicJsonReadErrors, WrongTypeNamesFieldAndValue) {
   json doc = valid_document();
   doc["q"] = "abc";
-  EXPECT_EQ(parse_error_of(doc), "problem.json: q must be an array, got string \"abc\"");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: q: must be an array, got string \"abc\"");
 }
 
 TEST(ConicJsonReadErrors, NonNumberEntryNamesIndex) {
   json doc = valid_document();
   doc["b"][3] = true;
-  EXPECT_EQ(parse_error_of(doc), "problem.json: b[3] must be a number, got true");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: b[3]: must be a number, got true");
 }
 
 TEST(ConicJsonReadErrors, NaNStringNamesFieldAndIndex) {
   json doc = valid_document();
   doc["A"]["vals"][4] = "NaN";
-  EXPECT_THAT(parse_error_of(doc), StartsWith("problem.json: A.vals[4] is NaN (written \"NaN\")"));
+  EXPECT_THAT(parse_error_of(doc),
+              StartsWith("problem.json:1: A.vals[4]: is NaN (written \"NaN\")"));
 }
 
 TEST(ConicJsonReadErrors, InfinityStringNamesFieldAndIndex) {
   json doc = valid_document();
   doc["b"][1] = "-inf";
-  EXPECT_THAT(parse_error_of(doc), StartsWith("problem.json: b[1] is infinite (written \"-inf\")"));
+  EXPECT_THAT(parse_error_of(doc),
+              StartsWith("problem.json:1: b[1]: is infinite (written \"-inf\")"));
 }
 
 TEST(ConicJsonReadErrors, NullNumberIsReportedAsNonFinite) {
   json doc = valid_document();
   doc["q"][0] = nullptr;
-  EXPECT_THAT(parse_error_of(doc), StartsWith("problem.json: q[0] is null"));
+  EXPECT_THAT(parse_error_of(doc), StartsWith("problem.json:1: q[0]: is null"));
 }
 
 TEST(ConicJsonReadErrors, OverflowingLiteralIsNamed) {
   std::string text = valid_document().dump();
   text.replace(text.find("-1.0"), 4, "-1e400");
   EXPECT_THAT(parse_error_of_text(text), HasSubstr("1e400"));
-  EXPECT_THAT(parse_error_of_text(text), StartsWith("problem.json: "));
+  EXPECT_THAT(parse_error_of_text(text), StartsWith("problem.json:1:"));
 }
 
 TEST(ConicJsonReadErrors, RowIndexOutOfRange) {
   json doc = valid_document();
   doc["A"]["rows"][1] = 5;
-  EXPECT_EQ(parse_error_of(doc), "problem.json: A.rows[1] = 5 is out of range [0, 5) (m = 5)");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: A.rows[1]: = 5 is out of range [0, 5) (m = 5)");
 }
 
 TEST(ConicJsonReadErrors, NegativeColumnIndex) {
   json doc = valid_document();
   doc["P"]["cols"][2] = -1;
-  EXPECT_EQ(parse_error_of(doc), "problem.json: P.cols[2] = -1 is out of range [0, 3) (n = 3)");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: P.cols[2]: = -1 is out of range [0, 3) (n = 3)");
 }
 
 TEST(ConicJsonReadErrors, FractionalIndex) {
   json doc = valid_document();
   doc["A"]["cols"][0] = 1.5;
-  EXPECT_EQ(parse_error_of(doc), "problem.json: A.cols[0] must be an integer, got 1.5");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: A.cols[0]: must be an integer, got 1.5");
 }
 
 TEST(ConicJsonReadErrors, VectorLengthDisagreesWithN) {
   json doc = valid_document();
   doc["q"].erase(2);
-  EXPECT_EQ(parse_error_of(doc), "problem.json: q has 2 entries, expected n = 3");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: q: has 2 entries, expected n = 3");
 }
 
 TEST(ConicJsonReadErrors, VectorLengthDisagreesWithM) {
   json doc = valid_document();
   doc["b"].push_back(6.0);
-  EXPECT_EQ(parse_error_of(doc), "problem.json: b has 6 entries, expected m = 5");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: b: has 6 entries, expected m = 5");
 }
 
 TEST(ConicJsonReadErrors, TripletArraysOfDifferentLengths) {
   json doc = valid_document();
   doc["A"]["vals"].erase(0);
-  EXPECT_EQ(parse_error_of(doc), "problem.json: A.vals has 5 entries but A.rows has 6");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: A.vals: has 5 entries but A.rows has 6");
 }
 
 TEST(ConicJsonReadErrors, DuplicateTripletNamesBothEntries) {
@@ -469,93 +473,95 @@ TEST(ConicJsonReadErrors, DuplicateTripletNamesBothEntries) {
   doc["A"]["rows"][5] = 0;
   doc["A"]["cols"][5] = 0;
   EXPECT_EQ(parse_error_of(doc),
-            "problem.json: A lists entry (0, 0) twice: A.vals[0] and A.vals[5]");
+            "problem.json:1: A.rows[5]: lists entry (0, 0) twice: A.vals[0] and A.vals[5]");
 }
 
 TEST(ConicJsonReadErrors, EntryBelowDiagonalOfP) {
   json doc = valid_document();
   doc["P"]["rows"][1] = 1;
   doc["P"]["cols"][1] = 0;
-  EXPECT_THAT(parse_error_of(doc),
-              StartsWith("problem.json: P entry 1 at (1, 0) is below the diagonal"));
+  EXPECT_THAT(
+      parse_error_of(doc),
+      StartsWith("problem.json:1: P.rows[1]: entry 1 of P at (1, 0) is below the diagonal"));
 }
 
 TEST(ConicJsonReadErrors, ConeDimensionsNotSummingToM) {
   json doc = valid_document();
   doc["cones"][1]["dim"] = 1;
-  EXPECT_EQ(parse_error_of(doc), "problem.json: cones dimensions add up to 4, expected m = 5");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: cones: dimensions add up to 4, expected m = 5");
 }
 
 TEST(ConicJsonReadErrors, ConeOfSizeZero) {
   json doc = valid_document();
   doc["cones"][2]["dim"] = 0;
-  EXPECT_EQ(parse_error_of(doc), "problem.json: cones[2].dim must be ≥ 1, got 0");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: cones[2].dim: must be ≥ 1, got 0");
 }
 
 TEST(ConicJsonReadErrors, UnknownConeType) {
   json doc = valid_document();
   doc["cones"][0]["type"] = "psd";
   EXPECT_EQ(parse_error_of(doc),
-            "problem.json: cones[0].type must be \"zero\", \"nonnegative\" or \"soc\", got "
+            "problem.json:1: cones[0].type: must be \"zero\", \"nonnegative\" or \"soc\", got "
             "\"psd\"");
 }
 
 TEST(ConicJsonReadErrors, ZeroVariables) {
   json doc = valid_document();
   doc["n"] = 0;
-  EXPECT_EQ(parse_error_of(doc), "problem.json: n must be ≥ 1, got 0");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: n: must be ≥ 1, got 0");
 }
 
 TEST(ConicJsonReadErrors, UnknownTopLevelField) {
   json doc = valid_document();
   doc["setings"] = json::object();
-  EXPECT_THAT(parse_error_of(doc), StartsWith("problem.json: unknown field \"setings\""));
+  EXPECT_THAT(parse_error_of(doc), StartsWith("problem.json:1: setings: is not a known field"));
 }
 
 TEST(ConicJsonReadErrors, DuplicateKey) {
   std::string text = valid_document().dump();
   text.insert(1, "\"q\": [0, 0, 0], ");
-  EXPECT_EQ(parse_error_of_text(text), "problem.json: field \"q\" appears twice in one object");
+  EXPECT_EQ(parse_error_of_text(text), "problem.json:1: q: appears twice in one object");
 }
 
 TEST(ConicJsonReadErrors, UnknownSetting) {
   json doc = valid_document();
   doc["settings"] = {{"max_iters", 10}};
   EXPECT_THAT(parse_error_of(doc),
-              StartsWith("problem.json: unknown field \"settings.max_iters\""));
+              StartsWith("problem.json:1: settings.max_iters: is not a known field"));
 }
 
 TEST(ConicJsonReadErrors, SettingOfWrongType) {
   json doc = valid_document();
   doc["settings"] = {{"max_iter", "many"}};
   EXPECT_EQ(parse_error_of(doc),
-            "problem.json: settings.max_iter must be an integer, got string \"many\"");
+            "problem.json:1: settings.max_iter: must be an integer, got string \"many\"");
 }
 
 TEST(ConicJsonReadErrors, NegativeIntegerSetting) {
   json doc = valid_document();
   doc["settings"] = {{"max_iter", -3}};
-  EXPECT_EQ(parse_error_of(doc), "problem.json: settings.max_iter must be ≥ 0, got -3");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: settings.max_iter: must be ≥ 0, got -3");
 }
 
 TEST(ConicJsonReadErrors, UnknownBackend) {
   json doc = valid_document();
   doc["settings"] = {{"backend", "gpu"}};
   EXPECT_EQ(parse_error_of(doc),
-            "problem.json: settings.backend must be \"automatic\", \"dense\" or \"sparse\", got "
+            "problem.json:1: settings.backend: must be \"automatic\", \"dense\" or \"sparse\", got "
             "string \"gpu\"");
 }
 
 TEST(ConicJsonReadErrors, ReferenceOfWrongLength) {
   json doc = valid_document();
   doc["reference"] = {{"objective", 1.0}, {"x", {1.0, 2.0}}};
-  EXPECT_EQ(parse_error_of(doc), "problem.json: reference.x has 2 entries, expected n = 3");
+  EXPECT_EQ(parse_error_of(doc), "problem.json:1: reference.x: has 2 entries, expected n = 3");
 }
 
 TEST(ConicJsonReadErrors, WrongFormatTag) {
   json doc = valid_document();
   doc["format"] = "hoclbf.conic/9";
-  EXPECT_THAT(parse_error_of(doc), StartsWith("problem.json: format must be \"hoclbf.conic/1\""));
+  EXPECT_THAT(parse_error_of(doc),
+              StartsWith("problem.json:1: format: must be \"hoclbf.conic/1\""));
 }
 
 TEST(ConicJsonReadErrors, FileErrorsNameThePathGiven) {
@@ -568,7 +574,7 @@ TEST(ConicJsonReadErrors, FileErrorsNameThePathGiven) {
     hoclbf::io::read_conic_problem(path);
     FAIL() << "no exception";
   } catch (const ConicFileError& e) {
-    EXPECT_THAT(e.what(), StartsWith(path.string() + ": A.vals[2] is NaN"));
+    EXPECT_THAT(e.what(), StartsWith(path.string() + ":1: A.vals[2]: is NaN"));
   }
 }
 

@@ -94,7 +94,7 @@ TEST(CampaignGrammar, ValueTheScenarioRejectsNamesTheDispersionAndTheScenarioMes
   EXPECT_NE(e.find("inline.toml:6: simulation.dt: the scenario rejects run 0's value"),
             std::string::npos)
       << e;
-  EXPECT_NE(e.find("simulation.dt must be > 0"), std::string::npos) << e;
+  EXPECT_NE(e.find("simulation.dt: must be > 0"), std::string::npos) << e;
 }
 
 TEST(CampaignGrammar, ZeroRunsIsAnError) {
@@ -106,7 +106,8 @@ TEST(CampaignGrammar, UnknownSamplerKeyIsAnError) {
   const std::string e = error_of(header("rocket_glide_slope_60deg.toml") +
                                  "\"initial.q\" = { sampler = \"tilt\", angle_deg = { dist = "
                                  "\"uniform\", min = 0, max = 5 }, axis = 1 }\n");
-  EXPECT_NE(e.find("inline.toml:6: initial.q.axis: is not a known key here"), std::string::npos)
+  EXPECT_NE(e.find("inline.toml:6: initial.q.axis: is not a known key of [initial.q]"),
+            std::string::npos)
       << e;
 }
 
@@ -262,7 +263,7 @@ TEST(CampaignRunner, LaterRunRejectedByTheScenarioIsARowNamingTheRun) {
       ++rejected;
       EXPECT_EQ(r.outcome, "rejected");
       EXPECT_EQ(r.reason.rfind("run " + std::to_string(i) + ": ", 0), 0u) << r.reason;
-      EXPECT_NE(r.reason.find("simulation.dt must be > 0"), std::string::npos) << r.reason;
+      EXPECT_NE(r.reason.find("simulation.dt: must be > 0"), std::string::npos) << r.reason;
     } else {
       ++flown;
       EXPECT_NE(r.outcome, "rejected") << r.reason;

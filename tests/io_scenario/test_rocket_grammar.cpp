@@ -73,8 +73,8 @@ TEST_P(OldRocketTable, IsAnErrorNamingItsNewTableWithFileAndLine) {
   const std::string name = GetParam().name;
   const std::string text =
       rocket_file("[controller]\nthrust_weight = 0.01\n[controller." + name + "]\n");
-  EXPECT_EQ(error_of(text), "bad.toml:6: [controller." + name +
-                                "] is the old rocket grammar: rename it to [controller." +
+  EXPECT_EQ(error_of(text), "bad.toml:6: controller." + name +
+                                ": is the old rocket grammar: rename it to [controller." +
                                 GetParam().kind + "." + name + "]");
 }
 
@@ -89,16 +89,16 @@ INSTANTIATE_TEST_SUITE_P(EveryClfAndCbf, OldRocketTable,
 TEST(RocketGrammar, OldSolverMaxIterIsAnErrorNamingTheSolverTable) {
   const std::string text = rocket_file("[controller]\nmode = \"base\"\nsolver_max_iter = 100\n");
   EXPECT_EQ(error_of(text),
-            "bad.toml:6: controller.solver_max_iter is the old rocket grammar: rename it to "
+            "bad.toml:6: controller.solver_max_iter: is the old rocket grammar: rename it to "
             "[controller.solver] max_iter");
 }
 
 TEST(RocketGrammar, SeveralOldKeysReportTheFirstInTheFile) {
   EXPECT_EQ(error_of(rocket_file("[controller.rate]\n[controller.attitude]\n")),
-            "bad.toml:4: [controller.rate] is the old rocket grammar: rename it to "
+            "bad.toml:4: controller.rate: is the old rocket grammar: rename it to "
             "[controller.clf.rate]");
   EXPECT_EQ(error_of(rocket_file("[controller]\nsolver_max_iter = 9\n[controller.dry_mass]\n")),
-            "bad.toml:5: controller.solver_max_iter is the old rocket grammar: rename it to "
+            "bad.toml:5: controller.solver_max_iter: is the old rocket grammar: rename it to "
             "[controller.solver] max_iter");
 }
 
@@ -108,13 +108,13 @@ TEST(RocketGrammar, ShippedFileWithAnOldHeaderFailsAtThatHeader) {
   text.replace(text.find(header), header.size(), "[controller.glide_slope]");
   EXPECT_EQ(error_of(text),
             "bad.toml:" + std::to_string(line_of(text, "[controller.glide_slope]")) +
-                ": [controller.glide_slope] is the old rocket grammar: rename "
+                ": controller.glide_slope: is the old rocket grammar: rename "
                 "it to [controller.cbf.glide_slope]");
 }
 
 TEST(RocketGrammar, InputWeightIsRejectedNamingThrustWeight) {
   const std::string m = error_of(rocket_file("[controller]\ninput_weight = [1.0, 1.0, 1.0]\n"));
-  EXPECT_EQ(m.rfind("bad.toml:5: controller.input_weight ", 0), 0u) << m;
+  EXPECT_EQ(m.rfind("bad.toml:5: controller.input_weight: ", 0), 0u) << m;
   EXPECT_NE(m.find("thrust_weight"), std::string::npos) << m;
 }
 
@@ -161,7 +161,7 @@ TEST(RocketGrammar, SolverTableSetsIterationsAndTolerances) {
 
 TEST(RocketGrammar, UnknownClfNameListsTheRocketClfs) {
   EXPECT_EQ(error_of(rocket_file("[controller.clf.altitude]\nkp = 1.0\n")),
-            "bad.toml:4: controller.clf.altitude is not a CLF of this model (CLFs: \"position\", "
+            "bad.toml:4: controller.clf.altitude: is not a CLF of this model (CLFs: \"position\", "
             "\"velocity\", \"attitude\", \"rate\")");
 }
 
@@ -169,7 +169,7 @@ TEST(RocketGrammar, GenericRangeCheckAppliesToTheRocket) {
   const std::string m =
       error_of(rocket_file("[controller.clf.rate]\nrate_min = 3.0\nrate_max = 2.0\n"));
   EXPECT_EQ(m,
-            "bad.toml:5: controller.clf.rate.rate_min must satisfy rate_min <= rate_max, got "
+            "bad.toml:5: controller.clf.rate.rate_min: must satisfy rate_min <= rate_max, got "
             "3 > 2");
 }
 

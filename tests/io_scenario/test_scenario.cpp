@@ -170,92 +170,92 @@ v = 0
 
 TEST(Scenario, NegativeDtNamesFileLineKeyAndValue) {
   EXPECT_EQ(error_of(edit("dt = 0.02", "dt = -0.01")),
-            "scenarios/x.toml:20: simulation.dt must be > 0, got -0.01");
+            "scenarios/x.toml:20: simulation.dt: must be > 0, got -0.01");
 }
 
 TEST(Scenario, WrongTypeNamesTheTypeFound) {
   EXPECT_EQ(error_of(edit("t_max = 1.5", "t_max = \"long\"")),
-            "scenarios/x.toml:21: simulation.t_max must be a number, got string");
+            "scenarios/x.toml:21: simulation.t_max: must be a number, got string");
 }
 
 TEST(Scenario, UnknownKeyIsAnError) {
   EXPECT_EQ(error_of(edit("rk4_substeps = 3", "rk4_substep = 3")),
-            "scenarios/x.toml:23: simulation.rk4_substep is not a known key of [simulation]");
+            "scenarios/x.toml:23: simulation.rk4_substep: is not a known key of [simulation]");
 }
 
 TEST(Scenario, UnknownTableIsAnError) {
   EXPECT_EQ(error_of(edit("[output]", "[outptu]")),
-            "scenarios/x.toml:34: [outptu] is not a known table");
+            "scenarios/x.toml:34: outptu: is not a known table");
 }
 
 TEST(Scenario, UnknownKeyInTheModelTableIsAnError) {
   EXPECT_EQ(error_of(edit("k = 2.5", "kk = 2.5")),
-            "scenarios/x.toml:7: model.kk is not a known key of [model]");
+            "scenarios/x.toml:7: model.kk: is not a known key of [model]");
 }
 
 TEST(Scenario, ModelBuilderRangeErrorIsLocated) {
-  EXPECT_EQ(error_of(edit("k = 2.5", "k = 0")), "scenarios/x.toml:7: model.k must be > 0, got 0");
+  EXPECT_EQ(error_of(edit("k = 2.5", "k = 0")), "scenarios/x.toml:7: model.k: must be > 0, got 0");
 }
 
 TEST(Scenario, BadChoiceListsTheAllowedValues) {
   EXPECT_EQ(error_of(edit("integrator = \"rk4\"", "integrator = \"euler\"")),
-            "scenarios/x.toml:22: simulation.integrator must be one of \"dopri5\", \"rk4\", "
+            "scenarios/x.toml:22: simulation.integrator: must be one of \"dopri5\", \"rk4\", "
             "got \"euler\"");
 }
 
 TEST(Scenario, UnknownModelListsTheKnownModels) {
   const std::string e = error_of(edit("model = \"test_decay\"", "model = \"rockt\""));
-  EXPECT_EQ(e.rfind("scenarios/x.toml:3: scenario.model is not a known model: \"rockt\"", 0), 0u)
+  EXPECT_EQ(e.rfind("scenarios/x.toml:3: scenario.model: is not a known model: \"rockt\"", 0), 0u)
       << e;
   EXPECT_NE(e.find("\"test_decay\""), std::string::npos) << e;
 }
 
 TEST(Scenario, WrongVectorLengthIsAnError) {
   EXPECT_EQ(error_of(edit("p = [1.0, 2.0]", "p = [1.0, 2.0, 3.0]")),
-            "scenarios/x.toml:13: initial.p must have 2 entries, got 3");
+            "scenarios/x.toml:13: initial.p: must have 2 entries, got 3");
 }
 
 TEST(Scenario, NonNumericVectorEntryNamesTheIndex) {
   EXPECT_EQ(error_of(edit("p = [1.0, 2.0]", "p = [1.0, \"a\"]")),
-            "scenarios/x.toml:13: initial.p[1] must be a number, got string");
+            "scenarios/x.toml:13: initial.p[1]: must be a number, got string");
 }
 
 TEST(Scenario, MissingStateGroupIsAnError) {
   EXPECT_EQ(error_of(edit("v = 3\n", "")),
-            "scenarios/x.toml:12: initial.v is required (1 number; state groups: \"p\", \"v\")");
+            "scenarios/x.toml:12: initial.v: is required (1 number; state groups: \"p\", \"v\")");
 }
 
 TEST(Scenario, UnknownStopEventNamesTheIndex) {
   const std::string e = error_of(edit("[\"ground\"]", "[\"ground\", \"roof\"]"));
-  EXPECT_EQ(e.rfind("scenarios/x.toml:29: simulation.stop_events [1] is not an event", 0), 0u) << e;
+  EXPECT_EQ(e.rfind("scenarios/x.toml:29: simulation.stop_events[1]: is not an event", 0), 0u) << e;
 }
 
 TEST(Scenario, FallbackPolicyNeedsAFallbackInput) {
   EXPECT_EQ(error_of(edit("fallback_input = [0.25]\n", "")),
-            "scenarios/x.toml:27: simulation.failure_policy is \"fallback_input\" but "
+            "scenarios/x.toml:27: simulation.failure_policy: is \"fallback_input\" but "
             "simulation.fallback_input is not given");
 }
 
 TEST(Scenario, WrongFallbackLengthIsAnError) {
   EXPECT_EQ(error_of(edit("fallback_input = [0.25]", "fallback_input = [0.25, 1]")),
-            "scenarios/x.toml:28: simulation.fallback_input must have 1 entries, got 2");
+            "scenarios/x.toml:28: simulation.fallback_input: must have 1 entries, got 2");
 }
 
 TEST(Scenario, StopWeightForAnUnknownGroupIsAnError) {
   EXPECT_EQ(error_of(edit("p = [2.0, 0.0]", "q = 1.0")),
-            "scenarios/x.toml:32: simulation.stop_weights.q is not a state group (state "
+            "scenarios/x.toml:32: simulation.stop_weights.q: is not a state group (state "
             "groups: \"p\", \"v\")");
 }
 
 TEST(Scenario, NegativeStopWeightIsAnError) {
   EXPECT_EQ(error_of(edit("p = [2.0, 0.0]", "p = [2.0, -1.0]")),
-            "scenarios/x.toml:32: simulation.stop_weights.p[1] must be >= 0, got -1");
+            "scenarios/x.toml:32: simulation.stop_weights.p[1]: must be >= 0, got -1");
 }
 
 TEST(Scenario, StopEpsilonWithoutATargetIsAnError) {
   std::string s = edit("[target]\np = [0.5, 0.0]\n", "");
   s.replace(s.find("p = [2.0, 0.0]"), 14, "");
-  EXPECT_EQ(error_of(s).rfind("scenarios/x.toml:24: simulation.stop_epsilon is 0.001 but no "
+  EXPECT_EQ(error_of(s).rfind("scenarios/x.toml:24: simulation.stop_epsilon: is 0.001 but no "
                               "state group is checked",
                               0),
             0u)
@@ -264,12 +264,12 @@ TEST(Scenario, StopEpsilonWithoutATargetIsAnError) {
 
 TEST(Scenario, DtLargerThanTmaxIsAnError) {
   EXPECT_EQ(error_of(edit("dt = 0.02", "dt = 2")),
-            "scenarios/x.toml:20: simulation.dt must be <= simulation.t_max (1.5), got 2");
+            "scenarios/x.toml:20: simulation.dt: must be <= simulation.t_max (1.5), got 2");
 }
 
 TEST(Scenario, ScenarioNameMustBeAFolderName) {
   const std::string e = error_of(edit("name = \"decay\"", "name = \"../up\""));
-  EXPECT_EQ(e.rfind("scenarios/x.toml:2: scenario.name must use only letters", 0), 0u) << e;
+  EXPECT_EQ(e.rfind("scenarios/x.toml:2: scenario.name: must use only letters", 0), 0u) << e;
 }
 
 TEST(Scenario, TomlSyntaxErrorGivesLineAndColumn) {
@@ -310,12 +310,12 @@ TEST(Scenario, DotsInStringsCommentsAndNumbersAreNotKeyParts) {
 
 TEST(Scenario, IntegerBeyondItsLimitIsAnErrorNotAWrappedValue) {
   EXPECT_EQ(error_of(edit("rk4_substeps = 3", "rk4_substeps = 4294967297")),
-            "scenarios/x.toml:23: simulation.rk4_substeps must be <= 100000, got 4294967297");
+            "scenarios/x.toml:23: simulation.rk4_substeps: must be <= 100000, got 4294967297");
 }
 
 TEST(Scenario, MoreControlStepsThanTheLogBoundIsAnErrorAtTmax) {
   const std::string e = error_of(edit("t_max = 1.5", "t_max = 100000.0"));
-  EXPECT_EQ(e.rfind("scenarios/x.toml:21: simulation.t_max / simulation.dt = 5e+06 control "
+  EXPECT_EQ(e.rfind("scenarios/x.toml:21: simulation.t_max: asks for t_max / dt = 5e+06 control "
                     "steps, more than 1000000",
                     0),
             0u)
@@ -327,7 +327,8 @@ TEST(Scenario, MissingFileNamesIt) {
     load_scenario("/nonexistent/dir/s.toml");
     FAIL();
   } catch (const ScenarioError& e) {
-    EXPECT_EQ(std::string(e.what()), "/nonexistent/dir/s.toml: cannot open the scenario file");
+    EXPECT_EQ(std::string(e.what()),
+              "/nonexistent/dir/s.toml: cannot open the scenario file (No such file or directory)");
   }
 }
 

@@ -141,81 +141,81 @@ TEST(UncertaintyGrammar, RebuildKeepsTheUncertaintyAndTheSeedSelectsTheStream) {
 
 TEST(UncertaintyGrammar, NegativeIntensityIsAnError) {
   EXPECT_EQ(error_of(rocket_file("[disturbance.F]\ngust = { intensity = -0.1, time = 1.0 }\n")),
-            "bad.toml:11: disturbance.F.gust.intensity must be >= 0, got -0.1");
+            "bad.toml:11: disturbance.F.gust.intensity: must be >= 0, got -0.1");
 }
 
 TEST(UncertaintyGrammar, NonPositiveCorrelationTimeIsAnError) {
   EXPECT_EQ(error_of(rocket_file("[disturbance.F]\ngust = { intensity = 0.1, time = 0.0 }\n")),
-            "bad.toml:11: disturbance.F.gust.time must be > 0, got 0");
+            "bad.toml:11: disturbance.F.gust.time: must be > 0, got 0");
   EXPECT_EQ(error_of(rocket_file(
                 "[disturbance.tau]\ngust = { intensity = 0.1, time = [1.0, -2.0, 1.0] }\n")),
-            "bad.toml:11: disturbance.tau.gust.time[1] must be > 0, got -2");
+            "bad.toml:11: disturbance.tau.gust.time[1]: must be > 0, got -2");
 }
 
 TEST(UncertaintyGrammar, GustWithoutTimeIsAnError) {
   EXPECT_EQ(error_of(rocket_file("[disturbance.F]\ngust = { intensity = 0.1 }\n")),
-            "bad.toml:11: [disturbance.F.gust] needs time (the gust's correlation time)");
+            "bad.toml:11: disturbance.F.gust: needs time (the gust's correlation time)");
 }
 
 TEST(UncertaintyGrammar, UnknownChannelGroupIsAnError) {
   EXPECT_EQ(error_of(rocket_file("[disturbance.wind]\nconstant = 0.1\n")),
-            "bad.toml:10: disturbance.wind is not a disturbance channel group of model "
+            "bad.toml:10: disturbance.wind: is not a disturbance channel group of model "
             "\"rocket6dof\" (groups: \"F (F.x, F.y, F.z)\", \"tau (tau.x, tau.y, tau.z)\")");
 }
 
 TEST(UncertaintyGrammar, UnknownKeysAreErrors) {
   EXPECT_EQ(error_of(rocket_file("[disturbance.F]\nconstnat = 0.1\n")),
-            "bad.toml:11: disturbance.F.constnat is not a known key of [disturbance.F]");
+            "bad.toml:11: disturbance.F.constnat: is not a known key of [disturbance.F]");
   EXPECT_EQ(error_of(rocket_file("[sensing]\ndelay = 1\n")),
-            "bad.toml:11: sensing.delay is not a known key of [sensing]");
+            "bad.toml:11: sensing.delay: is not a known key of [sensing]");
   EXPECT_EQ(error_of(rocket_file("[plant]\nthrust_scael = 0.9\n")),
-            "bad.toml:11: plant.thrust_scael is not a known key of [plant]");
+            "bad.toml:11: plant.thrust_scael: is not a known key of [plant]");
 }
 
 TEST(UncertaintyGrammar, UnknownStateGroupIsAnError) {
   EXPECT_EQ(error_of(rocket_file("[sensing]\nnoise = { r = 0.01, attitude = 0.1 }\n")),
-            "bad.toml:11: sensing.noise.attitude is not a state group (state groups: \"m\", "
+            "bad.toml:11: sensing.noise.attitude: is not a state group (state groups: \"m\", "
             "\"r\", \"v\", \"q\", \"omega\")");
 }
 
 TEST(UncertaintyGrammar, NaNIsAnError) {
   EXPECT_EQ(error_of(rocket_file("[sensing]\nnoise = { v = nan }\n")),
-            "bad.toml:11: sensing.noise.v must be a finite number, got nan");
+            "bad.toml:11: sensing.noise.v: must be a finite number, got nan");
   EXPECT_EQ(error_of(rocket_file("[disturbance.F]\nconstant = [0.0, nan, 0.0]\n")),
-            "bad.toml:11: disturbance.F.constant[1] must be a finite number, got nan");
+            "bad.toml:11: disturbance.F.constant[1]: must be a finite number, got nan");
   EXPECT_EQ(error_of(rocket_file("[plant]\nthrust_scale = nan\n")),
-            "bad.toml:11: plant.thrust_scale must be a finite number, got nan");
+            "bad.toml:11: plant.thrust_scale: must be a finite number, got nan");
 }
 
 TEST(UncertaintyGrammar, QuaternionGroupTakesThreeNoiseValues) {
   EXPECT_EQ(error_of(rocket_file("[sensing]\nnoise = { q = [0.1, 0.1, 0.1, 0.1] }\n")),
-            "bad.toml:11: sensing.noise.q must have 3 entries, got 4");
+            "bad.toml:11: sensing.noise.q: must have 3 entries, got 4");
 }
 
 TEST(UncertaintyGrammar, DelayStepsIsZeroOrOne) {
   EXPECT_EQ(error_of(rocket_file("[sensing]\ndelay_steps = 2\n")),
-            "bad.toml:11: sensing.delay_steps must be 0 or 1, got 2");
+            "bad.toml:11: sensing.delay_steps: must be 0 or 1, got 2");
 }
 
 TEST(UncertaintyGrammar, DisturbanceOnAModelWithoutChannelsIsAnError) {
   EXPECT_EQ(error_of(std::string(kExample1) + "[disturbance.F]\nconstant = 0.1\n"),
-            "bad.toml:6: [disturbance] is not supported: model \"example1\" has no disturbance "
+            "bad.toml:6: disturbance: is not supported: model \"example1\" has no disturbance "
             "channels");
 }
 
 TEST(UncertaintyGrammar, PlantOnAModelWithoutOneIsAnError) {
   EXPECT_EQ(error_of(std::string(kExample1) + "[plant]\nthrust_scale = 0.9\n"),
-            "bad.toml:7: plant.thrust_scale is not a known key of [plant]");
+            "bad.toml:7: plant.thrust_scale: is not a known key of [plant]");
 }
 
 TEST(UncertaintyGrammar, PlantMassOffsetBelowMinusDryMassIsAnError) {
   EXPECT_EQ(error_of(rocket_file("[plant]\nmass_offset = -1.0\n")),
-            "bad.toml:11: plant.mass_offset must be > -m_dry = -1, got -1");
+            "bad.toml:11: plant.mass_offset: must be > -m_dry = -1, got -1");
 }
 
 TEST(UncertaintyGrammar, SeedIsANonNegativeInteger) {
   EXPECT_EQ(error_of(rocket_file("[simulation]\nseed = -1\n")),
-            "bad.toml:11: simulation.seed must be >= 0, got -1");
+            "bad.toml:11: simulation.seed: must be >= 0, got -1");
 }
 
 }  // namespace

@@ -125,6 +125,23 @@ TEST(RocketCli, CompareAddsTheScvxRowWhenItsSummaryIsPresent) {
   fs::remove_all(out);
 }
 
+TEST(RocketCli, SweepRefusesMoreCellsThanItsMaximumBeforeRunning) {
+  const fs::path out = fresh_dir("sweep_cells");
+  fs::create_directories(out);
+  const fs::path err = out / "stderr.txt";
+  EXPECT_NE(
+      run_cli("sweep --quiet --out \"" + out.string() + "\" --p1 1:1:1000000 --p2 1:1:1000000 \"" +
+              scenario("rocket_high_velocity_60deg.toml") + "\" 2> \"" + err.string() + "\""),
+      0);
+  std::ifstream in(err);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("1000000 x 1000000 = 1000000000000 cells, more than the 10000"),
+            std::string::npos)
+      << text;
+  EXPECT_FALSE(fs::exists(out / "feasibility_map.csv"));
+  fs::remove_all(out);
+}
+
 TEST(RocketCli, SweepRejectsAMalformedGridNamingTheOption) {
   const fs::path out = fresh_dir("sweep");
   fs::create_directories(out);

@@ -169,7 +169,7 @@ TEST(ScvxCli, OutOfRangeGimbalIsRejectedNamingFileAndField) {
   // The rocket vehicle's range (0, 90) degrees, shared with the rocket scenarios' reader.
   const fs::path dir = scratch_dir();
   expect_rejected(dir, scenario_with(dir, "gimbal_max_deg = 20.0", "gimbal_max_deg = 90.0"),
-                  "vehicle.gimbal_max_deg must be in (0, 90), got 90");
+                  "vehicle.gimbal_max_deg: must be in (0, 90), got 90");
 }
 
 TEST(ScvxCli, UnknownKeyIsRejectedNamingFileAndKey) {

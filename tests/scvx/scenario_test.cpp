@@ -67,13 +67,13 @@ std::string rocket_error(const std::string& text) {
 TEST(ScvxScenario, WrongTypeErrorNamesFileLineAndKey) {
   const std::string text = with_line("scvx_szmuk.toml", "K = ", "K = \"fifty\"");
   EXPECT_EQ(scvx_error(text), "bad_scvx.toml:" + std::to_string(line_of(text, "K = ")) +
-                                  ": scvx.K must be an integer, got string");
+                                  ": scvx.K: must be an integer, got string");
 }
 
 TEST(ScvxScenario, UnknownKeyErrorNamesFileLineAndKey) {
   const std::string text = with_line("scvx_szmuk.toml", "K = ", "KK = 50");
   EXPECT_EQ(scvx_error(text), "bad_scvx.toml:" + std::to_string(line_of(text, "KK = ")) +
-                                  ": scvx.KK is not a known key of [scvx]");
+                                  ": scvx.KK: is not a known key of [scvx]");
 }
 
 TEST(ScvxScenario, OutOfRangeGimbalIsRejectedWithTheRocketReadersMessage) {
@@ -81,7 +81,7 @@ TEST(ScvxScenario, OutOfRangeGimbalIsRejectedWithTheRocketReadersMessage) {
       with_line("scvx_szmuk.toml", "gimbal_max_deg", "gimbal_max_deg = 95.0");
   const std::string rocket_text =
       with_line("rocket_szmuk_70deg.toml", "gimbal_max_deg", "gimbal_max_deg = 95.0");
-  const std::string why = " must be in (0, 90), got 95";
+  const std::string why = ": must be in (0, 90), got 95";
   EXPECT_EQ(scvx_error(scvx_text),
             "bad_scvx.toml:" + std::to_string(line_of(scvx_text, "gimbal_max_deg")) +
                 ": vehicle.gimbal_max_deg" + why);
@@ -92,7 +92,7 @@ TEST(ScvxScenario, OutOfRangeGimbalIsRejectedWithTheRocketReadersMessage) {
 
 TEST(ScvxScenario, NinetyDegreeGimbalIsRejectedByBothReaders) {
   // δ_max = 90° makes the gimbal cone a half-space: models::validate asks for (0, π/2).
-  const std::string why = ".gimbal_max_deg must be in (0, 90), got 90";
+  const std::string why = ".gimbal_max_deg: must be in (0, 90), got 90";
   EXPECT_NE(
       scvx_error(with_line("scvx_szmuk.toml", "gimbal_max_deg", "gimbal_max_deg = 90")).find(why),
       std::string::npos);
@@ -119,7 +119,7 @@ TEST(ScvxScenario, WetMassBelowDryMassIsRejectedNamingTheKey) {
   // (In place of T_min = 0.3, the default.)
   const std::string text = with_line("scvx_szmuk.toml", "T_min", "m_wet = 0.5");
   EXPECT_EQ(scvx_error(text), "bad_scvx.toml:" + std::to_string(line_of(text, "m_wet")) +
-                                  ": vehicle.m_wet must be >= m_dry = 1, got 0.5");
+                                  ": vehicle.m_wet: must be >= m_dry = 1, got 0.5");
 }
 
 TEST(ScvxScenario, ShippedFilesLoadWithTheirStatedValues) {
@@ -137,7 +137,7 @@ TEST(ScvxScenario, ShippedFilesLoadWithTheirStatedValues) {
 
 TEST(ScvxScenario, MissingFileIsRejectedNamingIt) {
   EXPECT_EQ(error_of([] { io::load_scvx_scenario("no_such_dir/x.toml"); }),
-            "no_such_dir/x.toml: cannot open the scenario file");
+            "no_such_dir/x.toml: cannot open the scenario file (No such file or directory)");
 }
 
 }  // namespace

@@ -99,6 +99,10 @@ struct Campaign {
   std::vector<std::string> columns;     ///< every dispersed value column, in order
 };
 
+/// The most runs a campaign may have (each one is a whole closed-loop run; the precheck draws
+/// every sample before the first run starts).
+inline constexpr long kMaxCampaignRuns = 1000000;
+
 /// Reads and validates a campaign file and its base scenario's TOML (not yet the scenario's
 /// meaning: precheck_campaign). Throws CampaignError.
 Campaign load_campaign(const std::filesystem::path& file);

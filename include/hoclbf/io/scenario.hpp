@@ -50,6 +50,9 @@ struct ModelContext {
   TableReader& initial;     ///< [initial]
   TableReader& target;      ///< [target]
   std::string scenario_name;
+  /// Filled by the model: state groups of 4 entries that hold a unit quaternion. Their
+  /// [initial] values are normalised when |norm - 1| <= kQuaternionNormTolerance, else refused.
+  std::vector<std::string> unit_quaternion_groups = {};
 };
 
 /// One phase: reads the tables and returns at least a plant and a control law (events,

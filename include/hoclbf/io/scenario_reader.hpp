@@ -1,7 +1,7 @@
 // hoclbf::io — strict reading of one TOML table of a scenario file (docs/scenarios.md)
 //
 // Every value read is checked for type and range, and every error names the file, the line
-// and the dotted key, e.g.  `scenarios/x.toml:12: simulation.dt must be > 0, got -0.01`.
+// and the dotted key, e.g.  `scenarios/x.toml:12: simulation.dt: must be > 0, got -0.01`.
 // The reader remembers which keys were read; finish() reports any other key as unknown
 // (typo protection). Model builders (scenario.hpp) read their own [model] and [controller]
 // tables with it, so their errors look the same.
@@ -29,7 +29,7 @@
 
 namespace hoclbf::io {
 
-/// A bad scenario file; what() is "FILE:LINE: KEY message".
+/// A bad scenario file; what() is "FILE:LINE: KEY: message".
 class ScenarioError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -42,12 +42,20 @@ enum class Check { Finite, Positive, NonNegative };
 /// layer has always used.
 using math::format_number;
 
+/// Throws the error of a file kind ("file:line: key: message" as its what()); must not return.
+using ErrorThrower = void (*)(const std::string& message);
+/// The default ErrorThrower: throws ScenarioError.
+[[noreturn]] void throw_scenario_error(const std::string& message);
+
 class TableReader {
  public:
   /// `table` may be null (the table is absent): every optional read then gives its
   /// fallback, every required read fails naming the missing table. `path` is the dotted
-  /// prefix of its keys ("simulation"), `file` the file name used in messages.
-  TableReader(const toml::table* table, std::string path, std::string file);
+  /// prefix of its keys ("simulation"), `file` the file name used in messages. Errors are
+  /// thrown by `thrower` (ScenarioError by default; a campaign file's reader throws
+  /// CampaignError); sub-tables inherit it.
+  TableReader(const toml::table* table, std::string path, std::string file,
+              ErrorThrower thrower = nullptr);
 
   bool present() const noexcept { return table_ != nullptr; }
   const std::string& path() const noexcept { return path_; }
@@ -59,13 +67,20 @@ class TableReader {
   std::vector<std::string> keys() const;
   /// "simulation.dt".
   std::string key_path(std::string_view key) const;
-  /// Line of the key's value, else of the table header, else 0.
+  /// Line of the key's value, else of the table header, else 1 (an absent table).
   int line(std::string_view key) const;
 
-  /// Throws ScenarioError "file:line: path.key message".
+  /// Throws ScenarioError "file:line: path.key: message".
   [[noreturn]] void fail(std::string_view key, std::string_view message) const;
-  /// Throws ScenarioError "file:line: [path] message" (the table's own line).
+  /// The same at a given line (> 0; else the key's own line): an array entry's.
+  [[noreturn]] void fail_at(std::string_view key, int line, std::string_view message) const;
+  /// Throws ScenarioError "file:line: path.key[index]: message" at the entry's line.
+  [[noreturn]] void fail_entry(std::string_view key, std::size_t index,
+                               std::string_view message) const;
+  /// Throws ScenarioError "file:line: path: message" (the table's own line).
   [[noreturn]] void fail_table(std::string_view message) const;
+  /// "file:line: key: message" for another error type (line < 1 is written 1).
+  std::string located(int line, std::string_view key, std::string_view message) const;
   /// fail(key, message) unless ok.
   void require(bool ok, std::string_view key, std::string_view message) const;
 
@@ -94,6 +109,9 @@ class TableReader {
   /// under the key is an error.
   TableReader table(std::string_view key);
 
+  /// The raw value under a key (null if absent), marked as read: for a grammar the typed
+  /// reads do not cover (a campaign's "number or key name").
+  const toml::node* value(std::string_view key);
   /// Throws ScenarioError on the first key that no read asked for.
   void finish() const;
   /// Marks a key as read without reading it.
@@ -102,10 +120,12 @@ class TableReader {
  private:
   const toml::node* node(std::string_view key);
   double to_number(const toml::node& n, const std::string& name, int line, Check check) const;
+  [[noreturn]] void raise(const std::string& message) const;
 
   const toml::table* table_ = nullptr;
   std::string path_;
   std::string file_;
+  ErrorThrower thrower_;
   std::shared_ptr<std::vector<std::string>> used_;
 };
 
@@ -116,6 +136,10 @@ inline constexpr long kMaxSolverIterations = 100000;  ///< interior-point iterat
 inline constexpr long kMaxScvxIterations = 100000;    ///< SCvx iterations
 /// SCvx nodes: the subproblem has about 18 K variables and 20 K cone rows per iteration.
 inline constexpr long kMaxScvxNodes = 2000;
+
+/// How far from 1 the norm of a quaternion in a file may be: rounded decimals are normalised,
+/// [0, 0, 0, 0] or [2, 0, 0, 0] is a mistake (a rocket's [initial] q, an SCvx attitude).
+inline constexpr double kQuaternionNormTolerance = 1e-6;
 
 /// The most parts a dotted key or table header may have in a hoclbf TOML file. toml++ nests one
 /// table per part and frees them recursively, so a key of tens of thousands of parts would
