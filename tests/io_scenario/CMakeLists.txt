@@ -19,4 +19,16 @@ if(TARGET hoclbf_io AND TARGET hoclbf_sim)
     DEPENDS hoclbf::io hoclbf::sim hoclbf::scvx hoclbf::models)
   target_compile_definitions(test_io_campaign_scvx PRIVATE
     HOCLBF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Bounded reads, quaternions, located cross-field errors, campaign sizes (docs/scenarios.md).
+  hoclbf_add_test(test_io_input_limits SOURCES test_input_limits.cpp
+    DEPENDS hoclbf::io hoclbf::sim hoclbf::models)
+  target_compile_definitions(test_io_input_limits PRIVATE HOCLBF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Mutated scenario, SCvx, campaign and problem files: every one a located error or a valid
+  # run (label fuzz; not slow, so the sanitizer run includes it).
+  if(TARGET hoclbf_scvx)
+    hoclbf_add_test(test_io_input_fuzz SOURCES test_input_fuzz.cpp
+      DEPENDS hoclbf::io hoclbf::sim hoclbf::scvx hoclbf::models hoclbf::conic LABELS fuzz)
+    target_compile_definitions(test_io_input_fuzz PRIVATE
+      HOCLBF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endif()
 endif()
