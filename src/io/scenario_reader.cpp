@@ -90,10 +90,6 @@ void TableReader::fail(std::string_view key, std::string_view message) const {
   raise(located(line(key), key_path(key), message));
 }
 
-void TableReader::fail_at(std::string_view key, int line, std::string_view message) const {
-  raise(located(line > 0 ? line : this->line(key), key_path(key), message));
-}
-
 void TableReader::fail_entry(std::string_view key, std::size_t index,
                              std::string_view message) const {
   int l = line(key);

@@ -8,8 +8,9 @@
 //   hoclbf::io::write_conic_problem("copy.json", file.problem, file.settings, "lp");
 //
 // Reading validates everything the file can get wrong (types, finiteness, index ranges,
-// dimensions, cone sizes) and throws ConicFileError whose message names the file, the field
-// with its index and the offending value, e.g. `lp.json: A.vals[12] is NaN`. Writers write to
+// dimensions, cone sizes) and throws ConicFileError whose message names the file, the line, the
+// field with its index and the offending value, e.g. `lp.json:9: A.vals[12]: is NaN (written
+// "nan")`; a file is read whole up to io::kMaxProblemFileBytes (input_file.hpp). Writers write to
 // a temporary file next to the target and rename it, so an error never leaves a half-written
 // file behind. Doubles are written in the shortest form that reads back bit-for-bit.
 #pragma once
@@ -28,7 +29,8 @@ namespace hoclbf::io {
 /// Key order is kept as written, so files and results read in a fixed, logical order.
 using Json = nlohmann::ordered_json;
 
-/// Any defect of a conic problem file or an I/O failure; what() starts with "<file>: ".
+/// Any defect of a conic problem file or an I/O failure; what() starts with "<file>:" (then
+/// "<line>: <field>: " for a defect of the content).
 class ConicFileError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

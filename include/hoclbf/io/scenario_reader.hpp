@@ -72,8 +72,6 @@ class TableReader {
 
   /// Throws ScenarioError "file:line: path.key: message".
   [[noreturn]] void fail(std::string_view key, std::string_view message) const;
-  /// The same at a given line (> 0; else the key's own line): an array entry's.
-  [[noreturn]] void fail_at(std::string_view key, int line, std::string_view message) const;
   /// Throws ScenarioError "file:line: path.key[index]: message" at the entry's line.
   [[noreturn]] void fail_entry(std::string_view key, std::size_t index,
                                std::string_view message) const;
