@@ -21,6 +21,7 @@
 #include "hoclbf/math/quaternion.hpp"
 #include "hoclbf/sim/closed_loop.hpp"
 #include "hoclbf/sim/input_sequence.hpp"
+#include "hoclbf/sim/uncertainty.hpp"
 
 namespace hoclbf::io {
 
@@ -30,50 +31,17 @@ using math::format_number;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-// ---- random numbers: splitmix64 seeds xoshiro256**; own distributions, so a sample is the
-// same with every standard library.
-std::uint64_t splitmix64(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
+// ---- random numbers: the sim layer's generator (sim::NormalRng, sim::derive_seed), whose
+// own distributions give a sample that is the same with every standard library.
 
-// FNV-1a of a key's text, mixed with a run's seed: the seed of that key's stream.
-std::uint64_t key_stream_seed(std::uint64_t run_seed, const std::string& key) {
+// FNV-1a of a key's text: the stream number of that key's draws within a run's seed.
+std::uint64_t key_stream(const std::string& key) {
   std::uint64_t h = 0xcbf29ce484222325ULL;
   for (const unsigned char ch : key) h = (h ^ ch) * 0x100000001b3ULL;
-  std::uint64_t state = run_seed ^ h;
-  return splitmix64(state);
+  return h;
 }
 
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) {
-    for (auto& w : s_) w = splitmix64(seed);
-  }
-  std::uint64_t next() {
-    const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
-    const std::uint64_t t = s_[1] << 17;
-    s_[2] ^= s_[0];
-    s_[3] ^= s_[1];
-    s_[1] ^= s_[2];
-    s_[0] ^= s_[3];
-    s_[2] ^= t;
-    s_[3] = rotl(s_[3], 45);
-    return result;
-  }
-  double uniform01() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
-  double normal() {                       // Box–Muller, one value per two uniforms
-    const double u1 = 1.0 - uniform01();  // (0, 1]
-    const double u2 = uniform01();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
-  }
-
- private:
-  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  std::uint64_t s_[4];
-};
+using Rng = sim::NormalRng;
 
 // Probability mass of [a, b] under N(mean, std).
 double normal_mass(double mean, double std, double a, double b) {
@@ -275,7 +243,7 @@ Distribution parse_distribution(const toml::table& t, const Where& w) {
 double draw(const Distribution& d, Rng& rng, int* choice_index = nullptr) {
   switch (d.kind) {
     case Distribution::Kind::Uniform:
-      return d.min + (d.max - d.min) * rng.uniform01();
+      return d.min + (d.max - d.min) * rng.uniform();
     case Distribution::Kind::Normal:
       return d.mean + d.std * rng.normal();
     case Distribution::Kind::TruncatedNormal:
@@ -285,7 +253,7 @@ double draw(const Distribution& d, Rng& rng, int* choice_index = nullptr) {
       }
       return std::clamp(d.mean, d.min, d.max);
     case Distribution::Kind::Choice: {
-      const double u = rng.uniform01();
+      const double u = rng.uniform();
       int i = 0;
       while (i + 1 < static_cast<int>(d.cumulative.size()) &&
              !(u < d.cumulative[static_cast<std::size_t>(i)]))
@@ -530,7 +498,7 @@ void apply(const Campaign& c, const Dispersion& d, Rng& rng, long index, Sample&
     }
     case Dispersion::Kind::Tilt: {
       const double angle = draw(d.dist, rng);
-      const double azimuth = 360.0 * rng.uniform01();
+      const double azimuth = 360.0 * rng.uniform();
       const double half = 0.5 * angle * kDeg;
       const double q[4] = {std::cos(half), std::sin(half) * std::cos(azimuth * kDeg),
                            std::sin(half) * std::sin(azimuth * kDeg), 0.0};
@@ -646,9 +614,7 @@ std::string_view to_string(ScvxMode mode) noexcept {
 }
 
 std::uint64_t run_seed(std::uint64_t seed, long index) {
-  std::uint64_t a = seed;
-  std::uint64_t b = static_cast<std::uint64_t>(index) ^ splitmix64(a);
-  return splitmix64(b) & 0x7fffffffffffffffULL;
+  return sim::derive_seed(seed, static_cast<std::uint64_t>(index)) & 0x7fffffffffffffffULL;
 }
 
 Campaign load_campaign(const std::filesystem::path& file) {
@@ -754,7 +720,7 @@ Sample draw_sample(const Campaign& c, long index) {
   // key's values do not depend on which other keys a campaign disperses: two campaigns that
   // differ by one dispersion (e.g. the controller mode) fly the same starts run by run.
   for (const auto& d : c.dispersions) {
-    Rng rng(key_stream_seed(s.seed, d.key.text));
+    Rng rng(sim::derive_seed(s.seed, key_stream(d.key.text)));
     apply(c, d, rng, index, s);
   }
   parent_table(s.scenario, KeyPath{{"simulation", "seed"}, -1, "simulation.seed"})

@@ -105,7 +105,7 @@ Campaign load_campaign(const std::filesystem::path& file);
 /// The same from text; `file` names it in messages and resolves the scenario path.
 Campaign parse_campaign(std::string_view text, const std::string& file);
 
-/// s_i: splitmix64 of the campaign seed and the run index, top bit cleared (a TOML integer).
+/// s_i = sim::derive_seed(seed, i) with the top bit cleared (a TOML integer).
 std::uint64_t run_seed(std::uint64_t seed, long index);
 
 /// The values drawn for one run: the base table with every dispersion applied (and
