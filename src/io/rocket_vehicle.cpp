@@ -46,6 +46,8 @@ models::Rocket6DoFParameters read_rocket_vehicle(TableReader& t,
   v.omega_max = kDeg * t.number("omega_max_deg", v.omega_max / kDeg, Check::Positive);
   v.glide_slope = angle_deg(t, "glide_slope_deg", v.glide_slope, 90.0, true);
   v.roll_torque_max = t.number("roll_torque_max", v.roll_torque_max, Check::NonNegative);
+  v.glide_slope_ground_radius =
+      t.number("glide_slope_ground_radius", v.glide_slope_ground_radius, Check::NonNegative);
   // The model's own check, for what the key-by-key ranges cannot see (a gimbal limit just
   // under 90° that rounds to π/2 in radians).
   try {

@@ -106,9 +106,19 @@ void read_rocket_clf_cbf_tables(TableReader& controller, models::RocketHoclbfSet
 
 }  // namespace
 
-models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReader& controller) {
+models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReader& controller,
+                                                  const models::RocketLandingRule& landing) {
   models::RocketHoclbfSettings s;
+  // The glide-slope cone meets the ground in a circle of 0.4 × the pad's radius unless the
+  // file says otherwise, and never outside the pad (docs/rocket.md §1).
+  s.vehicle.glide_slope_ground_radius =
+      models::kGlideSlopeGroundRadiusFraction * landing.pad_radius;
   s.vehicle = read_rocket_vehicle(model, s.vehicle);
+  if (!(s.vehicle.glide_slope_ground_radius <= landing.pad_radius))
+    model.fail("glide_slope_ground_radius",
+               "must be <= [model.landing] pad_radius = " + format_number(landing.pad_radius) +
+                   " (the glide-slope cone must meet the ground inside the pad), got " +
+                   format_number(s.vehicle.glide_slope_ground_radius));
 
   reject_old_grammar(controller);
   if (controller.has("input_weight"))
@@ -269,8 +279,8 @@ std::optional<models::RocketMismatch> read_rocket_plant(TableReader& t,
 std::any read_rocket6dof(ModelContext& ctx) {
   RocketModelSettings out;
   models::RocketHoclbfSettings& s = out.controller;
-  s = read_rocket_settings(ctx.model, ctx.controller);
   out.landing = read_rocket_landing(ctx.model);
+  s = read_rocket_settings(ctx.model, ctx.controller, out.landing);
   out.plant = read_rocket_plant(ctx.plant, s.vehicle);
   check_target(ctx.target, s);
   // The initial state seeds the relative-degree check; a malformed one is reported by the

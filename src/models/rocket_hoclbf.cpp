@@ -154,8 +154,13 @@ void validate(const RocketHoclbfSettings& s) {
   check_positive(s.fallback.slack_weight, "fallback.slack_weight");
 }
 
-double glide_slope_h(const Eigen::Vector3d& r, double glide_slope) {
-  return r(2) * r(2) - cot_squared(glide_slope) * (r(0) * r(0) + r(1) * r(1));
+double glide_slope_h(const Eigen::Vector3d& r, double glide_slope, double apex_depth) {
+  const double z = r(2) + apex_depth;
+  return z * z - cot_squared(glide_slope) * (r(0) * r(0) + r(1) * r(1));
+}
+
+double glide_slope_h(const Eigen::Vector3d& r, const Rocket6DoFParameters& p) {
+  return glide_slope_h(r, p.glide_slope, glide_slope_apex_depth(p));
 }
 
 control::System rocket_system(const Rocket6DoF& model) {
@@ -223,6 +228,7 @@ std::vector<control::CbfSpec> rocket_cbfs(const RocketHoclbfSettings& s) {
   const double m_dry = s.vehicle.m_dry;
   const double w2 = s.vehicle.omega_max * s.vehicle.omega_max;
   const double k = cot_squared(s.vehicle.glide_slope);
+  const double d = glide_slope_apex_depth(s.vehicle);  // apex below the pad (docs/rocket.md §1)
   std::vector<control::CbfSpec> out;
   // method.md §8.2. Dry mass: ḣ = −α‖T‖, the ‖T‖ atom enters with a negative coefficient in
   // a ≥ row, which Theorem 1 accepts (epigraph τ ≥ ‖T‖ is exact).
@@ -236,9 +242,9 @@ std::vector<control::CbfSpec> rocket_cbfs(const RocketHoclbfSettings& s) {
                      s.rate_limit));
   // γ = 90° is "no constraint" (method.md §8.2): h = z² would still restrict the descent.
   if (s.vehicle.glide_slope < std::numbers::pi / 2.0) {
-    out.push_back(spec("glide_slope", 2, control::ScalarField([k](const auto& x) {
+    out.push_back(spec("glide_slope", 2, control::ScalarField([k, d](const auto& x) {
                          const auto rx = x(R::kPosition), ry = x(R::kPosition + 1),
-                                    rz = x(R::kPosition + 2);
+                                    rz = x(R::kPosition + 2) + d;
                          return rz * rz - k * (rx * rx + ry * ry);
                        }),
                        s.glide_slope));
@@ -322,8 +328,8 @@ const RocketGuidanceSource* rocket_guidance_source(const control::Controller& c)
   return dynamic_cast<const RocketGuidanceSource*>(c.reference_source());
 }
 
-bool inside_glide_slope(const Eigen::Vector3d& r, double glide_slope) noexcept {
-  return r(2) > 0.0 && glide_slope_h(r, glide_slope) >= 0.0;
+bool inside_glide_slope(const Eigen::Vector3d& r, const Rocket6DoFParameters& p) noexcept {
+  return r(2) > 0.0 && glide_slope_h(r, p) >= 0.0;
 }
 
 RocketViability rocket_viability(const Rocket6DoFParameters& p, const Eigen::VectorXd& x0) {
@@ -331,7 +337,7 @@ RocketViability rocket_viability(const Rocket6DoFParameters& p, const Eigen::Vec
   RocketViability v;
   if (!(p.glide_slope < std::numbers::pi / 2.0) || x0.size() != R::kStateDim) return v;
   const Eigen::Vector3d r = x0.segment<3>(R::kPosition);
-  if (!inside_glide_slope(r, p.glide_slope)) return v;
+  if (!inside_glide_slope(r, p)) return v;
   v.checked = true;
   const Eigen::Vector3d v_I = math::dcm(x0.segment<4>(R::kAttitude)) * x0.segment<3>(R::kVelocity);
   // Azimuth of the nearest wall generator; on the axis, the one the velocity heads for.
@@ -341,7 +347,8 @@ RocketViability rocket_viability(const Rocket6DoFParameters& p, const Eigen::Vec
   dir.normalize();
   const double cg = std::cos(p.glide_slope), sg = std::sin(p.glide_slope);
   const Eigen::Vector3d n(-cg * dir(0), -cg * dir(1), sg);  // inward normal of the wall
-  v.wall_distance = n.dot(r);
+  const Eigen::Vector3d apex(0.0, 0.0, -glide_slope_apex_depth(p));
+  v.wall_distance = n.dot(r - apex);
   v.closing_speed = -n.dot(v_I);
   const double inf = std::numeric_limits<double>::infinity();
   if (!(v.closing_speed > 0.0)) {
@@ -378,9 +385,8 @@ RocketGuidanceSource::RocketGuidanceSource(const RocketHoclbfSettings& settings)
 
 void RocketGuidanceSource::reset(const Eigen::VectorXd& x0, control::Controller& c) noexcept {
   if (c.cbfs().size() <= static_cast<std::size_t>(kRocketCbfGlideSlope)) return;
-  const bool inside =
-      x0.size() == Rocket6DoF::kStateDim &&
-      inside_glide_slope(x0.segment<3>(Rocket6DoF::kPosition), settings_.vehicle.glide_slope);
+  const bool inside = x0.size() == Rocket6DoF::kStateDim &&
+                      inside_glide_slope(x0.segment<3>(Rocket6DoF::kPosition), settings_.vehicle);
   c.set_cbf_active(kRocketCbfGlideSlope, inside);
 }
 
@@ -389,7 +395,7 @@ void RocketGuidanceSource::update(double, const Eigen::VectorXd& x,
   using R = Rocket6DoF;
   if (c.cbfs().size() > static_cast<std::size_t>(kRocketCbfGlideSlope) &&
       !c.cbf_active(kRocketCbfGlideSlope) &&
-      inside_glide_slope(x.segment<3>(R::kPosition), settings_.vehicle.glide_slope))
+      inside_glide_slope(x.segment<3>(R::kPosition), settings_.vehicle))
     c.set_cbf_active(kRocketCbfGlideSlope, true);
   rocket_guidance(settings_, x, g_);
   const Eigen::Matrix3d c_bi = math::dcm(x.segment<4>(R::kAttitude)).transpose();

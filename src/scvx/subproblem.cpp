@@ -141,6 +141,8 @@ void Solver::Impl::build() {
   // Second-order cones, per node.
   const bool glide = par.glide_slope < std::numbers::pi / 2.0;
   const double tan_gs = glide ? std::tan(par.glide_slope) : 0.0;
+  // The apex d = R_g cot γ below the landing site (docs/rocket.md §1): the controller's cone.
+  const double apex_depth = models::glide_slope_apex_depth(par);
   bool r_final_fixed = true;
   for (int i = 0; i < 3; ++i)
     r_final_fixed &=
@@ -151,11 +153,12 @@ void Solver::Impl::build() {
   const double tan_gimbal = std::tan(par.gimbal_max);
   for (int k = 0; k < K; ++k) {
     const int r0 = ix(k) + models::Rocket6DoF::kPosition;
-    // Glide slope ‖(r − r_f)_xy‖ ≤ tan γ (r − r_f)_z (method.md §8.2). At an imposed landing
-    // site the last node sits on the apex (s = 0, no interior): it is left out there.
-    if (glide && !(k == K - 1 && r_final_fixed)) {
+    // Glide slope ‖(r − r_f)_xy‖ ≤ tan γ ((r − r_f)_z + d) (method.md §8.2, the apex d below
+    // the site). With d = 0 an imposed landing site puts the last node on the apex (s = 0, no
+    // interior): it is left out there.
+    if (glide && !(k == K - 1 && r_final_fixed && apex_depth == 0.0)) {
       add(row, r0 + 2, -tan_gs);
-      b.push_back(-tan_gs * r_f(2));
+      b.push_back(tan_gs * (apex_depth - r_f(2)));
       add(row + 1, r0 + 0, -1.0);
       b.push_back(-r_f(0));
       add(row + 2, r0 + 1, -1.0);

@@ -86,7 +86,8 @@ double glide_margin(const LandingProblem& p, const Eigen::Vector3d& r) {
   if (!(p.vehicle.glide_slope < std::numbers::pi / 2.0))
     return std::numeric_limits<double>::infinity();
   const Eigen::Vector3d e = r - p.x_final.segment<3>(R::kPosition);
-  return std::tan(p.vehicle.glide_slope) * e(2) - e.head<2>().norm();
+  return std::tan(p.vehicle.glide_slope) * (e(2) + models::glide_slope_apex_depth(p.vehicle)) -
+         e.head<2>().norm();
 }
 
 void update(ConstraintMargin& m, double value, double t) {

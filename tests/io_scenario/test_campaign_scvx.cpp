@@ -40,6 +40,7 @@ TEST(CampaignScvx, ProblemOfThePaper60ScenarioIsTheBuiltInPaper60Case) {
   EXPECT_DOUBLE_EQ(p.vehicle.glide_slope, ref.vehicle.glide_slope);
   EXPECT_DOUBLE_EQ(p.vehicle.T_max, ref.vehicle.T_max);
   EXPECT_DOUBLE_EQ(p.vehicle.roll_torque_max, ref.vehicle.roll_torque_max);
+  EXPECT_DOUBLE_EQ(p.vehicle.glide_slope_ground_radius, ref.vehicle.glide_slope_ground_radius);
 }
 
 TEST(CampaignScvx, Paper60StartIsViable) {
@@ -50,7 +51,9 @@ TEST(CampaignScvx, Paper60StartIsViable) {
   EXPECT_TRUE(v.viable);
   EXPECT_GE(v.node_margin, -io::kViabilityMarginTol);
   EXPECT_LE(v.terminal_error, io::kViabilityTerminalTol);
-  EXPECT_NEAR(v.t_f, 6.342, 1e-3);  // docs/scvx.md §4, paper 60° minimum time
+  // docs/scvx.md §4, paper 60° minimum time with the glide-slope apex 0.2 cot 60° below the
+  // pad (docs/rocket.md §1; 6.342 with the apex at the pad).
+  EXPECT_NEAR(v.t_f, 6.249, 1e-3);
   ASSERT_TRUE(v.plan_available());
   EXPECT_EQ(v.inputs.rows(), 4);
   EXPECT_EQ(v.inputs.cols(), 50);
@@ -169,7 +172,7 @@ TEST(CampaignScvx, NominalPaper60PlanFlownOpenLoopLandsSafely) {
   const io::RunResult r = io::run_campaign_run(c, 0, io::KeepRuns::None);
   EXPECT_EQ(r.scvx_status, "converged");
   EXPECT_TRUE(r.viable);
-  EXPECT_NEAR(r.scvx_t_f, 6.342, 1e-3);
+  EXPECT_NEAR(r.scvx_t_f, 6.249, 1e-3);  // as Paper60StartIsViable
   EXPECT_EQ(r.open_loop_outcome, "landed") << r.open_loop_reason;
   EXPECT_TRUE(r.open_loop_safe) << r.open_loop_violated;
   EXPECT_LT(r.open_loop_landing_error, 0.05);

@@ -142,7 +142,10 @@ TEST(RocketClosedLoop, GlideSlopeIsNoSafetyMarginBeforeTheVehicleEntersTheCone) 
   Eigen::VectorXd h(3);
   law.safety(0.0, sc.x0, h);
   // 45°, r = (3, 3, 4): h = 16 − 18 < 0 outside the cone, before any step switched it on.
-  EXPECT_LT(models::glide_slope_h(sc.x0.segment<3>(R::kPosition), std::numbers::pi / 4), 0.0);
+  EXPECT_LT(models::glide_slope_h(
+                sc.x0.segment<3>(R::kPosition),
+                rocket_test::read_file_settings("rocket_glide_slope_45deg.toml").settings.vehicle),
+            0.0);
   EXPECT_TRUE(std::isinf(h(2)) && h(2) > 0.0);
   EXPECT_DOUBLE_EQ(h(0), sc.x0(R::kMass) - 1.0);
 }

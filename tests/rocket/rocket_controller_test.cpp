@@ -174,8 +174,8 @@ TEST(RocketGuidanceSource, PublishesTheGuidanceOfTheLatestStep) {
 
 TEST(RocketGlideSlope, RowIsOffOutsideTheConeAndOnFromTheFirstStepInsideForGood) {
   const ConeCase c;
-  ASSERT_LT(models::glide_slope_h(c.outside.segment<3>(1), c.s.vehicle.glide_slope), 0.0);
-  ASSERT_GT(models::glide_slope_h(c.inside.segment<3>(1), c.s.vehicle.glide_slope), 0.0);
+  ASSERT_LT(models::glide_slope_h(c.outside.segment<3>(1), c.s.vehicle), 0.0);
+  ASSERT_GT(models::glide_slope_h(c.inside.segment<3>(1), c.s.vehicle), 0.0);
   control::Controller ctrl = models::make_rocket_controller(c.s, c.outside);
   const int k = models::kRocketCbfGlideSlope;
   EXPECT_FALSE(ctrl.cbf_active(k));  // decided from x_nominal, outside
@@ -196,7 +196,8 @@ TEST(RocketGlideSlope, RowSwitchesOnAtTheFirstStepWhoseStateIsInsideTheCone) {
   // is on exactly when some state so far was inside the cone.
   io::Scenario sc = rocket_test::load("rocket_glide_slope_45deg.toml");
   const control::Controller& ctrl = rocket_test::controller_of(sc);
-  const double gamma = std::numbers::pi / 4.0;
+  const models::Rocket6DoFParameters& vehicle =
+      rocket_test::read_file_settings("rocket_glide_slope_45deg.toml").settings.vehicle;
   sim::ClosedLoop loop;
   loop.setup(sc.parts.view(), sc.loop, sc.x0);
   bool entered = false;
@@ -206,8 +207,8 @@ TEST(RocketGlideSlope, RowSwitchesOnAtTheFirstStepWhoseStateIsInsideTheCone) {
     more = loop.step();
     for (; seen < loop.log().rows; ++seen) {  // the row(s) of this call
       const Eigen::Vector3d r = loop.log().state.col(seen).segment<3>(Rocket6DoF::kPosition);
-      if (!entered && models::inside_glide_slope(r, gamma)) first_inside = seen;
-      entered = entered || models::inside_glide_slope(r, gamma);
+      if (!entered && models::inside_glide_slope(r, vehicle)) first_inside = seen;
+      entered = entered || models::inside_glide_slope(r, vehicle);
       ASSERT_EQ(ctrl.cbf_active(models::kRocketCbfGlideSlope), entered) << "step " << seen;
     }
   }
@@ -324,8 +325,8 @@ TEST(RocketScenarioFile, EveryVehicleNumberReachesThePlantAndTheControllersBarri
   EXPECT_NEAR(cbfs[models::kRocketCbfDryMass].h(x), x(0) - P.m_dry, 1e-15);
   EXPECT_NEAR(cbfs[models::kRocketCbfRate].h(x),
               P.omega_max * P.omega_max - x.segment<3>(Rocket6DoF::kRate).squaredNorm(), 1e-14);
-  EXPECT_NEAR(cbfs[models::kRocketCbfGlideSlope].h(x),
-              models::glide_slope_h(x.segment<3>(1), P.glide_slope), 1e-13);
+  EXPECT_NEAR(cbfs[models::kRocketCbfGlideSlope].h(x), models::glide_slope_h(x.segment<3>(1), P),
+              1e-13);
   EXPECT_GT(std::abs(P.m_dry - 1.0), 0.1);  // really off the defaults
   // ... and τ_max in the controller's input box |τ_roll| ≤ τ_max.
   int roll_rows = 0;

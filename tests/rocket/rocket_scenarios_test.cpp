@@ -96,9 +96,9 @@ TEST_P(RocketScenarioTest, HoclbfLandsSafelyWithEveryStepFeasible) {
         << "t = " << log.time(k);
     if (!has_cone) continue;
     const Eigen::Vector3d r = x.segment<3>(Rocket6DoF::kPosition);
-    inside = inside || models::inside_glide_slope(r, P.glide_slope);
+    inside = inside || models::inside_glide_slope(r, P);
     if (inside) {
-      ASSERT_GE(models::glide_slope_h(r, P.glide_slope), 0.0) << "t = " << log.time(k);
+      ASSERT_GE(models::glide_slope_h(r, P), 0.0) << "t = " << log.time(k);
     }
   }
   if (has_cone) {
@@ -138,7 +138,10 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(RocketScenario, FortyFiveDegreeStartIsOutsideTheConeAndEntersIt) {
   ScenarioRun run("rocket_glide_slope_45deg.toml");
   const Eigen::Vector3d r0 = run.sc.x0.segment<3>(Rocket6DoF::kPosition);
-  EXPECT_LT(models::glide_slope_h(r0, std::numbers::pi / 4.0), 0.0);
+  EXPECT_LT(
+      models::glide_slope_h(
+          r0, rocket_test::read_file_settings("rocket_glide_slope_45deg.toml").settings.vehicle),
+      0.0);
   EXPECT_TRUE(rocket_test::controller_of(run.sc).cbf_active(models::kRocketCbfGlideSlope));
 }
 

@@ -45,8 +45,8 @@ inline FileSettings read_file_settings(const std::string& name) {
   io::TableReader model(root["model"].as_table(), "model", path);
   io::TableReader controller(root["controller"].as_table(), "controller", path);
   FileSettings out;
-  out.settings = io::read_rocket_settings(model, controller);
   out.landing = io::read_rocket_landing(model);
+  out.settings = io::read_rocket_settings(model, controller, out.landing);
   return out;
 }
 

@@ -13,6 +13,8 @@
 //   omega_max_deg      angular rate limit [deg/time unit]   > 0
 //   glide_slope_deg    glide-slope half-angle γ [deg]       in (0, 90] (90: no constraint)
 //   roll_torque_max    roll-torque limit τ_max               >= 0 (0: no roll control)
+//   glide_slope_ground_radius  R_g, the glide-slope cone's radius at the pad's plane
+//                      (apex R_g cot γ below the pad)       >= 0 (0: apex at the pad)
 // These are the ranges models::validate(Rocket6DoFParameters) accepts, checked key by key
 // so an error names file, line and key: "x.toml:16: model.gimbal_max_deg must be in (0, 90),
 // got 95".

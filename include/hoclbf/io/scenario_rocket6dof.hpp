@@ -38,8 +38,11 @@ namespace hoclbf::io {
 /// [controller.solver], [controller.clf.<name>], [controller.cbf.<name>]) without
 /// input_weight, plus the rocket's thrust_weight, tracking_weight and [controller.guidance].
 /// A key of the old rocket grammar ([controller.position], solver_max_iter, …) is an error
-/// that names its new place. [model.landing] is left to read_rocket_landing().
-models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReader& controller);
+/// that names its new place. [model.landing] is left to read_rocket_landing(); `landing` is
+/// its rule: [model] glide_slope_ground_radius defaults to 0.4 × its pad_radius and may not
+/// exceed it (the glide-slope cone must meet the ground inside the pad, docs/rocket.md §1).
+models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReader& controller,
+                                                  const models::RocketLandingRule& landing = {});
 
 /// Reads [model.landing] (stop_epsilon, pad_radius, speed_max, tilt_max_deg, rate_max).
 models::RocketLandingRule read_rocket_landing(TableReader& model);

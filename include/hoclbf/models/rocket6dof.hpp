@@ -54,6 +54,13 @@ struct Rocket6DoFParameters {
   /// Glide-slope cone half-angle from vertical, γ ∈ (0, π/2]; π/2 = no constraint (§8.2).
   /// Default 70° = the published 20° from horizontal.
   double glide_slope = 70.0 * std::numbers::pi / 180.0;
+  /// R_g ≥ 0: radius of the circle in which the glide-slope cone meets the pad's plane
+  /// (docs/rocket.md §1 "Glide-slope apex below the pad"): the apex lies
+  /// d = R_g·cot γ below the pad, h = (z + d)² − cot²γ ρ². 0: the apex at the pad (method.md
+  /// §8.2 as published). Default 0.2 = 0.4 × the default pad radius (a rocket scenario's
+  /// default is 0.4 × its own [model.landing] pad_radius), so every touchdown that keeps the
+  /// glide slope is on the pad.
+  double glide_slope_ground_radius = 0.2;
   /// τ_max: |τ_roll| ≤ τ_max, the reaction-control roll torque about body z (0: no roll
   /// control, the box 0 ≤ τ ≤ 0). Default 2e-3: with J_zz = 0.01 the roll acceleration is at
   /// most 0.2 rad/UT², so a roll rate of 0.1 is nulled in 2 time units at a quarter of the
@@ -64,6 +71,13 @@ struct Rocket6DoFParameters {
 
 /// Checks every field; throws std::invalid_argument naming the field (and index) and value.
 inline void validate(const Rocket6DoFParameters& p);
+
+/// d = R_g·cot γ, the depth of the glide-slope cone's apex below the pad (0 for γ = 90°,
+/// which has no cone, or R_g = 0).
+inline double glide_slope_apex_depth(const Rocket6DoFParameters& p) noexcept {
+  if (!(p.glide_slope < std::numbers::pi / 2.0) || !(p.glide_slope_ground_radius > 0.0)) return 0.0;
+  return p.glide_slope_ground_radius / std::tan(p.glide_slope);
+}
 
 class Rocket6DoF {
  public:
@@ -327,6 +341,9 @@ inline void validate(const Rocket6DoFParameters& p) {
     fail("omega_max", num(p.omega_max), "must be > 0 rad per time unit");
   if (!(p.glide_slope > 0.0 && p.glide_slope <= half_pi))
     fail("glide_slope", num(p.glide_slope), "must lie in (0, pi/2] rad (pi/2: no constraint)");
+  if (!(std::isfinite(p.glide_slope_ground_radius) && p.glide_slope_ground_radius >= 0.0))
+    fail("glide_slope_ground_radius", num(p.glide_slope_ground_radius),
+         "must be finite and >= 0 (0: the cone's apex at the pad)");
   if (!(std::isfinite(p.roll_torque_max) && p.roll_torque_max >= 0.0))
     fail("roll_torque_max", num(p.roll_torque_max), "must be finite and >= 0 (0: no roll control)");
 }

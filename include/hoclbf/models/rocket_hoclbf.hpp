@@ -4,9 +4,9 @@
 // Built on control::Controller with AUTOMATIC Lie derivatives (no hand derivation):
 //   CLFs  position (m=2, group r_I), velocity (m=1, group v_B), attitude (m=2, group q,
 //         quaternion), angular rate (m=1, group ω_B) — all relaxed by default;
-//   CBFs  dry mass h = m − m_dry (m=1, atom ‖T‖ → SOC), glide slope h = rᵀMr (m=2, a row
-//         switched on once the vehicle is inside the cone), angular rate h = ω_max² − ‖ω‖²
-//         (m=1);
+//   CBFs  dry mass h = m − m_dry (m=1, atom ‖T‖ → SOC), glide slope
+//         h = (z + d)² − cot²γ ρ² with the apex d below the pad (m=2, a row switched on once
+//         the vehicle is inside the cone), angular rate h = ω_max² − ‖ω‖² (m=1);
 //   limits ‖T‖ ≤ T_max (SOC), cos δ_max ‖T‖ ≤ T_z (SOC), T_z ≥ T_min, |τ_roll| ≤ τ_max.
 // The input is u = (T_B, τ_roll) (models/rocket6dof.hpp).
 // Each step a guidance law (docs/rocket.md §3) turns the position/velocity errors into a
@@ -109,8 +109,12 @@ struct RocketHoclbfSettings {
 /// Checks every field; throws control::SetupError naming the field (and index) and value.
 void validate(const RocketHoclbfSettings& s);
 
-/// Glide-slope function h = rᵀMr, M = diag(−cot²γ, −cot²γ, 1) (method.md §8.2).
-double glide_slope_h(const Eigen::Vector3d& r, double glide_slope);
+/// Glide-slope function h = (r_z + d)² − cot²γ (r_x² + r_y²) of the cone with its apex at
+/// (0, 0, −d) below the pad (docs/rocket.md §1; d = 0: h = rᵀMr, M = diag(−cot²γ, −cot²γ, 1),
+/// method.md §8.2).
+double glide_slope_h(const Eigen::Vector3d& r, double glide_slope, double apex_depth);
+/// The same for the vehicle's γ and d = glide_slope_apex_depth(p).
+double glide_slope_h(const Eigen::Vector3d& r, const Rocket6DoFParameters& p);
 
 /// The guidance quantities of one step (docs/rocket.md §3), all inertial unless noted.
 struct RocketGuidanceOutput {
@@ -126,20 +130,21 @@ struct RocketGuidanceOutput {
 void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
                      RocketGuidanceOutput& out) noexcept;
 
-/// True when r is inside the glide-slope cone above the pad (r_z > 0, h(r) ≥ 0).
-bool inside_glide_slope(const Eigen::Vector3d& r, double glide_slope) noexcept;
+/// True when r is inside the vehicle's glide-slope cone above the pad's plane (r_z > 0,
+/// h(r) ≥ 0).
+bool inside_glide_slope(const Eigen::Vector3d& r, const Rocket6DoFParameters& p) noexcept;
 
 /// Whether a start inside the glide-slope cone can be kept there (docs/rocket.md §Viability):
-/// the cone lies in the half-space n·r ≥ 0 behind the wall's tangent plane at the start's
-/// azimuth (n the inward wall normal), so the vehicle leaves the cone if it leaves that
-/// half-space. Along n it closes at c = −n·v_I and can brake at most at
+/// the cone lies in the half-space n·(r − a) ≥ 0 behind the wall's tangent plane at the
+/// start's azimuth (n the inward wall normal, a = (0, 0, −d) the apex), so the vehicle leaves
+/// the cone if it leaves that half-space. Along n it closes at c = −n·v_I and can brake at most at
 /// a_n = T_max / m_low + n·g (full thrust along n, attitude freedom ignored; m_low = the mass
 /// after burning T_max until the wall is reached, ≥ m_dry): it cannot stop before the wall
-/// when c²/(2a_n) > d = n·r. A warning is therefore certain (no input keeps the vehicle
+/// when c²/(2a_n) > n·(r − a). A warning is therefore certain (no input keeps the vehicle
 /// inside); its absence is no guarantee.
 struct RocketViability {
   bool checked = false;        ///< false: no glide slope, or the start is outside the cone
-  double wall_distance = 0.0;  ///< d = n·r
+  double wall_distance = 0.0;  ///< n·(r − a)
   double closing_speed = 0.0;  ///< c = −n·v_I (≤ 0: moving away from the wall)
   double braking = 0.0;        ///< a_n
   double time_to_wall = 0.0;   ///< d / c (inf when c ≤ 0)

@@ -24,6 +24,13 @@ struct RocketLandingRule {
   double rate_max = 0.1;                             ///< ‖ω‖ ≤ this [rad per time unit]
 };
 
+/// The glide-slope cone's default radius at the pad's plane as a fraction of pad_radius
+/// (Rocket6DoFParameters::glide_slope_ground_radius, docs/rocket.md §1): the cone meets the
+/// ground inside the pad with 0.6 pad radii to spare, and its radius there (0.2 for the
+/// default pad) is twice the largest touchdown lateral error of the nominal landings, so it
+/// does not bind in the last metre.
+inline constexpr double kGlideSlopeGroundRadiusFraction = 0.4;
+
 /// Every field finite and > 0; throws std::invalid_argument naming the field and value.
 void validate(const RocketLandingRule& rule);
 

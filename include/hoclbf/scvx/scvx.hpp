@@ -251,8 +251,8 @@ struct ConstraintMargin {
   double time = 0.0;
 };
 struct ConstraintReport {
-  ConstraintMargin mass;         ///< m − m_dry
-  ConstraintMargin glide_slope;  ///< tan γ (r_z − r_f,z) − ‖(r − r_f)_xy‖ (∞ if γ = 90°)
+  ConstraintMargin mass;  ///< m − m_dry
+  ConstraintMargin glide_slope;  ///< tan γ (r_z − r_f,z + d) − ‖(r − r_f)_xy‖ (∞ if γ = 90°)
   ConstraintMargin rate;         ///< ω_max − ‖ω‖
   ConstraintMargin thrust_max;   ///< T_max − ‖T‖
   ConstraintMargin thrust_min;   ///< ‖T‖ − T_min (the non-convex bound, exact)
