@@ -22,6 +22,8 @@ LandingProblem szmuk_case() {
   p.x_final = models::Rocket6DoF::make_state(p.vehicle.m_dry, Eigen::Vector3d::Zero(),
                                              {0.0, 0.0, -0.1}, upright, Eigen::Vector3d::Zero());
   p.t_f_guess = 3.0;
+  // The published problem: its glide-slope cone has the apex at the landing site.
+  p.vehicle.glide_slope_ground_radius = 0.0;
   return p;
 }
 
@@ -29,6 +31,8 @@ LandingProblem paper60_case() {
   LandingProblem p = szmuk_case();
   p.name = "paper60";
   p.vehicle.glide_slope = 60.0 * std::numbers::pi / 180.0;
+  // The HOCLBF scenario's cone (docs/rocket.md §1), so the two compare directly.
+  p.vehicle.glide_slope_ground_radius = models::Rocket6DoFParameters{}.glide_slope_ground_radius;
   p.x_initial.segment<3>(models::Rocket6DoF::kPosition) = Eigen::Vector3d(3.0, 3.0, 4.0);
   // The same start as scenarios/rocket_high_velocity_60deg.toml, so the two compare directly.
   p.x_initial.segment<3>(models::Rocket6DoF::kVelocity) = Eigen::Vector3d(0.0, 0.0, -1.5);

@@ -372,9 +372,10 @@ TEST(RocketFallback, StartOutsideTheInvariantSetOfItsPStaysInsideTheCone) {
   }
 }
 
-// γ = 45°, r = (1, 0, 2), upright, m = 2, T_max = 5, g = (0, 0, −1), α = 0.01: the wall's
-// inward normal is n = (−1, 0, 1)/√2, so d = n·r = 1/√2. With v = (s, 0, 0): c = s/√2,
-// t_wall = d/c = 1/s, m_low = 2 − 0.05/s, a_n = 5/m_low − 1/√2, margin = d − c²/(2a_n).
+// γ = 45°, R_g = 0.2 (apex a = (0, 0, −0.2)), r = (1, 0, 2), upright, m = 2, T_max = 5,
+// g = (0, 0, −1), α = 0.01: the wall's inward normal is n = (−1, 0, 1)/√2, so
+// d = n·(r − a) = 1.2/√2. With v = (s, 0, 0): c = s/√2, t_wall = d/c = 1.2/s,
+// m_low = 2 − 0.06/s, a_n = 5/m_low − 1/√2, margin = d − c²/(2a_n).
 TEST(RocketViability, MarginIsTheWallDistanceLessTheBrakingDistance) {
   models::Rocket6DoFParameters p;
   p.glide_slope = std::numbers::pi / 4.0;
@@ -382,17 +383,18 @@ TEST(RocketViability, MarginIsTheWallDistanceLessTheBrakingDistance) {
   p.alpha = 0.01;
   p.m_dry = 1.0;
   p.g_I = Eigen::Vector3d(0.0, 0.0, -1.0);
+  p.glide_slope_ground_radius = 0.2;
   for (double speed : {2.0, 4.0}) {
     const Eigen::VectorXd x0 = models::Rocket6DoF::make_state(
         2.0, Eigen::Vector3d(1.0, 0.0, 2.0), Eigen::Vector3d(speed, 0.0, 0.0),
         Eigen::Vector4d(1.0, 0.0, 0.0, 0.0), Eigen::Vector3d::Zero());
     const models::RocketViability v = models::rocket_viability(p, x0);
     ASSERT_TRUE(v.checked);
-    const double d = 1.0 / std::sqrt(2.0), c = speed / std::sqrt(2.0);
-    const double a_n = 5.0 / (2.0 - 0.05 / speed) - 1.0 / std::sqrt(2.0);
+    const double d = 1.2 / std::sqrt(2.0), c = speed / std::sqrt(2.0);
+    const double a_n = 5.0 / (2.0 - 0.06 / speed) - 1.0 / std::sqrt(2.0);
     EXPECT_NEAR(v.wall_distance, d, 1e-12);
     EXPECT_NEAR(v.closing_speed, c, 1e-12);
-    EXPECT_NEAR(v.time_to_wall, 1.0 / speed, 1e-12);
+    EXPECT_NEAR(v.time_to_wall, 1.2 / speed, 1e-12);
     EXPECT_NEAR(v.braking, a_n, 1e-12);
     EXPECT_NEAR(v.margin, d - c * c / (2.0 * a_n), 1e-12);
   }

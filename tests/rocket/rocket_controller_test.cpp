@@ -43,10 +43,13 @@ TEST(RocketDerivatives, GlideSlopeHocbfMatchesClosedForm) {
   eng.set_state(x);
   control::LieDerivatives d(2, Rocket6DoF::kAugmentedInputDim);
   eng.evaluate(glide.h, d);
-  // method.md §8.2: ḣ = 2rᵀMṙ, ḧ = 2ṙᵀMṙ + 2rᵀM(C_IB T/m + g).
+  // method.md §8.2: r̃ = r + d e_z (the apex d = R_g cot γ below the pad),
+  // ḣ = 2r̃ᵀMṙ, ḧ = 2ṙᵀMṙ + 2r̃ᵀM(C_IB T/m + g).
   const double k = 1.0 / std::pow(std::tan(s.vehicle.glide_slope), 2);
   const Eigen::Matrix3d M = Eigen::Vector3d(-k, -k, 1.0).asDiagonal();
-  const Eigen::Vector3d r = x.segment<3>(1);
+  const double depth = s.vehicle.glide_slope_ground_radius * std::sqrt(k);
+  ASSERT_GT(depth, 0.1);  // the default apex, really below the pad
+  const Eigen::Vector3d r = x.segment<3>(1) + Eigen::Vector3d(0.0, 0.0, depth);
   const Eigen::Matrix3d C = math::dcm(Eigen::Vector4d(x.segment<4>(7)));
   const Eigen::Vector3d r_dot = C * x.segment<3>(4);
   EXPECT_NEAR(d.psi(0), r.dot(M * r), 1e-10);

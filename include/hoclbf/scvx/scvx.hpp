@@ -53,11 +53,13 @@ struct LandingProblem {
 };
 
 /// r₀ = (4, 0, 4), v₀ = (−1, −2, 0), m₀ = 2, upright, ω₀ = 0 → r_f = 0, v_f = (0, 0, −0.1),
-/// upright, ω_f = 0; 70° glide slope; published nondimensional vehicle (reference-values.md).
+/// upright, ω_f = 0; 70° glide slope with its apex at the landing site (the published cone,
+/// glide_slope_ground_radius = 0); published nondimensional vehicle (reference-values.md).
 LandingProblem szmuk_case();
 /// The paper's high-velocity 60° scenario (method.md §9): r₀ = (3, 3, 4), v₀ = (0, 0, −2)
 /// (choice: a fast descent that reaches the cone), m₀ = 2, upright, ω₀ = 0 → pad at the
-/// origin, v_f = (0, 0, −0.1), upright, ω_f = 0.
+/// origin, v_f = (0, 0, −0.1), upright, ω_f = 0; the rocket scenarios' default glide-slope
+/// cone (apex 0.2 cot 60° below the pad, docs/rocket.md §1).
 LandingProblem paper60_case();
 
 /// Throws std::invalid_argument naming the field (and index) and the value.
