@@ -187,12 +187,12 @@ TEST(RocketGrammar, BrakingGlideSlopeRejectsACoefficientArrayNamingTheKey) {
   const std::string text =
       rocket_file("[controller.cbf.glide_slope]\nbraking = 20.0\np_max = [6.0, 2.25]\n");
   const std::string m = error_of(text);
-  EXPECT_NE(m.find("controller.cbf.glide_slope.p_max must be a number with braking > 0"),
+  EXPECT_NE(m.find("controller.cbf.glide_slope.p_max: must be a number with braking > 0"),
             std::string::npos)
       << m;
   EXPECT_EQ(m.rfind("bad.toml:" + std::to_string(line_of(text, "p_max = [6.0")) + ":", 0), 0u) << m;
   const std::string m2 = error_of(rocket_file("[controller.cbf.glide_slope]\nlinear_rate = 2.0\n"));
-  EXPECT_NE(m2.find("controller.cbf.glide_slope.linear_rate needs braking > 0"), std::string::npos)
+  EXPECT_NE(m2.find("controller.cbf.glide_slope.linear_rate: needs braking > 0"), std::string::npos)
       << m2;
 }
 

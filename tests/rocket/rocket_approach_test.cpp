@@ -143,11 +143,14 @@ TEST(RocketGlideSlopeApex, OffCentreApproachTouchesDownInFiniteTimeInsideTheCone
   EXPECT_LE(td.lateral, rs.controller.vehicle.glide_slope_ground_radius);
 }
 
+// With the apex at the pad the cone admits z = 0 only at the pad centre: the run either ends
+// airborne at the time limit or by arriving within stop_epsilon of the centre, never by
+// ground contact.
 TEST(RocketGlideSlopeApex, ApexAtThePadNeverReachesTheGroundFromTheSameStart) {
   io::Scenario sc;
   sim::ClosedLoop loop;
   const sim::RunSummary sum = fly_to_the_ground("glide_slope_ground_radius = 0.0\n", loop, sc);
-  EXPECT_EQ(sum.outcome, sim::Outcome::TimeLimit) << sum.reason;
+  EXPECT_NE(sum.event_name, "ground") << sum.reason;
   EXPECT_GT(sum.final_state(Rocket6DoF::kPosition + 2), 0.0);
 }
 
