@@ -84,11 +84,7 @@ TerminationHold::~TerminationHold() {
   hold_release();
 }
 
-StagedFile::StagedFile(std::filesystem::path target, std::string_view content)
-    : target_(std::move(target)) {
-  // Held from before the temporary exists until it is renamed or removed.
-  TerminationHold creating;
-  const int fd = create_temporary(target_, temporary_);
+int write_all_and_close(int fd, std::string_view content) noexcept {
   const char* p = content.data();
   std::size_t left = content.size();
   int error = 0;
@@ -103,6 +99,15 @@ StagedFile::StagedFile(std::filesystem::path target, std::string_view content)
     left -= static_cast<std::size_t>(w);
   }
   if (::close(fd) != 0 && error == 0) error = errno;
+  return error;
+}
+
+StagedFile::StagedFile(std::filesystem::path target, std::string_view content)
+    : target_(std::move(target)) {
+  // Held from before the temporary exists until it is renamed or removed.
+  TerminationHold creating;
+  const int fd = create_temporary(target_, temporary_);
+  const int error = write_all_and_close(fd, content);
   if (error != 0) {
     ::unlink(temporary_.c_str());
     fail(target_, "cannot write the temporary file " + temporary_.string(), error);

@@ -88,20 +88,7 @@ fs::path make_sibling_folder(const fs::path& shown, const fs::path& target, cons
 void write_whole(const fs::path& shown, const fs::path& file, std::string_view content) {
   const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
   if (fd < 0) fail_errno(shown, "cannot create " + file.string(), errno);
-  const char* p = content.data();
-  std::size_t left = content.size();
-  int error = 0;
-  while (left > 0) {
-    const ssize_t w = ::write(fd, p, left);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      error = errno;
-      break;
-    }
-    p += w;
-    left -= static_cast<std::size_t>(w);
-  }
-  if (::close(fd) != 0 && error == 0) error = errno;
+  const int error = write_all_and_close(fd, content);
   if (error != 0) fail_errno(shown, "cannot write " + file.string(), error);
 }
 

@@ -66,6 +66,10 @@ class StagedFile {
   bool held_ = false;     ///< this object holds one TerminationHold level (while pending_)
 };
 
+/// Writes all of `content` to the open descriptor `fd` and closes it, retrying interrupted
+/// writes. Returns 0, or the errno of the first failed write or of the close.
+int write_all_and_close(int fd, std::string_view content) noexcept;
+
 /// Writes `content` to `path` as a whole (StagedFile + commit). Throws std::runtime_error
 /// naming `path` and the reason. The folder must exist.
 void write_file_atomically(const std::filesystem::path& path, std::string_view content);
