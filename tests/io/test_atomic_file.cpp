@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "hoclbf/io/atomic_file.hpp"
+#include "scratch_files.hpp"
 
 namespace {
 
@@ -20,29 +21,11 @@ namespace fs = std::filesystem;
 using hoclbf::io::StagedFile;
 using hoclbf::io::write_file_atomically;
 
-// A fresh, empty folder per test (named after it, so parallel ctest runs do not collide).
 fs::path scratch_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path d = fs::temp_directory_path() / ("hoclbf_atomic_" + std::string(info->name()) +
-                                                  "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return hoclbf_test::scratch_dir("hoclbf_atomic");
 }
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::vector<std::string> names_in(const fs::path& dir) {
-  std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+using hoclbf_test::names_in;
+using hoclbf_test::read_text;
 
 std::string error_of(const fs::path& path, const std::string& content) {
   try {

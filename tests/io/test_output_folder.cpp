@@ -2,6 +2,7 @@
 // is replaced as one unit, never mixes two commands' files, refuses foreign files unless
 // forced, and leaves no hidden folder or temporary behind on an error or a SIGTERM.
 #include "hoclbf/io/output_folder.hpp"
+#include "scratch_files.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -29,34 +30,16 @@ using hoclbf::io::output_name_error;
 using hoclbf::io::OutputKind;
 using hoclbf::io::write_output_folder;
 
-const OutputKind kRun{"hoclbf run", {"run.csv", "summary.json", "run.png"}};
-
-// A fresh, empty folder per test (named after it, so parallel ctest runs do not collide).
 fs::path scratch_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path d = fs::temp_directory_path() / ("hoclbf_outdir_" + std::string(info->name()) +
-                                                  "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return hoclbf_test::scratch_dir("hoclbf_outdir");
 }
+using hoclbf_test::names_in;
+using hoclbf_test::read_text;
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+const OutputKind kRun{"hoclbf run", {"run.csv", "summary.json", "run.png"}};
 
 void write_text(const fs::path& p, const std::string& text) {
   std::ofstream(p, std::ios::binary) << text;
-}
-
-std::vector<std::string> names_in(const fs::path& dir) {
-  std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
-  return names;
 }
 
 TEST(OutputFolder, NewFolderHoldsExactlyTheFilesAndNothingIsLeftBeside) {

@@ -13,33 +13,17 @@
 #include <string>
 #include <vector>
 
+#include "scratch_files.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
 fs::path fresh_dir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const fs::path d =
-      fs::temp_directory_path() /
-      ("hoclbf_cli_outputs_" + std::string(info->name()) + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
+  return hoclbf_test::scratch_dir("hoclbf_cli_outputs");
 }
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::vector<std::string> names_in(const fs::path& dir) {
-  std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+using hoclbf_test::names_in;
+using hoclbf_test::read_text;
 
 struct Cli {
   int code = -1;
