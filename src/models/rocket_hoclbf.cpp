@@ -6,9 +6,9 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
-#include <sstream>
 #include <string_view>
 
+#include "hoclbf/math/format.hpp"
 #include "hoclbf/math/quaternion.hpp"
 
 namespace hoclbf::models {
@@ -18,9 +18,7 @@ namespace {
 using control::SetupError;
 
 std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
+  return math::format_number(v);
 }
 
 void check_finite(double v, const std::string& field) {

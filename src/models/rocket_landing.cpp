@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "hoclbf/math/format.hpp"
 #include "hoclbf/math/quaternion.hpp"
 #include "hoclbf/models/rocket6dof.hpp"
 
@@ -12,9 +13,7 @@ namespace hoclbf::models {
 namespace {
 
 std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
+  return math::format_number(v);
 }
 
 void check_positive(double v, const char* field) {

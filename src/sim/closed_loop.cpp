@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <new>
-#include <sstream>
 
 #include "hoclbf/math/format.hpp"
 
@@ -422,10 +421,7 @@ namespace {
 }
 
 std::string num(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
+  return math::format_number(v);
 }
 }  // namespace
 

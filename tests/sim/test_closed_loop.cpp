@@ -531,7 +531,7 @@ TEST(ClosedLoop, RunLongerThanTheStepLimitEndsAtTimeLimitNamingTheLimit) {
   EXPECT_EQ(sum.outcome, Outcome::TimeLimit);
   EXPECT_EQ(sum.steps, static_cast<Eigen::Index>(kMaxControlSteps));
   EXPECT_EQ(sum.reason,
-            "control-step limit 1000000 reached at t = 1000000 (t_max = 4e+06 would take "
+            "control-step limit 1000000 reached at t = 1e+06 (t_max = 4e+06 would take "
             "4e+06 steps of dt = 1)");
 }
 
