@@ -764,6 +764,7 @@ nlohmann::json to_json(const RunResult& r) {
                    {"scvx_status", r.scvx_status},
                    {"viable", r.viable},
                    {"scvx_iterations", r.scvx_iterations},
+                   {"scvx_method", r.scvx_method},
                    {"scvx_t_f", num(r.scvx_t_f)},
                    {"scvx_fuel", num(r.scvx_fuel)},
                    {"scvx_worst_margin", num(r.scvx_worst_margin)},
@@ -819,6 +820,7 @@ RunResult run_result_from_json(const nlohmann::json& j) {
   r.scvx_status = j.at("scvx_status").get<std::string>();
   r.viable = j.at("viable").get<bool>();
   r.scvx_iterations = j.at("scvx_iterations").get<int>();
+  r.scvx_method = j.at("scvx_method").get<std::string>();
   r.scvx_t_f = num(j.at("scvx_t_f"));
   r.scvx_fuel = num(j.at("scvx_fuel"));
   r.scvx_worst_margin = num(j.at("scvx_worst_margin"));
@@ -924,17 +926,11 @@ void scvx_for_run(const Campaign& c, Scenario& sc, RunResult& out) {
   }
   ScvxViability v;
   try {
-    scvx::Settings settings;
-    settings.K = c.scvx_nodes;
-    // The fixed-penalty SCvx (docs/scvx.md §3): its plans keep every constraint between the
-    // nodes, which the stationary SCvx* plans (§3.2, riding ‖ω‖ = ω_max at the nodes only) do
-    // not when flown open loop, and it takes a quarter of SCvx*'s time per start.
-    settings.trust_region = scvx::TrustRegion::Penalty;
-    settings.max_iterations = 15;
-    v = rocket_scvx_viability(rocket_scvx_problem(*rs, sc.x0), settings);
+    v = rocket_scvx_viability_either(rocket_scvx_problem(*rs, sc.x0), c.scvx_nodes);
   } catch (const std::exception& e) {
     v.status_text = std::string("invalid_problem: ") + e.what();
   }
+  out.scvx_method = v.method;
   out.scvx_status = v.status_text;
   out.viable = v.viable;
   out.scvx_iterations = v.iterations;
@@ -1163,7 +1159,7 @@ std::string campaign_csv(const Campaign& c, const std::vector<RunResult>& rows_i
   for (const auto& n : names) add(csv_field("min_h_substeps." + n));
   out +=
       ",steps,infeasible_steps,failed_steps,fallback_steps,policy_steps,scvx_status,viable,scvx_"
-      "iterations,"
+      "iterations,scvx_method,"
       "scvx_nu,scvx_t_f,scvx_fuel,scvx_node_margin,scvx_worst_margin,scvx_worst_constraint,"
       "scvx_terminal_error,"
       "open_loop_outcome,open_loop_safe,open_loop_t_f,open_loop_fuel,open_loop_landing_error,"
@@ -1197,6 +1193,7 @@ std::string campaign_csv(const Campaign& c, const std::vector<RunResult>& rows_i
     add(csv_field(r->scvx_status));
     add(scvx ? (r->viable ? "1" : "0") : "");
     add(scvx ? std::to_string(r->scvx_iterations) : "");
+    add(r->scvx_method);
     for (double v :
          {r->scvx_nu, r->scvx_t_f, r->scvx_fuel, r->scvx_node_margin, r->scvx_worst_margin})
       add(scvx ? cell(v) : "");
@@ -1274,7 +1271,8 @@ nlohmann::json campaign_summary(const Campaign& c, const std::vector<RunResult>&
   json scvx_block;
   double scvx_time = 0.0;
   if (c.scvx != ScvxMode::Off) {
-    json statuses = json::object(), non_viable_outcomes = json::object();
+    json statuses = json::object(), methods = json::object();
+    json non_viable_outcomes = json::object();
     json ol_outcomes = json::object(), non_viable_indices = json::array();
     long viable = 0, safe_viable = 0, nv_safe = 0, nv_fallback_runs = 0, nv_fallback_steps = 0;
     long ol_safe = 0, ol_safe_viable = 0;
@@ -1282,6 +1280,7 @@ nlohmann::json campaign_summary(const Campaign& c, const std::vector<RunResult>&
     for (const auto& r : rows) {
       const std::string st = r.scvx_status.empty() ? "not_computed" : r.scvx_status;
       statuses[st] = statuses.value(st, 0L) + 1;
+      if (!r.scvx_method.empty()) methods[r.scvx_method] = methods.value(r.scvx_method, 0L) + 1;
       scvx_time += std::isfinite(r.scvx_time_s) ? r.scvx_time_s : 0.0;
       if (r.viable) {
         ++viable;
@@ -1311,6 +1310,7 @@ nlohmann::json campaign_summary(const Campaign& c, const std::vector<RunResult>&
         json{{"mode", std::string(to_string(c.scvx))},
              {"nodes", c.scvx_nodes},
              {"statuses", statuses},
+             {"methods", methods},
              {"viable", viable},
              {"non_viable", done - viable},
              {"safe_all_starts", rate(safe, done)},

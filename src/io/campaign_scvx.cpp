@@ -43,6 +43,7 @@ ScvxViability rocket_scvx_viability(const scvx::LandingProblem& problem,
     v.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return v;
   };
+  v.method = std::string(scvx::to_string(settings.trust_region));
   scvx::Solver solver;
   try {
     solver.setup(problem, settings);
@@ -105,6 +106,27 @@ ScvxViability rocket_scvx_viability(const scvx::LandingProblem& problem,
   v.node_times = nodes.t;
   v.inputs = r.U;
   return finish();
+}
+
+ScvxViability rocket_scvx_viability_either(const scvx::LandingProblem& problem, int K) {
+  scvx::Settings penalty;
+  penalty.K = K;
+  // The fixed-penalty SCvx first (docs/scvx.md §3): its plans keep every constraint between
+  // the nodes, which the stationary SCvx* plans (§3.2, riding ‖ω‖ = ω_max at the nodes only)
+  // do not when flown open loop, and it takes a quarter of SCvx*'s time per start.
+  penalty.trust_region = scvx::TrustRegion::Penalty;
+  penalty.max_iterations = 15;
+  ScvxViability v = rocket_scvx_viability(problem, penalty);
+  if (v.viable) return v;
+  // A failed penalty run is no proof that no landing exists: the start is viable when either
+  // method finds one (the check is at the nodes, where both impose the constraints).
+  scvx::Settings stationary;
+  stationary.K = K;
+  ScvxViability retry = rocket_scvx_viability(problem, stationary);
+  retry.time_s += v.time_s;
+  if (retry.viable) return retry;
+  v.time_s = retry.time_s;
+  return v;
 }
 
 }  // namespace hoclbf::io

@@ -78,6 +78,44 @@ TEST(CampaignScvx, StartFallingTooFastIsNotViable) {
   EXPECT_FALSE(v.plan_available());
 }
 
+// Run 59 of scenarios/campaign_dispersed.toml (60° cone, off-axis and drifting toward the wall):
+// the fixed-penalty SCvx ends socp_failed, SCvx* lands it (and so does the HOCLBF).
+Eigen::VectorXd campaign_run59_start() {
+  return Rocket6DoF::make_state(
+      1.7035487942477818, Eigen::Vector3d(-4.013334166061965, 4.65936867626626, 4.9607068198410795),
+      Eigen::Vector3d(0.6087659426293316, 0.21970562234951488, -1.023086562188831),
+      Eigen::Vector4d(0.999994939679927, 0.0015907913492244226, 0.0027549949949594458, 0.0),
+      Eigen::Vector3d(-0.07383803831150976, -0.09720760969128539, -0.006990801285464393));
+}
+
+TEST(CampaignScvx, StartThePenaltyMethodMissesIsViableThroughScvxStar) {
+  const io::Scenario sc = io::load_scenario(kPaper60);
+  const scvx::LandingProblem p = io::rocket_scvx_problem(rocket(sc), campaign_run59_start());
+  scvx::Settings penalty;
+  penalty.trust_region = scvx::TrustRegion::Penalty;
+  penalty.max_iterations = 15;
+  const io::ScvxViability first = io::rocket_scvx_viability(p, penalty);
+  ASSERT_FALSE(first.viable) << "the start no longer needs the second method";
+  EXPECT_EQ(first.method, "penalty");
+  const io::ScvxViability v = io::rocket_scvx_viability_either(p, 50);
+  EXPECT_TRUE(v.viable) << v.status_text;
+  EXPECT_EQ(v.status, scvx::Status::Converged);
+  EXPECT_EQ(v.method, "augmented_lagrangian");
+  EXPECT_GE(v.node_margin, -io::kViabilityMarginTol);
+  EXPECT_LE(v.terminal_error, io::kViabilityTerminalTol);
+}
+
+TEST(CampaignScvx, StartNeitherMethodLandsReportsThePenaltyRun) {
+  const io::Scenario sc = io::load_scenario(kPaper60);
+  Eigen::VectorXd x0 = sc.x0;
+  x0.segment<3>(Rocket6DoF::kVelocity) = Eigen::Vector3d(0.0, 0.0, -20.0);
+  const io::ScvxViability v =
+      io::rocket_scvx_viability_either(io::rocket_scvx_problem(rocket(sc), x0), 50);
+  EXPECT_FALSE(v.viable);
+  EXPECT_EQ(v.method, "penalty");
+  EXPECT_FALSE(v.plan_available());
+}
+
 TEST(CampaignScvx, InvalidProblemIsNotViableAndSaysWhy) {
   const io::Scenario sc = io::load_scenario(kPaper60);
   Eigen::VectorXd x0 = sc.x0;

@@ -152,6 +152,9 @@ struct RunResult {
   std::string scvx_status;
   bool viable = false;
   int scvx_iterations = 0;
+  /// The SCvx whose result the row reports (rocket_scvx_viability_either): "penalty" or
+  /// "augmented_lagrangian".
+  std::string scvx_method;
   double scvx_t_f = 0.0, scvx_fuel = 0.0, scvx_worst_margin = 0.0, scvx_terminal_error = 0.0;
   std::string scvx_worst_constraint;
   double scvx_nu = 0.0;           ///< ‖ν‖₁ of SCvx's last iterate

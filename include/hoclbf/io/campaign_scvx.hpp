@@ -51,6 +51,8 @@ struct ScvxViability {
   int iterations = 0;
   double nu_norm1 = 0.0;  ///< ‖ν‖₁ of the last iterate (scaled units; > nu_tol: not converged)
   bool viable = false;
+  /// The trust region of the SCvx whose result this is (scvx::to_string(TrustRegion)).
+  std::string method;
   double t_f = 0.0;              ///< σ (NaN without a result)
   double fuel = 0.0;             ///< m(0) − m(t_f) at the last node
   double worst_margin = 0.0;     ///< smallest constraint margin on the dense re-integration
@@ -68,5 +70,10 @@ struct ScvxViability {
 /// and viable = false.
 ScvxViability rocket_scvx_viability(const scvx::LandingProblem& problem,
                                     const scvx::Settings& settings);
+
+/// A campaign's viability check (docs/campaigns.md §SCvx): the fixed-penalty SCvx (at most
+/// 15 iterations) with K nodes first and, when it finds no viable plan, SCvx* with the
+/// defaults. Returns the viable result, else the penalty run's (time_s covers both).
+ScvxViability rocket_scvx_viability_either(const scvx::LandingProblem& problem, int K);
 
 }  // namespace hoclbf::io
