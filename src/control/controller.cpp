@@ -131,10 +131,16 @@ void Controller::Impl::step(double t, const Eigen::VectorXd& x) {
         A_values(invariance_p_slot[k]) = 0.0;
         b(L.invariance_row[k]) = psi1;
       }
+      // Second stage p̃₁α₂(ψ₁) (α₂(ψ) = ψ unless CbfSpec::alpha2 is set).
+      double decay = psi1;
+      if (cbfs[k].alpha2) {
+        double slope2 = 0.0;
+        cbfs[k].alpha2.evaluate(psi1, decay, slope2);
+      }
       if (opt)
-        A_values(cbf_p_slot[pslot++]) = -psi1;
+        A_values(cbf_p_slot[pslot++]) = -decay;
       else
-        rhs += p_fixed[k](0) * psi1;
+        rhs += p_fixed[k](0) * decay;
       b(L.cbf_row[k]) = rhs;
       continue;
     }

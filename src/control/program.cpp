@@ -110,6 +110,20 @@ void Program::Data::validate_specs() {
                            " (alpha1 = " + num(a) + ", slope " + num(slope) + ")");
       }
     }
+    if (c.alpha2) {
+      if (!c.alpha1) throw SetupError(where + ": alpha2 needs alpha1");
+      double a0 = 0.0, s0 = 0.0;
+      c.alpha2.evaluate(0.0, a0, s0);
+      if (!(std::abs(a0) <= 1e-12))
+        throw SetupError(where + ": alpha2(0) = " + num(a0) + ", expected 0 (class-K)");
+      for (double psi : {-1.0, 0.0, 1e-3, 1.0, 10.0, 100.0}) {
+        double a = 0.0, slope = 0.0;
+        c.alpha2.evaluate(psi, a, slope);
+        if (!std::isfinite(a) || !(slope > 0.0) || !std::isfinite(slope))
+          throw SetupError(where + ": alpha2 is not increasing and finite at psi = " + num(psi) +
+                           " (alpha2 = " + num(a) + ", slope " + num(slope) + ")");
+      }
+    }
     const int m = class_k_count(c);
     auto expand = [&](double scalar, const std::vector<double>& v, const char* field) {
       if (!v.empty() && static_cast<int>(v.size()) != m)

@@ -103,10 +103,13 @@ void read_rocket_clf_cbf_tables(TableReader& controller, models::RocketHoclbfSet
     const bool was_braking = g.braking > 0.0;
     g.braking = t.number("braking", g.braking, Check::NonNegative);
     g.linear_rate = t.number("linear_rate", g.linear_rate, Check::Positive);
+    // The second class-K function α₂(ψ₁) = ψ₁ + ψ₁²/ψ_s (docs/rocket.md §1, method.md §3.1).
+    g.decay_scale = t.number("decay_scale", g.decay_scale, Check::NonNegative);
     // The robust margin 2‖M r̃‖ ā_d of the HOCLBF row (docs/rocket.md §1, method.md §3.2).
     g.disturbance_accel = t.number("disturbance_accel", g.disturbance_accel, Check::NonNegative);
     const bool braking = g.braking > 0.0;
     if (!braking && t.has("linear_rate")) t.fail("linear_rate", "needs braking > 0");
+    if (!braking && t.has("decay_scale")) t.fail("decay_scale", "needs braking > 0");
     if (!braking) return;
     for (const char* key : {"reward", "p_min", "p_max"})
       if (t.is_array(key))

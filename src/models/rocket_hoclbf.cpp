@@ -58,6 +58,10 @@ void check_cbf(const RocketCbfTuning& c, const std::string& name, std::size_t m)
     throw SetupError("rocket settings: " + name + ".disturbance_accel = " +
                      num(c.disturbance_accel) + " applies to the glide slope only");
   check_positive(c.linear_rate, name + ".linear_rate");
+  check_nonnegative(c.decay_scale, name + ".decay_scale");
+  if (c.decay_scale > 0.0 && !(c.braking > 0.0))
+    throw SetupError("rocket settings: " + name + ".decay_scale = " + num(c.decay_scale) +
+                     " needs braking > 0");
   if (c.braking > 0.0 && m != 2)
     throw SetupError("rocket settings: " + name + ".braking = " + num(c.braking) +
                      " needs a CBF of relative degree 2");
@@ -304,6 +308,14 @@ std::vector<control::CbfSpec> rocket_cbfs(const RocketHoclbfSettings& s) {
       control::CbfSpec& c = out.back();
       if (s.mode == control::Mode::Hoclbf) {
         c.alpha1 = control::braking_class_k(s.glide_slope.braking, s.glide_slope.linear_rate);
+        // Second stage α₂(ψ₁) = ψ₁ + ψ₁²/ψ_s: the decay rate p̃ near the boundary of the
+        // invariant set, faster far inside it (docs/method.md §3.1, docs/rocket.md §1).
+        const double psi_s = s.glide_slope.decay_scale;
+        if (psi_s > 0.0)
+          c.alpha2 = control::ClassK([psi_s](const math::Dual<double>& psi) {
+            if (psi.v < 0.0) return psi;
+            return psi + psi * psi / psi_s;
+          });
         c.base.p_fixed_k.clear();  // unused in this mode; one coefficient
       } else {
         c.hoclbf.reward_k.clear();  // unused in base mode; two fixed coefficients

@@ -1,6 +1,7 @@
 // Nonlinear first class-K functions (CbfSpec::alpha1, control::braking_class_k; docs/method.md
 // §3): the braking function against its closed form, and a double integrator closing on a
-// wall, where the exact braking bound v ≤ √(2·a_max·d) says which starts can stop in time.
+// wall, where the exact braking bound v ≤ √(2·a_max·d) says which starts can stop in time;
+// the optional second class-K function (CbfSpec::alpha2) against the row's closed form.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -162,6 +163,74 @@ TEST(BrakingClassK, ProgramHasOneCoefficientAndStepsWithoutAllocating) {
   for (int k = 1; k < 50; ++k) ctrl.step(k * 0.01, x);
   EXPECT_EQ(counter.count(), 0u);
   EXPECT_TRUE(is_solved(ctrl.result().status)) << ctrl.result().message;
+}
+
+// The wall of the double integrator with no CLF and the input pulled to u = +1 (‖u − 1‖², no
+// effort term), so the row ḧ + α₁'(h)ḣ + p̃α₂(ψ₁) ≥ 0 with ḧ = −u, ḣ = −v caps the input at
+// u = −α₁'(h)v + p_max·α₂(ψ₁), ψ₁ = −v + α₁(h) (the reward drives p̃ to p_max).
+double capped_input(const ClassK& alpha2, double v0) {
+  auto f = [](const auto& x, auto& out) { out << x(1), 0.0 * x(1); };
+  auto B = [](const auto&, auto& out) { out << 0.0, 1.0; };
+  CbfSpec wall;
+  wall.name = "wall";
+  wall.relative_degree = 2;
+  wall.h = ScalarField([](const auto& x) { return 1.0 - x(0); });
+  wall.alpha1 = braking_class_k(0.9, 20.0);
+  wall.alpha2 = alpha2;
+  wall.hoclbf.p_min_k = {0.01};
+  wall.hoclbf.p_max_k = {3.0};
+  wall.hoclbf.invariance_row = true;
+  ControllerSettings settings;
+  settings.H = Eigen::MatrixXd::Zero(1, 1);
+  settings.W = Eigen::MatrixXd::Identity(1, 1);
+  settings.u_ref = Eigen::VectorXd::Constant(1, 1.0);
+  Eigen::VectorXd x(2);
+  x << 0.0, v0;
+  Controller ctrl(System(2, 1, {}, f, B), {}, {wall}, InputLimits{}.box(0, -kAmax, kAmax), settings,
+                  x);
+  const StepResult& r = ctrl.step(0.0, x);
+  EXPECT_TRUE(is_solved(r.status)) << r.message;
+  return r.u(0);
+}
+
+TEST(SecondClassK, RowCapsTheInputAtTheDecayTermOfAlpha2) {
+  const double v0 = 1.2, psi_s = 0.1;
+  double a1 = 0.0, s1 = 0.0;
+  braking_class_k(0.9, 20.0).evaluate(1.0, a1, s1);
+  const double psi1 = a1 - v0;
+  ASSERT_GT(psi1, 0.0);  // inside the invariant set
+  const double cap_linear = -s1 * v0 + 3.0 * psi1;
+  const double cap_quadratic = -s1 * v0 + 3.0 * (psi1 + psi1 * psi1 / psi_s);
+  ASSERT_LT(cap_quadratic, kAmax);  // the row, not the input box, is what binds
+  ASSERT_GT(cap_quadratic - cap_linear, 0.1);
+  EXPECT_NEAR(capped_input(ClassK{}, v0), cap_linear, 1e-5);
+  const ClassK quadratic([psi_s](const auto& y) { return y + y * y / psi_s; });
+  EXPECT_NEAR(capped_input(quadratic, v0), cap_quadratic, 1e-5);
+}
+
+TEST(SecondClassK, SpecErrorsNameTheField) {
+  auto f = [](const auto& x, auto& out) { out << x(1), 0.0 * x(1); };
+  auto B = [](const auto&, auto& out) { out << 0.0, 1.0; };
+  Eigen::VectorXd x0 = Eigen::VectorXd::Zero(2);
+  CbfSpec c;
+  c.name = "wall";
+  c.relative_degree = 2;
+  c.h = ScalarField([](const auto& x) { return 1.0 - x(0); });
+  c.alpha2 = ClassK([](const auto& y) { return 2.0 * y; });
+  auto build = [&] {
+    return Controller(System(2, 1, {}, f, B), {}, {c}, InputLimits{}, ControllerSettings{}, x0);
+  };
+  try {
+    build();
+    FAIL() << "no SetupError";
+  } catch (const SetupError& e) {
+    EXPECT_NE(std::string(e.what()).find("alpha2 needs alpha1"), std::string::npos) << e.what();
+  }
+  c.alpha1 = braking_class_k(1.0, 1.0);
+  c.alpha2 = ClassK([](const auto& y) { return y + 1.0; });  // α₂(0) ≠ 0: not class-K
+  EXPECT_THROW(build(), SetupError);
+  c.alpha2 = ClassK([](const auto& y) { return -y; });  // decreasing
+  EXPECT_THROW(build(), SetupError);
 }
 
 TEST(BrakingClassK, SpecErrorsNameTheField) {

@@ -6,7 +6,7 @@
 # stepping and setup errors, the glide-slope HOCBF's robust margin.
 foreach(t rocket_scenarios_test rocket_controller_test rocket_closed_loop_test
     rocket_uncertainty_test rocket_approach_test rocket_zem_zev_test
-    rocket_robust_margin_test)
+    rocket_robust_margin_test rocket_envelope_test)
   hoclbf_add_test(${t} SOURCES ${t}.cpp DEPENDS hoclbf::io hoclbf::models hoclbf::sim)
   target_compile_definitions(${t} PRIVATE HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
                                           HOCLBF_ROCKET_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -130,6 +130,10 @@ struct CbfSpec {
   /// ψ₁ ≥ 0 (the state is in that set), so a state outside it is an infeasible step rather
   /// than a feasible one from which h may still cross 0.
   ClassK alpha1{};
+  /// With alpha1 only (optional): a nonlinear second class-K function α₂ (docs/method.md
+  /// §3.1). The row is then ψ̇₁ + p̃₁α₂(ψ₁) ≥ 0; unset: α₂(ψ) = ψ. The invariant set
+  /// {h ≥ 0, ψ₁ ≥ 0} is the same for every α₂ and p̃₁ ≥ 0 (α₂(0) = 0, increasing).
+  ClassK alpha2{};
   /// Optional robust margin μ(x) ≥ 0 on the highest-order row, which becomes ψ_m ≥ μ(x)
   /// (e.g. ψ̇₁ + p̃₁ψ₁ ≥ μ with alpha1): the row holds for the true system whenever the
   /// part of ψ_m the model does not have is ≥ −μ(x) (a robust CBF in the form of Jankovic

@@ -61,6 +61,11 @@ struct RocketCbfTuning {
   /// size 1) and no invariance row. 0: the paper's linear HOCBF with two coefficients.
   double braking = 0.0;
   double linear_rate = 1.5;  ///< α₁'(0) = λ₀ of the braking class-K function
+  /// The glide slope only, with braking > 0, HOCLBF mode: ψ_s > 0 gives the row the second
+  /// class-K function α₂(ψ₁) = ψ₁ + ψ₁²/ψ_s (ψ₁ ≥ 0; docs/method.md §3.1, docs/rocket.md §1),
+  /// ψ̇₁ + p̃α₂(ψ₁) ≥ 0: ψ₁ may decay at the rate p̃(1 + ψ₁/ψ_s), p̃ near the boundary of the
+  /// invariant set and faster far from it. 0: the linear second stage ψ̇₁ + p̃ψ₁ ≥ 0.
+  double decay_scale = 0.0;
   /// The glide slope only, HOCLBF mode: ā_d ≥ 0, the bound on the inertial acceleration the
   /// controller's model does not have (wind, gusts, thrust and mass errors). The HOCBF row
   /// is tightened by μ(x) = glide_slope_robust_margin(r, …) = 2‖M r̃‖ ā_d, the most such an
@@ -70,11 +75,12 @@ struct RocketCbfTuning {
 
 /// The glide slope's linear HOCBF: p̃₁ ∈ [3, 6], p̃₂ ∈ [0.01, 2.25] (p̃₁,min² ≥ 4 p̃₂,max, so every
 /// pair the program may pick has real negative roots, method.md §3); base p₁ = p₂ = 1.
-inline const RocketCbfTuning kGlideSlopeLinearTuning{{0.01, 1.0}, {3.0, 0.01}, {6.0, 2.25},
-                                                     {2.0, 1.0},  0.0,         1.5};
+inline const RocketCbfTuning kGlideSlopeLinearTuning{
+    {0.01, 1.0}, {3.0, 0.01}, {6.0, 2.25}, {2.0, 1.0}, 0.0, 1.5, 0.0};
 /// The glide slope's braking HOCBF (docs/rocket.md §1): ā, λ₀ and the one coefficient
 /// p̃₁ (the rate of ψ̇₁ + p̃₁ψ₁ ≥ 0), the values a file with `braking` starts from.
-inline const RocketCbfTuning kGlideSlopeBrakingTuning{{1.0}, {0.01}, {3.0}, {2.0, 1.0}, 20.0, 4.0};
+inline const RocketCbfTuning kGlideSlopeBrakingTuning{{1.0}, {0.01}, {3.0}, {2.0, 1.0},
+                                                      20.0,  4.0,    0.0};
 
 /// Which law turns the state into the desired acceleration (docs/rocket.md §3).
 enum class RocketGuidanceLaw {
