@@ -204,7 +204,12 @@ TEST(SecondClassK, RowCapsTheInputAtTheDecayTermOfAlpha2) {
   ASSERT_LT(cap_quadratic, kAmax);  // the row, not the input box, is what binds
   ASSERT_GT(cap_quadratic - cap_linear, 0.1);
   EXPECT_NEAR(capped_input(ClassK{}, v0), cap_linear, 1e-5);
-  const ClassK quadratic([psi_s](const auto& y) { return y + y * y / psi_s; });
+  // Extended: linear below 0, like the rocket's (models::rocket_cbfs).
+  const ClassK quadratic(
+      [psi_s](const hoclbf::math::Dual<double>& y) -> hoclbf::math::Dual<double> {
+        if (y.v < 0.0) return y;
+        return y + y * y / psi_s;
+      });
   EXPECT_NEAR(capped_input(quadratic, v0), cap_quadratic, 1e-5);
 }
 
