@@ -517,7 +517,8 @@ TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
     for (auto&& [key, node] : *orig["cbf"][cbf_tables[i]].as_table()) {
       const std::string k(key.str());
       const std::string what0 = std::string(cbf_tables[i]) + "." + k;
-      if (k == "braking" || k == "linear_rate" || (k == "p_fixed" && c.alpha1)) {
+      if (k == "braking" || k == "linear_rate" || k == "decay_scale" ||
+          (k == "p_fixed" && c.alpha1)) {
         // Settings of the rocket rather than of the built spec: the braking class-K function
         // is a function, and the base mode's p_fixed is unused by the braking HOCLBF program.
         const models::RocketCbfTuning& g =
@@ -529,7 +530,11 @@ TEST(RocketScenarioFile, EveryClfCbfAndWeightNumberComesFromTheFile) {
             expect(what0 + "[" + std::to_string(j) + "]", g.p_fixed[j],
                    a[j].value<double>().value());
         } else {
-          expect(what0, k == "braking" ? g.braking : g.linear_rate, node.value<double>().value());
+          expect(what0,
+                 k == "braking"       ? g.braking
+                 : k == "linear_rate" ? g.linear_rate
+                                      : g.decay_scale,
+                 node.value<double>().value());
         }
         continue;
       }
