@@ -228,12 +228,14 @@ models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReade
   }
   {
     // The terminal gate waits for a state the landing rule accepts with a factor of 2 to
-    // spare, above the arrival sphere (docs/rocket.md §3, "Terminal gate").
+    // spare, above the arrival sphere, for as long as the guidance's lateral loop needs to
+    // shrink a free swing by twice that factor (docs/rocket.md §3, "Terminal gate").
     TableReader t = controller.table("terminal");
     models::RocketTerminalGate& T = s.terminal;
     T.altitude = t.number("altitude", 2.0 * landing.stop_epsilon, Check::NonNegative);
     T.rate = t.number("rate", 0.5 * landing.rate_max, Check::Positive);
     T.tilt = kDeg * t.number_in("tilt_deg", 0.5 * landing.tilt_max / kDeg, 0.0, 90.0);
+    T.wait = t.number("wait", 4.0 * std::numbers::ln2 / s.guidance.k_v, Check::NonNegative);
     t.finish();
   }
   {

@@ -162,6 +162,7 @@ void validate(const RocketHoclbfSettings& s) {
                      " must be finite and > t_go_min = " + num(g.zem_t_go_min));
   check_nonnegative(s.terminal.altitude, "terminal.altitude");
   check_positive(s.terminal.rate, "terminal.rate");
+  check_nonnegative(s.terminal.wait, "terminal.wait");
   if (!(s.terminal.tilt > 0.0 && s.terminal.tilt < std::numbers::pi / 2.0))
     throw SetupError("rocket settings: terminal.tilt = " + num(s.terminal.tilt) +
                      " must lie in (0, pi/2) rad");
@@ -445,20 +446,27 @@ RocketGuidanceSource::RocketGuidanceSource(const RocketHoclbfSettings& settings)
 
 void RocketGuidanceSource::reset(const Eigen::VectorXd& x0, control::Controller& c) noexcept {
   zem_weight_max_ = 1.0;
+  terminal_waited_ = 0.0;
+  has_last_t_ = false;
   if (c.cbfs().size() <= static_cast<std::size_t>(kRocketCbfGlideSlope)) return;
   const bool inside = x0.size() == Rocket6DoF::kStateDim &&
                       inside_glide_slope(x0.segment<3>(Rocket6DoF::kPosition), settings_.vehicle);
   c.set_cbf_active(kRocketCbfGlideSlope, inside);
 }
 
-void RocketGuidanceSource::update(double, const Eigen::VectorXd& x,
+void RocketGuidanceSource::update(double t, const Eigen::VectorXd& x,
                                   control::Controller& c) noexcept {
   using R = Rocket6DoF;
   if (c.cbfs().size() > static_cast<std::size_t>(kRocketCbfGlideSlope) &&
       !c.cbf_active(kRocketCbfGlideSlope) &&
       inside_glide_slope(x.segment<3>(R::kPosition), settings_.vehicle))
     c.set_cbf_active(kRocketCbfGlideSlope, true);
-  rocket_guidance(settings_, x, g_, zem_weight_max_);
+  // The terminal gate's held time: the hold it asked for over the last step (never given back,
+  // so the bound counts every wait since reset).
+  if (has_last_t_ && t > last_t_) terminal_waited_ += g_.terminal_hold * (t - last_t_);
+  last_t_ = t;
+  has_last_t_ = true;
+  rocket_guidance(settings_, x, g_, zem_weight_max_, terminal_waited_);
   if (settings_.guidance.law == RocketGuidanceLaw::ZemZev) zem_weight_max_ = g_.zem_weight;
   const Eigen::Matrix3d c_bi = math::dcm(x.segment<4>(R::kAttitude)).transpose();
   target3_ = c_bi * g_.v_d;
@@ -531,8 +539,11 @@ ZemZevPlan zem_zev_plan(const Eigen::Vector3d& r, const Eigen::Vector3d& v,
   return plan;
 }
 
-double rocket_terminal_gate(const RocketTerminalGate& gate, const Eigen::Vector3d& r_f,
-                            const Eigen::VectorXd& x) noexcept {
+namespace {
+
+// s·w of the terminal gate with its free thresholds scaled by `widen` (docs/rocket.md §3).
+double terminal_hold(const RocketTerminalGate& gate, const Eigen::Vector3d& r_f,
+                     const Eigen::VectorXd& x, double widen) noexcept {
   using R = Rocket6DoF;
   if (!(gate.altitude > 0.0)) return 0.0;
   // Fade-in with the height above the pad: none above 2 z_t, full below z_t.
@@ -544,11 +555,30 @@ double rocket_terminal_gate(const RocketTerminalGate& gate, const Eigen::Vector3
   // The tilt as the landing rule measures it (models::rocket_touchdown).
   const double tilt = math::tilt_angle(x.segment<4>(R::kAttitude));
   const double sigma = std::max(x.segment<3>(R::kRate).norm() / gate.rate, tilt / gate.tilt);
-  return w * std::clamp(sigma - 1.0, 0.0, 1.0);
+  return w * std::clamp(sigma / widen - 1.0, 0.0, 1.0);
+}
+
+// β of the wait's decay after `waited` of held time: 0 up to T_w, 1 from 2 T_w.
+double terminal_decay(const RocketTerminalGate& gate, double waited) noexcept {
+  if (!(gate.wait > 0.0)) return 0.0;
+  return std::clamp(waited / gate.wait - 1.0, 0.0, 1.0);
+}
+
+}  // namespace
+
+double rocket_terminal_gate(const RocketTerminalGate& gate, const Eigen::Vector3d& r_f,
+                            const Eigen::VectorXd& x, double waited) noexcept {
+  // Past T_w of waiting the gate relaxes toward the landing rule (free thresholds × (1 + β))
+  // and lets go (hold × (1 − β)): a vehicle the gusts keep rocking touches down while it is
+  // within the rule rather than hovering until its fuel or the time runs out.
+  const double beta = terminal_decay(gate, waited);
+  if (beta >= 1.0) return 0.0;
+  return (1.0 - beta) * terminal_hold(gate, r_f, x, 1.0 + beta);
 }
 
 void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
-                     RocketGuidanceOutput& out, double zem_weight_max) noexcept {
+                     RocketGuidanceOutput& out, double zem_weight_max,
+                     double terminal_waited) noexcept {
   using R = Rocket6DoF;
   const RocketGuidance& G = s.guidance;
   const Rocket6DoFParameters& P = s.vehicle;
@@ -565,8 +595,9 @@ void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
   const double v_z = std::clamp(-G.k_z * above, -G.v_z_max, G.v_z_max);
   out.v_d = G.v_f + Eigen::Vector3d(v_xy(0), v_xy(1), v_z);
   // Terminal gate: near the pad the descent waits, holding z_t, while the vehicle still
-  // rocks (docs/rocket.md §3).
-  out.terminal_gate = rocket_terminal_gate(s.terminal, G.r_f, x);
+  // rocks, for a bounded time (docs/rocket.md §3).
+  out.terminal_hold = terminal_hold(s.terminal, G.r_f, x, 1.0);
+  out.terminal_gate = rocket_terminal_gate(s.terminal, G.r_f, x, terminal_waited);
   if (out.terminal_gate > 0.0) {
     const double hold = -G.k_z * (e(2) - s.terminal.altitude);
     out.v_d(2) = (1.0 - out.terminal_gate) * out.v_d(2) + out.terminal_gate * hold;

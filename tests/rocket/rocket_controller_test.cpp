@@ -166,6 +166,61 @@ TEST(RocketTerminalGate, GateFollowsTheRateTiltAndHeightLaw) {
   EXPECT_EQ(models::rocket_terminal_gate(off, pad, terminal_state(0.15, 0.0, 0.2)), 0.0);
 }
 
+// The wait's bound (docs/rocket.md §3): a rocking vehicle below z_t is held fully up to
+// T_w of held time, the hold fades over the next T_w while the free thresholds grow toward
+// the landing rule's, and from 2 T_w the gate is off.
+TEST(RocketTerminalGate, GateHoldsUpToTheWaitBoundAndReleasesAfterTwiceIt) {
+  models::RocketTerminalGate g;  // z_t = 0.2, rate 0.05, tilt 2.5°
+  g.wait = 4.0;
+  const Eigen::Vector3d pad = Eigen::Vector3d::Zero();
+  const Eigen::VectorXd rocking = terminal_state(0.15, 0.0, 0.2);  // σ = 4: hold
+  EXPECT_EQ(models::rocket_terminal_gate(g, pad, rocking, 0.0), 1.0);
+  EXPECT_EQ(models::rocket_terminal_gate(g, pad, rocking, 3.99), 1.0);
+  EXPECT_EQ(models::rocket_terminal_gate(g, pad, rocking, 4.0), 1.0);
+  // Half-way through the decay (β = 1/2): hold × 1/2, σ / 1.5 = 2.67 still saturates s.
+  EXPECT_NEAR(models::rocket_terminal_gate(g, pad, rocking, 6.0), 0.5, 1e-12);
+  EXPECT_EQ(models::rocket_terminal_gate(g, pad, rocking, 8.0), 0.0);
+  EXPECT_EQ(models::rocket_terminal_gate(g, pad, rocking, 100.0), 0.0);
+  // Within the landing rule (‖ω‖ = 0.09 < rate_max = 0.1, σ = 1.8): held at first, free
+  // once the thresholds have grown past it (1 + β > 1.8) although the hold has not faded.
+  const Eigen::VectorXd within = terminal_state(0.15, 0.0, 0.09);
+  EXPECT_NEAR(models::rocket_terminal_gate(g, pad, within, 0.0), 0.8, 1e-12);
+  EXPECT_NEAR(models::rocket_terminal_gate(g, pad, within, 5.0), 0.75 * (1.8 / 1.25 - 1.0), 1e-12);
+  EXPECT_EQ(models::rocket_terminal_gate(g, pad, within, 7.4), 0.0);
+  // wait = 0: no bound.
+  g.wait = 0.0;
+  EXPECT_EQ(models::rocket_terminal_gate(g, pad, rocking, 1e6), 1.0);
+}
+
+// The source counts the hold it asked for: a vehicle kept rocking below z_t is held for T_w
+// of controller time, then let down, and the count restarts at reset.
+TEST(RocketTerminalGate, SourceReleasesAVehicleThatKeepsRockingAfterTheBound) {
+  models::RocketHoclbfSettings s;
+  s.terminal.wait = 2.0;
+  const Eigen::VectorXd rocking = terminal_state(0.12, 0.0, 0.2);  // held (s w = 1)
+  control::Controller c = models::make_rocket_controller(s, rocking);
+  c.reset(rocking);
+  const models::RocketGuidanceSource* src = models::rocket_guidance_source(c);
+  ASSERT_NE(src, nullptr);
+  const double dt = 0.1;
+  double t = 0.0;
+  for (; t < 2.0 - 1e-9; t += dt) {
+    c.step(t, rocking);
+    EXPECT_EQ(src->last().terminal_gate, 1.0) << "t = " << t;
+    EXPECT_GT(src->last().v_d(2), 0.0) << "t = " << t;  // climbing back to z_t
+  }
+  EXPECT_NEAR(src->terminal_waited(), 2.0 - dt, 1e-9);  // the hold of every step but the last
+  for (; t < 4.2; t += dt) c.step(t, rocking);
+  EXPECT_GE(src->terminal_waited(), 4.0);
+  EXPECT_EQ(src->last().terminal_gate, 0.0);
+  EXPECT_EQ(src->last().terminal_hold, 1.0);
+  EXPECT_LT(src->last().v_d(2), 0.0);  // the guidance's own descent
+  c.reset(rocking);
+  EXPECT_EQ(src->terminal_waited(), 0.0);
+  c.step(0.0, rocking);
+  EXPECT_EQ(src->last().terminal_gate, 1.0);
+}
+
 TEST(RocketTerminalGate, HeldVehicleClimbsBackToTheGateAltitudeAndSettledOneDescends) {
   models::RocketHoclbfSettings gated;
   models::RocketHoclbfSettings free = gated;
@@ -348,12 +403,15 @@ TEST(RocketScenarioFile, TerminalGateDefaultsFromTheLandingRuleAndKeysOverrideTh
   EXPECT_DOUBLE_EQ(gate_of(derived).altitude, 0.1);
   EXPECT_DOUBLE_EQ(gate_of(derived).rate, 0.1);
   EXPECT_NEAR(gate_of(derived).tilt, 4.0 * deg, 1e-15);
+  EXPECT_NEAR(gate_of(derived).wait, 4.0 * std::numbers::ln2 / 0.6, 1e-12);  // k_v = 0.6
   const io::Scenario given = io::parse_scenario(
-      head + "[controller.terminal]\naltitude = 0.3\nrate = 0.02\ntilt_deg = 1.5\n" + init,
+      head + "[controller.terminal]\naltitude = 0.3\nrate = 0.02\ntilt_deg = 1.5\nwait = 3.0\n" +
+          init,
       "given.toml");
   EXPECT_DOUBLE_EQ(gate_of(given).altitude, 0.3);
   EXPECT_DOUBLE_EQ(gate_of(given).rate, 0.02);
   EXPECT_NEAR(gate_of(given).tilt, 1.5 * deg, 1e-15);
+  EXPECT_DOUBLE_EQ(gate_of(given).wait, 3.0);
   try {
     io::parse_scenario(head + "[controller.terminal]\nrate = 0.0\n" + init, "bad.toml");
     FAIL() << "no error";

@@ -207,12 +207,13 @@ TEST(RocketRoll, WithoutRollTorqueTheRollRateStaysAndTheLandingRuleFails) {
   EXPECT_EQ(run.sum.outcome, sim::Outcome::Failed) << run.sum.reason;
 }
 
-TEST(RocketRoll, WithoutRollTorqueTheTerminalGateHoldsTheVehicleAboveThePad) {
-  // ‖ω‖ = ω_z = 0.1 cannot settle: the gate (docs/rocket.md §3) holds the descent at z_t
-  // instead of letting the vehicle down outside the rate threshold; the run ends at t_max.
+TEST(RocketRoll, WithoutRollTorqueAnUnboundedTerminalGateHoldsTheVehicleAboveThePad) {
+  // ‖ω‖ = ω_z = 0.1 cannot settle: the gate without a bound on its wait (wait = 0,
+  // docs/rocket.md §3) holds the descent at z_t; the run ends at t_max.
   const rocket_test::FileSettings file =
       rocket_test::read_file_settings("rocket_glide_slope_60deg.toml");
-  const ScenarioRun run(roll_rate_start("roll_torque_max = 0.0"));
+  const ScenarioRun run(
+      roll_rate_start("roll_torque_max = 0.0", "\n[controller.terminal]\nwait = 0.0\n"));
   EXPECT_EQ(run.sum.outcome, sim::Outcome::TimeLimit) << run.sum.reason;
   const double z_t = 2.0 * file.landing.stop_epsilon;  // the gate's default altitude
   const sim::RunLog& log = run.loop.log();
@@ -220,6 +221,24 @@ TEST(RocketRoll, WithoutRollTorqueTheTerminalGateHoldsTheVehicleAboveThePad) {
     if (log.time(k) < 30.0) continue;
     ASSERT_GT(log.state(Rocket6DoF::kPosition + 2, k), 0.5 * z_t) << "t = " << log.time(k);
   }
+}
+
+TEST(RocketRoll, WithoutRollTorqueTheBoundedTerminalGateWaitsItsBoundThenLetsTheVehicleDown) {
+  // The default bound: the gate holds for at least T_w = 4 ln 2 / k_v of held time, and the
+  // hold is gone after 2 T_w, so the run touches down long before t_max (here just outside
+  // the rate threshold: ω_z = 0.1 is the threshold itself).
+  const rocket_test::FileSettings file =
+      rocket_test::read_file_settings("rocket_glide_slope_60deg.toml");
+  const double wait = file.settings.terminal.wait;
+  ASSERT_NEAR(wait, 4.0 * std::numbers::ln2 / file.settings.guidance.k_v, 1e-12);
+  const ScenarioRun free(
+      roll_rate_start("roll_torque_max = 0.0", "\n[controller.terminal]\naltitude = 0.0\n"));
+  const ScenarioRun bounded(roll_rate_start("roll_torque_max = 0.0"));
+  std::printf("  no roll torque: gate off t_f = %.3f, bounded gate t_f = %.3f (T_w = %.3f)\n",
+              free.sum.final_time, bounded.sum.final_time, wait);
+  EXPECT_NE(bounded.sum.outcome, sim::Outcome::TimeLimit) << bounded.sum.reason;
+  EXPECT_GT(bounded.sum.final_time, free.sum.final_time + wait);
+  EXPECT_LT(bounded.sum.final_time, bounded.sc.loop.t_max - wait);
 }
 
 }  // namespace

@@ -137,19 +137,30 @@ ZemZevPlan zem_zev_plan(const Eigen::Vector3d& r, const Eigen::Vector3d& v,
 /// the vertical velocity target becomes (1 − s w) v_d,z + s w (−k_z (z − z_f − z_t)):
 /// the guidance's own descent while ‖ω‖ ≤ ω_s and tilt ≤ θ_s (s = 0) or above 2 z_t (w = 0),
 /// a hold at z_t above the pad once ‖ω‖ ≥ 2ω_s or tilt ≥ 2θ_s (s = 1) below z_t, and a blend
-/// in between. The scenario reader derives the defaults from
-/// the landing rule (half its rate and tilt thresholds, twice its arrival radius).
+/// in between. The wait is bounded: with τ the time held so far (∫ s w dt, the source's
+/// RocketGuidanceSource::terminal_waited) and T_w = wait, β = clamp(τ / T_w − 1, 0, 1),
+///   s = (1 − β) clamp(σ / (1 + β) − 1, 0, 1):
+/// the gate as above for τ ≤ T_w; over the next T_w its free thresholds grow to 2ω_s, 2θ_s
+/// and its hold fades; from τ = 2 T_w it is off. The scenario reader derives the defaults from
+/// the landing rule (half its rate and tilt thresholds, twice its arrival radius) and the
+/// guidance (wait = 4 ln 2 / k_v).
 struct RocketTerminalGate {
-  // Defaults: those of the default landing rule (models/rocket_landing.hpp).
+  // Defaults: those of the default landing rule (models/rocket_landing.hpp) and guidance.
   double altitude = 0.2;  ///< z_t above the pad [length] (2 × stop_epsilon); 0: gate off
   double rate = 0.05;     ///< ‖ω‖ up to which the descent is free (rate_max / 2) [rad/UT]
   double tilt = 2.5 * std::numbers::pi / 180.0;  ///< tilt up to which it is free (tilt_max / 2)
+  /// T_w: full hold up to this much held time, none after twice it [time]; 0: no bound. The
+  /// swing envelope of the lateral loop (s² + k_v s + k_v k_xy) decays as e^{−k_v t/2}, so a
+  /// free swing shrinks by 4 (the factor 2 the gate waits for, squared) in 4 ln 2 / k_v
+  /// (k_v = 0.6 by default); a vehicle still rocking then is driven by what the loop cannot
+  /// null (gusts, a rate without torque).
+  double wait = 4.0 * std::numbers::ln2 / 0.6;
 };
 
-/// The descent gate s·w ∈ [0, 1] of RocketTerminalGate at state x (0: the guidance's own
-/// descent, 1: hold at the gate's altitude). Allocation-free.
+/// The descent gate s·w ∈ [0, 1] of RocketTerminalGate at state x after `waited` = τ of held
+/// time (0: the guidance's own descent, 1: hold at the gate's altitude). Allocation-free.
 double rocket_terminal_gate(const RocketTerminalGate& gate, const Eigen::Vector3d& r_f,
-                            const Eigen::VectorXd& x) noexcept;
+                            const Eigen::VectorXd& x, double waited = 0.0) noexcept;
 
 /// The fallback chain of a failed step (docs/rocket.md §Fallback): level 1 = the same program
 /// with a slack σ ≥ 0 on the glide-slope HOCBF row at cost slack_weight·σ² (only with a glide
@@ -209,15 +220,17 @@ struct RocketGuidanceOutput {
   Eigen::Vector3d omega_d;     ///< body-rate target
   Eigen::Vector3d thrust_B;    ///< thrust reference in the body frame
   double terminal_gate = 0.0;  ///< s·w of RocketTerminalGate applied to v_d,z (0: none)
+  double terminal_hold = 0.0;  ///< the same before the wait's decay (its τ grows by it)
   double t_go = 0.0;           ///< ZEM/ZEV: the plan's time to go (0 for the velocity field)
   double zem_weight = 0.0;     ///< ZEM/ZEV: its share of a_cmd and v_d (1 far, 0 after handover)
 };
 
 /// The guidance quantities at state x (docs/rocket.md §3). Allocation-free.
 /// zem_weight_max caps the ZEM/ZEV share (the source passes its last share, so the handover
-/// to the field is never undone: §3.2).
+/// to the field is never undone: §3.2); terminal_waited is the terminal gate's held time τ.
 void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
-                     RocketGuidanceOutput& out, double zem_weight_max = 1.0) noexcept;
+                     RocketGuidanceOutput& out, double zem_weight_max = 1.0,
+                     double terminal_waited = 0.0) noexcept;
 
 /// True when r is inside the vehicle's glide-slope cone above the pad's plane (r_z > 0,
 /// h(r) ≥ 0).
@@ -253,11 +266,16 @@ class RocketGuidanceSource final : public control::ReferenceSource {
   void update(double t, const Eigen::VectorXd& x, control::Controller& c) noexcept override;
   void reset(const Eigen::VectorXd& x0, control::Controller& c) noexcept override;
   const RocketGuidanceOutput& last() const noexcept { return g_; }
+  /// The terminal gate's held time τ = ∫ s w dt since reset (RocketTerminalGate::wait).
+  double terminal_waited() const noexcept { return terminal_waited_; }
 
  private:
   RocketHoclbfSettings settings_;
   RocketGuidanceOutput g_;
   double zem_weight_max_ = 1.0;
+  double terminal_waited_ = 0.0;
+  double last_t_ = 0.0;
+  bool has_last_t_ = false;
   Eigen::VectorXd target3_, target4_, u_ref_;
 };
 
