@@ -14,7 +14,7 @@
 // frame), the attitude target q_d (body z along the desired thrust, current roll kept), the
 // rate target ω_d (roll rate 0, nulled by the roll torque) and the thrust reference of the
 // tracking term; near the pad a terminal gate holds the descent until the rate and the tilt
-// settle. The PID planner of method.md §5 then forms s_d from these targets.
+// settle, for a bounded time. The PID planner of method.md §5 then forms s_d from these targets.
 //
 // Usage:
 //   hoclbf::models::RocketHoclbfSettings s;              // defaults: docs/rocket.md
