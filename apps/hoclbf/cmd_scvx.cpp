@@ -6,7 +6,7 @@
 // "FILE:LINE: key message", unknown keys rejected); this file only maps the command line.
 //
 // Exit codes: 0 converged, 1 bad input, 4 not converged (max_iterations, socp_failed,
-// discretisation_failed).
+// discretisation_failed, path_violation, terminal_miss).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -126,6 +126,23 @@ int run_scvx(const ScvxOptions& o) {
         "status %s after %d iterations (%d rejected): t_f %.6f, final mass %.6f, defect %.3e\n",
         std::string(scvx::to_string(r.status)).c_str(), r.iterations, r.rejected_steps, r.sigma,
         r.final_mass(), r.defect);
+    if (r.path_check.finite) {
+      const scvx::PathCheck& c = r.path_check;
+      std::printf(
+          "between nodes (%d tightening rounds, %d polish iterations): largest violation rate "
+          "%.1e, glide slope %.1e, tilt %.1e, T_min %.1e, T_max %.1e, gimbal %.1e, mass %.1e, "
+          "roll torque %.1e; miss at t_f r %.1e, v %.1e\n",
+          r.path_rounds, r.polish_iterations, c.rate, c.glide_slope, c.tilt, c.thrust_min,
+          c.thrust_max, c.gimbal, c.mass, c.roll_torque, c.terminal.position, c.terminal.velocity);
+    }
+    if (dense.t.size() > 0) {
+      const scvx::ConstraintReport cr = scvx::check_constraints(run.problem, dense);
+      const scvx::TerminalError te = scvx::terminal_error(run.problem, dense);
+      std::printf(
+          "trajectory.csv (%d samples): worst constraint margin %.1e, miss at t_f r %.1e, "
+          "v %.1e\n",
+          static_cast<int>(dense.t.size()), cr.worst(), te.position, te.velocity);
+    }
     std::printf("time: total %.1f ms (discretisation %.1f ms, SOCP %.1f ms), setup %.1f ms\n",
                 1e3 * r.total_time_s, 1e3 * r.discretisation_time_s, 1e3 * r.socp_time_s,
                 1e3 * r.setup_time_s);

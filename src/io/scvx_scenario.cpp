@@ -83,6 +83,16 @@ void read_settings(TableReader& t, scvx::Settings& s, scvx::LandingProblem& p, i
   s.al_gamma = t.number("al_gamma", s.al_gamma, Check::Positive);
   s.opt_tol = t.number("opt_tol", s.opt_tol, Check::Positive);
   s.feas_tol = t.number("feas_tol", s.feas_tol, Check::Positive);
+  s.continuous_time = t.boolean("continuous_time", s.continuous_time);
+  s.polish_feas_tol = t.number("polish_feas_tol", s.polish_feas_tol, Check::Positive);
+  s.path_tol = t.number("path_tol", s.path_tol, Check::Positive);
+  s.terminal_tol = t.number("terminal_tol", s.terminal_tol, Check::Positive);
+  s.path_margin = t.number("path_margin", s.path_margin, Check::NonNegative);
+  s.max_path_rounds = static_cast<int>(t.integer("max_path_rounds", s.max_path_rounds, 0, 1000));
+  s.max_polish_iterations = static_cast<int>(
+      t.integer("max_polish_iterations", s.max_polish_iterations, 1, kMaxScvxIterations));
+  s.path_check_samples =
+      static_cast<int>(t.integer("path_check_samples", s.path_check_samples, 1, kMaxRk4Substeps));
   s.max_iterations =
       static_cast<int>(t.integer("max_iterations", s.max_iterations, 1, kMaxScvxIterations));
   s.rk4_substeps = static_cast<int>(t.integer("rk4_substeps", s.rk4_substeps, 1, kMaxRk4Substeps));

@@ -12,6 +12,10 @@ namespace hoclbf::scvx {
 using detail::Clock;
 using detail::seconds_since;
 
+// A predicted merit change within this multiple of the SOCP's relative gap tolerance is
+// round-off: the polish has reached the subproblem's accuracy.
+constexpr double kStallFactor = 10.0;
+
 // The original objective of the SOCP without penalties (docs/scvx.md §3), with the
 // roll-torque effort term.
 double Solver::Impl::objective(const Eigen::MatrixXd& X, const Eigen::MatrixXd& U,
@@ -70,6 +74,8 @@ const Result& Solver::Impl::run(const Eigen::MatrixXd& X0, const Eigen::MatrixXd
   r.discretisation_time_s = 0.0;
   r.socp_time_s = 0.0;
   r.nu_norm1 = r.trust_sum = r.defect = nan;  // no iterate yet
+  r.path_check = PathCheck{};
+  r.path_rounds = r.polish_iterations = 0;
   r.last_socp_status = conic::Status::Unsolved;
   if (X0.rows() != kNx || X0.cols() != K || U0.rows() != kNu || U0.cols() != K || !X0.allFinite() ||
       !U0.allFinite() || !(sigma0 > 0.0)) {
@@ -223,7 +229,9 @@ double Solver::Impl::candidate_defects(double& defect_inf) noexcept {
   defect_inf = 0.0;
   for (int k = 0; k + 1 < K; ++k) {
     const StateVector d =
-        X_new.col(k + 1) - disc->propagate(X_new.col(k), U_new.col(k), U_new.col(k + 1), sigma);
+        X_new.col(k + 1) -
+        (accurate ? accurate_flow(k, X_new.col(k), U_new.col(k), U_new.col(k + 1), sigma)
+                  : disc->propagate(X_new.col(k), U_new.col(k), U_new.col(k + 1), sigma));
     g_new.col(k) = d.cwiseProduct(inv_scale.head<kNx>());
     sum += g_new.col(k).lpNorm<1>();
     defect_inf = std::max(defect_inf, d.lpNorm<Eigen::Infinity>());
@@ -246,7 +254,13 @@ double Solver::Impl::candidate_defects(double& defect_inf) noexcept {
 // the run with SocpFailed.
 double Solver::Impl::discretise_reference(IterationInfo& info, Result& r,
                                           Clock::time_point t0) noexcept {
-  const double defect = disc->compute(X_ref, U_ref, sigma_ref);
+  double defect = disc->compute(X_ref, U_ref, sigma_ref);
+  if (accurate && std::isfinite(defect))
+    for (int k = 0; k + 1 < K; ++k) {
+      flow_corr.col(k) = accurate_flow(k, X_ref.col(k), U_ref.col(k), U_ref.col(k + 1), sigma_ref) -
+                         disc->propagated(k);
+      if (!flow_corr.col(k).allFinite()) defect = std::numeric_limits<double>::infinity();
+    }
   if (!std::isfinite(defect)) {
     info.discretisation_time_s = seconds_since(t0);
     r.discretisation_time_s += info.discretisation_time_s;
@@ -258,22 +272,27 @@ double Solver::Impl::discretise_reference(IterationInfo& info, Result& r,
   return defect;
 }
 
-void Solver::Impl::run_augmented_lagrangian(Result& r, double nan) noexcept {
+bool Solver::Impl::al_loop(Result& r, double nan, int max_it, double feas_tol, bool restore,
+                           bool& stalled) noexcept {
+  stalled = false;
   bool discretised = false;
   double f_ref = 0.0, J_ref = 0.0;
   double delta = std::numeric_limits<double>::infinity();
-  al_w = settings.al_w0;
-  lambda.setZero();
   const double m0 = problem.x_initial(models::Rocket6DoF::kMass);
-  for (int it = 1; it <= settings.max_iterations; ++it) {
+  for (int n = 0; n < max_it; ++n) {
+    const int it = r.iterations + 1;
     IterationInfo info;
     info.iteration = it;
     auto t0 = Clock::now();
     if (!discretised) {
-      const double ref_defect = discretise_reference(info, r, t0);
-      if (!std::isfinite(ref_defect)) break;
-      for (int k = 0; k + 1 < K; ++k)
-        g_ref.col(k) = (X_ref.col(k + 1) - disc->propagated(k)).cwiseProduct(inv_scale.head<kNx>());
+      double ref_defect = discretise_reference(info, r, t0);
+      if (!std::isfinite(ref_defect)) return false;
+      if (accurate) ref_defect = 0.0;
+      for (int k = 0; k + 1 < K; ++k) {
+        const StateVector d = X_ref.col(k + 1) - disc->propagated(k) - flow_corr.col(k);
+        g_ref.col(k) = d.cwiseProduct(inv_scale.head<kNx>());
+        if (accurate) ref_defect = std::max(ref_defect, d.lpNorm<Eigen::Infinity>());
+      }
       f_ref = objective(X_ref, U_ref, sigma_ref);
       r.defect = ref_defect;  // of the iterate that would be returned now
       discretised = true;
@@ -307,7 +326,7 @@ void Solver::Impl::run_augmented_lagrangian(Result& r, double nan) noexcept {
       // infeasibility certificate is final, so is a numerical failure at the smallest radius.
       if (conic::is_infeasible(sr.status) || radius <= settings.tr_radius_min) {
         r.status = Status::SocpFailed;
-        break;
+        return false;
       }
       radius = std::max(settings.tr_radius_min, radius / settings.tr_shrink);
       continue;
@@ -342,8 +361,9 @@ void Solver::Impl::run_augmented_lagrangian(Result& r, double nan) noexcept {
     info.rho = rho;
     const bool stationary =
         std::isfinite(chi) && std::abs(dJ) <= settings.opt_tol * std::max(1.0, std::abs(f_ref));
-    const bool converged = stationary && chi <= settings.feas_tol;
-    info.accepted = converged || (std::isfinite(dJ) && rho >= settings.rho0);
+    const bool converged = !restore && stationary && chi <= feas_tol;
+    info.accepted = converged || (std::isfinite(dJ) && (restore || rho >= settings.rho0));
+    restore = false;
     if (info.accepted) {
       X_ref.swap(X_new);
       U_ref.swap(U_new);
@@ -365,6 +385,15 @@ void Solver::Impl::run_augmented_lagrangian(Result& r, double nan) noexcept {
     } else {
       ++r.rejected_steps;
     }
+    // Polish: a rejected step whose predicted change is below the SOCP's own accuracy ends
+    // the loop (stalled); the caller's check decides whether the iterate is good enough.
+    if (accurate && !info.accepted &&
+        std::abs(dL) <= kStallFactor * settings.socp.tol_gap_rel * std::max(1.0, std::abs(f_ref))) {
+      r.history.push_back(info);
+      if (callback) callback(info);
+      stalled = true;
+      return false;
+    }
     if (!converged) {
       if (!info.accepted || rho < settings.rho1)
         radius = std::max(settings.tr_radius_min, radius / settings.tr_shrink);
@@ -376,11 +405,118 @@ void Solver::Impl::run_augmented_lagrangian(Result& r, double nan) noexcept {
     r.discretisation_time_s += t_def;
     r.history.push_back(info);
     if (callback) callback(info);
-    if (converged) {
+    if (converged) return true;
+  }
+  return false;
+}
+
+// Phase 1 converges SCvx* on the RK4 discretisation; with Settings::continuous_time the
+// rounds of docs/scvx.md §3.3 follow: polish against the Dormand–Prince flow, check the path
+// constraints between the nodes and the re-integration miss, tighten the violated node bounds
+// (or the polish tolerance) and continue from the current iterate.
+void Solver::Impl::run_augmented_lagrangian(Result& r, double nan) noexcept {
+  al_w = settings.al_w0;
+  lambda.setZero();
+  accurate = false;
+  flow_corr.setZero();
+  tighten.setZero();
+  write_path_bounds();
+  bool stalled = false;
+  if (!al_loop(r, nan, settings.max_iterations, settings.feas_tol, false, stalled)) {
+    if (r.status == Status::Unsolved) r.status = Status::MaxIterations;
+    return;
+  }
+  if (!settings.continuous_time) {
+    r.status = Status::Converged;
+    return;
+  }
+  const int phase1 = r.iterations;
+  accurate = true;
+  double polish_tol = settings.polish_feas_tol;
+  bool restore = false;
+  for (int round = 0;; ++round) {
+    radius = std::max(radius, settings.tr_radius0);
+    const int budget = settings.max_polish_iterations - (r.iterations - phase1);
+    const bool ok = budget > 0 && (al_loop(r, nan, budget, polish_tol, restore, stalled) ||
+                                   (stalled && r.status == Status::Unsolved));
+    r.polish_iterations = r.iterations - phase1;
+    // The check of the iterate that is returned (the reference), whatever happened.
+    checker->run(U_ref, sigma_ref, r.path_check);
+    if (!ok) {
+      if (r.status == Status::Unsolved) r.status = Status::MaxIterations;
+      return;
+    }
+    const PathCheck& c = r.path_check;
+    const bool path_ok = c.finite && c.worst() <= settings.path_tol;
+    const bool miss_ok = c.finite && c.terminal.position <= settings.terminal_tol &&
+                         c.terminal.velocity <= settings.terminal_tol;
+    if (path_ok && miss_ok) {
       r.status = Status::Converged;
-      break;
+      return;
+    }
+    if (round >= settings.max_path_rounds) {
+      r.status = path_ok ? Status::TerminalMiss : Status::PathViolation;
+      return;
+    }
+    ++r.path_rounds;
+    if (!path_ok && !tighten_from_check()) {
+      r.status = Status::PathViolation;  // violated where no node bound can move
+      return;
+    }
+    restore = !path_ok;
+    if (!miss_ok) polish_tol *= 1e-2;
+  }
+}
+
+StateVector Solver::Impl::accurate_flow(int k, const StateVector& x_frame, const InputVector& u0,
+                                        const InputVector& u1, double sigma) noexcept {
+  const double dtau = 1.0 / static_cast<double>(K - 1);
+  const double tau_k = static_cast<double>(k) * dtau;
+  StateVector x = from_frame(settings.velocity_frame, x_frame);
+  const auto rhs = [&](double tau, const StateVector& xs, StateVector& dx) {
+    const double lp = std::clamp((tau - tau_k) / dtau, 0.0, 1.0);
+    const InputVector u = (1.0 - lp) * u0 + lp * u1;
+    model.dynamics(xs, u, dx);
+    dx *= sigma;
+  };
+  flow_ode.reset();  // the same steps for the same interval, whatever was integrated before
+  const auto res = flow_ode.integrate(rhs, tau_k, tau_k + dtau, x);
+  if (res.status != math::IntegratorStatus::Success) x.setConstant(std::nan(""));
+  return to_frame(settings.velocity_frame, x);
+}
+
+// A bound violated by v on interval k is lowered by v + path_margin (in its cone's units) at
+// nodes k and k + 1, except where the node's state is imposed (x(0), imposed final entries):
+// there the bound cannot move the solution.
+bool Solver::Impl::tighten_from_check() noexcept {
+  using Row = detail::PathChecker::Row;
+  const Eigen::MatrixXd& v = checker->interval_violation();
+  const auto fixed = [&](int offset, int size) {
+    bool all = true;
+    for (int i = offset; i < offset + size; ++i)
+      all &= problem.final_fixed[static_cast<std::size_t>(i)];
+    return all;
+  };
+  const bool end_fixed[Row::kMass] = {fixed(models::Rocket6DoF::kRate, 3),
+                                      fixed(models::Rocket6DoF::kPosition, 3),
+                                      fixed(models::Rocket6DoF::kAttitude + 1, 2), false};
+  bool any = false;
+  for (int c = 0; c < Row::kMass; ++c) {
+    const double unit = c == Row::kTilt ? tilt_unit : 1.0;
+    const bool state = c != Row::kThrustMin;
+    for (int k = 0; k + 1 < K; ++k) {
+      if (!(v(c, k) > settings.path_tol)) continue;
+      const double add = unit * v(c, k) + settings.path_margin;
+      for (const int node : {k, k + 1}) {
+        if (state && (node == 0 || (node == K - 1 && end_fixed[c]))) continue;
+        if (row_path[c][static_cast<std::size_t>(node)] < 0) continue;
+        tighten(c, node) += add;
+        any = true;
+      }
     }
   }
+  write_path_bounds();
+  return any;
 }
 
 }  // namespace hoclbf::scvx

@@ -146,6 +146,16 @@ void validate(const Settings& s) {
     fail("Settings.al_gamma", format_number(s.al_gamma), "must lie in (0, 1)");
   positive("opt_tol", s.opt_tol);
   positive("feas_tol", s.feas_tol);
+  positive("polish_feas_tol", s.polish_feas_tol);
+  positive("path_tol", s.path_tol);
+  positive("terminal_tol", s.terminal_tol);
+  nonneg("path_margin", s.path_margin);
+  if (s.max_path_rounds < 0)
+    fail("Settings.max_path_rounds", std::to_string(s.max_path_rounds), "must be >= 0");
+  if (s.max_polish_iterations < 1)
+    fail("Settings.max_polish_iterations", std::to_string(s.max_polish_iterations), "must be >= 1");
+  if (s.path_check_samples < 1)
+    fail("Settings.path_check_samples", std::to_string(s.path_check_samples), "must be >= 1");
 }
 
 std::string_view to_string(TrustRegion trust_region) {
@@ -174,6 +184,10 @@ std::string_view to_string(Status status) {
       return "socp_failed";
     case Status::DiscretisationFailed:
       return "discretisation_failed";
+    case Status::PathViolation:
+      return "path_violation";
+    case Status::TerminalMiss:
+      return "terminal_miss";
   }
   return "unsolved";
 }

@@ -38,6 +38,9 @@ void Solver::setup(const LandingProblem& problem, const Settings& settings) {
   d.disc = std::make_unique<Discretization>(d.model, settings.K, settings.rk4_substeps,
                                             settings.velocity_frame);
   d.build();
+  d.checker =
+      std::make_unique<detail::PathChecker>(problem, settings.K, settings.path_check_samples);
+  d.flow_ode.set_settings(detail::reintegration_settings(settings.K));
   // Numbers of the straight-line guess, so the data handed to setup are representative.
   Eigen::MatrixXd X0, U0;
   double sigma0 = 0.0;
@@ -59,7 +62,8 @@ void Solver::setup(const LandingProblem& problem, const Settings& settings) {
                                             d.socp.P.innerIndexPtr(), d.P_values.data());
   d.socp_solver.setup(d.socp, settings.socp);
   d.result = Result{};
-  d.result.history.reserve(static_cast<std::size_t>(settings.max_iterations));
+  d.result.history.reserve(
+      static_cast<std::size_t>(settings.max_iterations + settings.max_polish_iterations));
   d.result.X = Eigen::MatrixXd::Zero(kNx, settings.K);
   d.result.U = Eigen::MatrixXd::Zero(kNu, settings.K);
   d.result.nu = Eigen::MatrixXd::Zero(kNx, settings.K - 1);

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "hoclbf/math/integrators.hpp"
 #include "hoclbf/scvx/scvx.hpp"
 
 namespace hoclbf::scvx::detail {
@@ -25,6 +26,33 @@ inline double seconds_since(Clock::time_point t0) {
                               const std::string& why) {
   throw std::invalid_argument(field + " = " + value + ": " + why);
 }
+
+/// Dormand–Prince settings of reintegrate() for K nodes (rtol 1e-10, atol 1e-12, at least two
+/// steps per interval).
+math::Dopri5Settings reintegration_settings(int K);
+
+/// The continuous-time check of check_path() with its buffers allocated once (path_check.cpp).
+class PathChecker {
+ public:
+  /// Rows of interval_violation(): the constraints the solver tightens, and the mass.
+  enum Row { kRate, kGlide, kTilt, kThrustMin, kMass, kRows };
+  PathChecker(const LandingProblem& problem, int K, int samples);
+  /// Fills out; false when the re-integration fails (out.finite = false). Allocation-free.
+  bool run(const Eigen::MatrixXd& U, double sigma, PathCheck& out) noexcept;
+  /// Largest violation per row and interval (kRows × (K − 1); −∞ when inactive) of the last
+  /// run().
+  const Eigen::MatrixXd& interval_violation() const noexcept { return violation_; }
+
+ private:
+  double margin(int row, const StateVector& x, bool at_end) const noexcept;
+  LandingProblem problem_;
+  models::Rocket6DoF model_;
+  int K_, M_;
+  math::Dopri5<StateVector> ode_, ode_refine_;
+  Eigen::MatrixXd xs_, violation_;
+  bool glide_ = false, tilt_ = false, r_final_fixed_ = true;
+  double tan_glide_ = 0.0, apex_depth_ = 0.0, cos_tilt_max_ = 1.0;
+};
 
 }  // namespace hoclbf::scvx::detail
 
@@ -79,6 +107,18 @@ struct Solver::Impl {
   double sigma_ref = 0.0;
   double z_sigma = 0.0;  // σ of the last SOCP solution (SCvx*)
 
+  // Continuous time (docs/scvx.md §3.3). accurate: the defects are measured against the
+  // Dormand–Prince flow of reintegrate(), flow_corr = that flow − the RK4 flow of the
+  // reference, added to z_k. tighten (rows of PathChecker::Row but the mass, × K) lowers the
+  // node bounds; row_path the first row of each bound (−1: none), b_base the untightened b.
+  std::unique_ptr<detail::PathChecker> checker;
+  math::Dopri5<StateVector> flow_ode{kNx};
+  bool accurate = false;
+  Eigen::MatrixXd flow_corr, tighten;
+  std::vector<int> row_path[detail::PathChecker::kMass];
+  std::vector<double> b_base;
+  double tilt_unit = 1.0;  // d‖(q₁, q₂)‖ per unit of cos θ at the tilt bound
+
   Impl() : model() {}
 
   // subproblem.cpp: the SOCP pattern (setup) and the values of each iteration.
@@ -96,6 +136,19 @@ struct Solver::Impl {
   double al_merit(double f, const Eigen::MatrixXd& g) const noexcept;
   double candidate_defects(double& defect_inf) noexcept;  // g_new of (X_new, U_new, σ_new)
   void run_augmented_lagrangian(Result& r, double nan) noexcept;
+  // SCvx* iterations until converged (stationary, defect ≤ feas_tol; returns true) or
+  // max_it SOCPs or a failure (r.status set). restore: the first solved step is taken
+  // whatever its ratio (the node bounds have just been tightened, so the reference is
+  // outside the convex constraints and the ratio test has no descent to measure).
+  // stalled: ended by a rejected polish step that predicted only round-off (returns false).
+  bool al_loop(Result& r, double nan, int max_it, double feas_tol, bool restore,
+               bool& stalled) noexcept;
+  StateVector accurate_flow(int k, const StateVector& x, const InputVector& u0,
+                            const InputVector& u1, double sigma) noexcept;
+  void write_path_bounds();
+  // Tightens the node bounds where the last check found a violation; false when nothing
+  // could be tightened.
+  bool tighten_from_check() noexcept;
   // Linearises about (X_ref, U_ref, σ_ref) and loads the SOCP's A; returns the reference's
   // defect, or a non-finite value (status DiscretisationFailed, the time since t0 booked)
   // when the reference does not integrate.

@@ -55,6 +55,11 @@ void Solver::Impl::build() {
   trip.reserve(static_cast<std::size_t>(K) * 400);
   std::vector<conic::Cone> cones;
   int row = 0;
+  using Row = detail::PathChecker::Row;
+  for (auto& rows : row_path) rows.assign(static_cast<std::size_t>(K), -1);
+  const auto mark = [&](Row which, int k, int r) {
+    row_path[which][static_cast<std::size_t>(k)] = r;
+  };
   // Dynamic entries are recorded by triplet index and mapped to CSC positions below.
   std::vector<int> tid_A, tid_Bm, tid_Bp, tid_S, tid_tmin;
   auto add = [&](int r, int c, double v) {
@@ -112,6 +117,7 @@ void Solver::Impl::build() {
     b.push_back(-par.m_dry);
   }
   for (int k = 0; k < K; ++k) {  // ûᵀ u_k ≥ T_min, û = ū_k/‖ū_k‖ (the linearised ‖T‖ ≥ T_min)
+    mark(Row::kThrustMin, k, row);
     for (int j = 0; j < 3; ++j) tid_tmin.push_back(add(row, iu(k) + j, 0.0));
     b.push_back(-par.T_min);
     ++row;
@@ -167,6 +173,7 @@ void Solver::Impl::build() {
     // the site). With d = 0 an imposed landing site puts the last node on the apex (s = 0, no
     // interior): it is left out there.
     if (glide && !(k == K - 1 && r_final_fixed && apex_depth == 0.0)) {
+      mark(Row::kGlide, k, row);
       add(row, r0 + 2, -tan_gs);
       b.push_back(tan_gs * (apex_depth - r_f(2)));
       add(row + 1, r0 + 0, -1.0);
@@ -177,6 +184,7 @@ void Solver::Impl::build() {
       cones.push_back({conic::ConeType::SecondOrder, 3});
     }
     // ‖ω‖ ≤ ω_max
+    mark(Row::kRate, k, row);
     b.push_back(par.omega_max);
     for (int i = 0; i < 3; ++i) {
       add(row + 1 + i, ix(k) + models::Rocket6DoF::kRate + i, -1.0);
@@ -203,6 +211,7 @@ void Solver::Impl::build() {
     cones.push_back({conic::ConeType::SecondOrder, 3});
     // Tilt cos θ = 1 − 2(q₁² + q₂²) ≥ cos θ_max ⇔ ‖(q₁, q₂)‖ ≤ √((1 − cos θ_max)/2)
     if (tilt) {
+      mark(Row::kTilt, k, row);
       b.push_back(tilt_bound);
       add(row + 1, ix(k) + models::Rocket6DoF::kAttitude + 1, -1.0);
       b.push_back(0.0);
@@ -313,6 +322,11 @@ void Solver::Impl::build() {
 
   A_values.assign(socp.A.valuePtr(), socp.A.valuePtr() + socp.A.nonZeros());
   b_values.assign(socp.b.data(), socp.b.data() + m);
+  b_base = b_values;
+  // cos θ = 1 − 2‖(q₁, q₂)‖² for a unit q: at the bound B, d‖(q₁, q₂)‖ = −d cos θ / (4B).
+  tilt_unit = tilt ? 1.0 / (4.0 * tilt_bound) : 1.0;
+  flow_corr = Eigen::MatrixXd::Zero(kNx, K - 1);
+  tighten = Eigen::MatrixXd::Zero(Row::kMass, K);
   q_values.assign(q_base.data(), q_base.data() + n);
 
   // Placeholder values for setup: a reference at the initial guess keeps the first
@@ -343,7 +357,7 @@ void Solver::Impl::write_iteration_data() {
       }
     for (int i = 0; i < kNx; ++i) {
       A_values[static_cast<std::size_t>(pos_S[kk * kNx + static_cast<std::size_t>(i)])] = -Sk(i);
-      b_values[static_cast<std::size_t>(row_dyn + k * kNx + i)] = D.z(k)(i);
+      b_values[static_cast<std::size_t>(row_dyn + k * kNx + i)] = D.z(k)(i) + flow_corr(i, k);
     }
   }
   // Linearised minimum thrust about ū_k (Szmuk & Açıkmeşe 2018): ûᵀu_k ≥ T_min.
@@ -401,6 +415,22 @@ void Solver::Impl::write_augmented_lagrangian() {
       q_values[static_cast<std::size_t>(inum(k) + i)] = -price;
       P_values[static_cast<std::size_t>(pos_P_nu[p++])] = al_w * inv_scale2(i);
       P_values[static_cast<std::size_t>(pos_P_nu[p++])] = al_w * inv_scale2(i);
+    }
+}
+
+}  // namespace hoclbf::scvx
+
+namespace hoclbf::scvx {
+
+// The first entry of each tightened cone or row: bound − tightening (every path bound is
+// written s = bound − (…) ≥ 0 in its first slack entry).
+void Solver::Impl::write_path_bounds() {
+  for (int c = 0; c < detail::PathChecker::kMass; ++c)
+    for (int k = 0; k < K; ++k) {
+      const int row = row_path[c][static_cast<std::size_t>(k)];
+      if (row < 0) continue;
+      const auto at = static_cast<std::size_t>(row);
+      b_values[at] = b_base[at] - tighten(c, k);
     }
 }
 

@@ -202,8 +202,11 @@ ConstraintReport check_constraints(const LandingProblem& p, const Trajectory& tr
 }
 
 TerminalError terminal_error(const LandingProblem& p, const Trajectory& tr) {
+  return terminal_error(p, StateVector(tr.x.col(tr.x.cols() - 1)));
+}
+
+TerminalError terminal_error(const LandingProblem& p, const StateVector& x) {
   TerminalError e;
-  const StateVector x = tr.x.col(tr.x.cols() - 1);
   auto err = [&](int offset, int size) {
     double s = 0.0;
     for (int i = offset; i < offset + size; ++i)
@@ -318,6 +321,42 @@ std::string summary_json(const LandingProblem& p, const Settings& s, const Resul
     number("tilt", cr.tilt.value, true, 4);
     o += "  },\n";
   }
+  // The solver's continuous-time check of the returned iterate (docs/scvx.md §3.3): largest
+  // violation per path constraint between the nodes, and the re-integration miss.
+  number("path_rounds", r.path_rounds);
+  number("polish_iterations", r.polish_iterations);
+  if (r.path_check.finite) {
+    const PathCheck& c = r.path_check;
+    key("path_check");
+    o += "{\n";
+    number("mass", c.mass, false, 4);
+    number("glide_slope", c.glide_slope, false, 4);
+    number("angular_rate", c.rate, false, 4);
+    number("thrust_max", c.thrust_max, false, 4);
+    number("thrust_min", c.thrust_min, false, 4);
+    number("gimbal", c.gimbal, false, 4);
+    number("roll_torque", c.roll_torque, false, 4);
+    number("tilt", c.tilt, false, 4);
+    number("position_miss", c.terminal.position, false, 4);
+    number("velocity_miss", c.terminal.velocity, true, 4);
+    o += "  },\n";
+  }
+  if (dense.t.size() > 0) {
+    // The same violations on the written dense trajectory (its samples only).
+    const ConstraintReport cr = check_constraints(p, dense);
+    key("dense_violations");
+    o += "{\n";
+    const auto viol = [](const ConstraintMargin& m) { return std::max(0.0, -m.value); };
+    number("mass", viol(cr.mass), false, 4);
+    number("glide_slope", viol(cr.glide_slope), false, 4);
+    number("angular_rate", viol(cr.rate), false, 4);
+    number("thrust_max", viol(cr.thrust_max), false, 4);
+    number("thrust_min", viol(cr.thrust_min), false, 4);
+    number("gimbal", viol(cr.gimbal), false, 4);
+    number("roll_torque", viol(cr.roll_torque), false, 4);
+    number("tilt", viol(cr.tilt), true, 4);
+    o += "  },\n";
+  }
   key("time_s");
   o += "{\n";
   number("setup", r.setup_time_s, false, 4);
@@ -387,6 +426,15 @@ std::string summary_json(const LandingProblem& p, const Settings& s, const Resul
   number("al_gamma", s.al_gamma, false, 4);
   number("opt_tol", s.opt_tol, false, 4);
   number("feas_tol", s.feas_tol, false, 4);
+  o += "    \"continuous_time\": ";
+  o += s.continuous_time ? "true,\n" : "false,\n";
+  number("polish_feas_tol", s.polish_feas_tol, false, 4);
+  number("path_tol", s.path_tol, false, 4);
+  number("terminal_tol", s.terminal_tol, false, 4);
+  number("path_margin", s.path_margin, false, 4);
+  number("max_path_rounds", s.max_path_rounds, false, 4);
+  number("max_polish_iterations", s.max_polish_iterations, false, 4);
+  number("path_check_samples", s.path_check_samples, false, 4);
   number("max_iterations", s.max_iterations, false, 4);
   number("rk4_substeps", s.rk4_substeps, false, 4);
   text("final_yaw", p.final_yaw_free ? "free" : "fixed", false, 4);

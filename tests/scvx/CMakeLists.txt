@@ -5,6 +5,8 @@ hoclbf_add_test(scvx_convergence_test SOURCES convergence_test.cpp DEPENDS hoclb
 # The default SCvx* on node counts, objectives and 20 dispersed starts (about 40 s of CPU in
 # Release): slow.
 hoclbf_add_test(scvx_robustness_test SOURCES robustness_test.cpp DEPENDS hoclbf::scvx SLOW "*")
+# The continuous-time check against closed-form between-node extrema (fast, no solve).
+hoclbf_add_test(scvx_path_check_test SOURCES path_check_test.cpp DEPENDS hoclbf::scvx)
 hoclbf_add_test(scvx_failure_test SOURCES failure_test.cpp DEPENDS hoclbf::scvx)
 # The summary is checked by parsing it with nlohmann::json (an independent JSON reader).
 find_package(nlohmann_json 3 REQUIRED)

@@ -2,7 +2,9 @@
 // the Szmuk case at K = 15, 50, 100 with minimum time and minimum fuel, the paper's 60° start,
 // and 20 dispersed starts inside the glide-slope cone (mixed velocities and masses). Every
 // run must end Converged with a dynamically consistent trajectory (nodal defect, single-
-// shooting re-integration reaching the target) that holds every constraint at the nodes.
+// shooting re-integration reaching the target within 1e-6) that holds every path constraint
+// within 1e-6 between the nodes (docs/scvx.md §3.3): on the solver's own refined check and on
+// a dense re-integration sampled independently of it.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,22 +23,28 @@ using hoclbf::models::Rocket6DoF;
 // linearisation (which implies it); 1e-5 covers the conic solver's reduced-accuracy feasibility
 // (an almost_solved SOCP).
 constexpr double kNodeTol = 1e-5;
-// The dense re-integration (Dormand–Prince from x(0) with the FOH input) differs from the
-// nodes by the accumulated nodal defect (≤ feas_tol in scaled ℓ₁) and the discretisation's
-// RK4 error.
-constexpr double kTerminalTol = 1e-3;
+// The required accuracy of the dense re-integration (Dormand–Prince from x(0) with the FOH
+// input): the miss at t_f and every path-constraint violation between nodes.
+constexpr double kTerminalTol = 1e-6;
+constexpr double kPathTol = 1e-6;
+// Samples per interval of the independent dense check (not a multiple of the solver's 16
+// sub-samples, so it lands between them).
+constexpr int kDenseSamples = 25;
 
 void expect_solved(const std::string& label, const LandingProblem& p, const Settings& s) {
   Solver solver;
   solver.setup(p, s);
   const Result& r = solver.solve();
-  const Trajectory dense = reintegrate(p, r, 4);
+  const Trajectory dense = reintegrate(p, r, kDenseSamples);
   const TerminalError e = terminal_error(p, dense);
   const ConstraintReport c = check_constraints(p, node_trajectory(r));
-  std::printf("  %-28s %-14s it %3d (rej %2d) t_f %.4f fuel %.5f defect %.1e miss %.1e node %.1e\n",
-              label.c_str(), std::string(to_string(r.status)).c_str(), r.iterations,
-              r.rejected_steps, r.sigma, p.x_initial(0) - r.final_mass(), r.defect, e.position,
-              c.worst());
+  const ConstraintReport between = check_constraints(p, dense);
+  std::printf(
+      "  %-22s %-10s it %3d (rej %2d, polish %2d, rounds %d) t_f %.4f fuel %.5f miss %.1e/%.1e "
+      "dense %.1e check %.1e\n",
+      label.c_str(), std::string(to_string(r.status)).c_str(), r.iterations, r.rejected_steps,
+      r.polish_iterations, r.path_rounds, r.sigma, p.x_initial(0) - r.final_mass(), e.position,
+      e.velocity, between.worst(), r.path_check.worst());
   EXPECT_EQ(r.status, Status::Converged) << label << ": " << to_string(r.status);
   EXPECT_LT(r.defect, 1e-4) << label;
   EXPECT_LT(e.position, kTerminalTol) << label;
@@ -44,6 +52,9 @@ void expect_solved(const std::string& label, const LandingProblem& p, const Sett
   EXPECT_LT(e.attitude, kTerminalTol) << label;
   EXPECT_LT(e.rate, kTerminalTol) << label;
   EXPECT_GT(c.worst(), -kNodeTol) << label;
+  EXPECT_GT(between.worst(), -kPathTol) << label;
+  EXPECT_TRUE(r.path_check.finite) << label;
+  EXPECT_LT(r.path_check.worst(), kPathTol) << label;
 }
 
 class SzmukNodesAndObjective : public ::testing::TestWithParam<std::tuple<int, Objective>> {};

@@ -140,7 +140,23 @@ struct Settings {
   /// … and the nonlinear defect ‖S⁻¹g‖₁ of the iterate is below feas_tol.
   double feas_tol = 1e-5;
   int max_iterations = 100;
-  double sigma_min = 0.01;  ///< bounds on the final time σ
+  // Continuous-time path constraints and final polish (SCvx*, docs/scvx.md §3.3).
+  /// After SCvx* has converged: polish the dynamics with the re-integration's integrator and
+  /// enforce the path constraints between the nodes (false: nodes only, no polish).
+  bool continuous_time = true;
+  /// Polished when stationary and the defect ‖S⁻¹g‖₁ against the Dormand–Prince flow is below
+  /// polish_feas_tol (divided by 100 each time the re-integration still misses the target).
+  double polish_feas_tol = 1e-8;
+  /// Accepted largest violation of any path constraint between the nodes (check_path) …
+  double path_tol = 1e-7;
+  /// … and accepted re-integration miss ‖r − r_f‖, ‖v − v_f‖ at t_f.
+  double terminal_tol = 1e-7;
+  /// A bound violated by v between nodes k, k+1 is tightened at those nodes by v + path_margin.
+  double path_margin = 1e-6;
+  int max_path_rounds = 10;         ///< tightening / polish rounds before giving up
+  int max_polish_iterations = 100;  ///< SCvx* iterations of all rounds together
+  int path_check_samples = 16;      ///< sub-grid per interval of the check (then refined)
+  double sigma_min = 0.01;          ///< bounds on the final time σ
   double sigma_max = 100.0;
   int rk4_substeps = 6;  ///< RK4 steps per interval (discretisation)
   /// Measure the trust region and ν in scaled units (SCpp's nondimensionalisation: r, v by
@@ -168,8 +184,15 @@ enum class Status {
   MaxIterations,         ///< iteration limit reached first (last iterate returned)
   SocpFailed,            ///< an SOCP ended without a solution (see Result::last_socp_status)
   DiscretisationFailed,  ///< non-finite values while integrating the reference
+  /// Converged at the nodes, but after max_path_rounds a path constraint is still violated
+  /// between them by more than path_tol (Result::path_check says which and by how much).
+  PathViolation,
+  /// Converged and polished, but the re-integration still misses the target by more than
+  /// terminal_tol after max_path_rounds (Result::path_check.terminal).
+  TerminalMiss,
 };
-/// "converged", "max_iterations", "socp_failed", "discretisation_failed", "unsolved".
+/// "converged", "max_iterations", "socp_failed", "discretisation_failed", "path_violation",
+/// "terminal_miss", "unsolved".
 std::string_view to_string(Status status);
 /// "penalty", "adaptive", "adaptive_radius", "augmented_lagrangian".
 std::string_view to_string(TrustRegion trust_region);
@@ -202,6 +225,32 @@ struct IterationInfo {
   bool multipliers_updated = false;  ///< λ, w and δ were updated after this iteration
 };
 
+/// Boundary errors of a trajectory's last sample against problem.x_final (imposed entries;
+/// with final_yaw_free the attitude error is that of q₁, q₂ only).
+struct TerminalError {
+  double position = 0.0;  ///< ‖r − r_f‖
+  double velocity = 0.0;  ///< ‖v − v_f‖
+  double attitude = 0.0;  ///< ‖q − q_f‖
+  double rate = 0.0;      ///< ‖ω − ω_f‖
+};
+
+/// Continuous-time check of the FOH input (check_path): the largest violation of each path
+/// constraint anywhere on [0, t_f] of the single-shooting re-integration from x(0) (≥ 0; 0 =
+/// holds everywhere), in the units of ConstraintReport, and the miss at t_f.
+struct PathCheck {
+  double mass = 0.0;         ///< m_dry − m
+  double glide_slope = 0.0;  ///< ‖(r − r_f)_xy‖ − tan γ ((r − r_f)_z + d)
+  double rate = 0.0;         ///< ‖ω‖ − ω_max
+  double thrust_max = 0.0;   ///< ‖T‖ − T_max
+  double thrust_min = 0.0;   ///< T_min − ‖T‖
+  double gimbal = 0.0;       ///< cos δ ‖T‖ − T_z
+  double roll_torque = 0.0;  ///< |τ_roll| − τ_max
+  double tilt = 0.0;         ///< cos θ_max − cos θ
+  TerminalError terminal;
+  bool finite = false;  ///< false: not run, or the re-integration failed
+  double worst() const noexcept;
+};
+
 struct Result {
   Status status = Status::Unsolved;
   int iterations = 0;
@@ -215,6 +264,12 @@ struct Result {
   int rejected_steps = 0;  ///< SOCPs whose step was rejected (Adaptive)
   conic::Status last_socp_status = conic::Status::Unsolved;
   std::vector<IterationInfo> history;
+  /// Continuous-time check of the returned iterate (Settings::continuous_time; finite = false
+  /// when it did not run), the tightening rounds it took and the iterations after the first
+  /// convergence (polish and rounds; included in iterations).
+  PathCheck path_check;
+  int path_rounds = 0;
+  int polish_iterations = 0;
   double setup_time_s = 0.0;  ///< Solver::setup (pattern, symbolic factorisation)
   double total_time_s = 0.0;  ///< solve(): initial guess + every iteration
   double discretisation_time_s = 0.0;
@@ -294,15 +349,18 @@ struct ConstraintReport {
 };
 ConstraintReport check_constraints(const LandingProblem& problem, const Trajectory& trajectory);
 
-/// Boundary errors of a trajectory's last sample against problem.x_final (imposed entries;
-/// with final_yaw_free the attitude error is that of q₁, q₂ only).
-struct TerminalError {
-  double position = 0.0;  ///< ‖r − r_f‖
-  double velocity = 0.0;  ///< ‖v − v_f‖
-  double attitude = 0.0;  ///< ‖q − q_f‖
-  double rate = 0.0;      ///< ‖ω − ω_f‖
-};
 TerminalError terminal_error(const LandingProblem& problem, const Trajectory& trajectory);
+/// The same for one state x (model coordinates).
+TerminalError terminal_error(const LandingProblem& problem, const StateVector& x);
+
+/// The continuous-time check of SCvx* (docs/scvx.md §3.3) on the FOH input U (4×K) over
+/// [0, σ]: single-shooting Dormand–Prince re-integration from problem.x_initial (as
+/// reintegrate, rtol 1e-10), every state constraint evaluated on `samples_per_interval`
+/// sub-samples of every interval and its worst sample refined by golden-section search; the
+/// input constraints exactly (the FOH segment: ‖T‖ ≥ T_min at its closest point to the origin,
+/// the convex bounds at the nodes). Allocates.
+PathCheck check_path(const LandingProblem& problem, const Eigen::MatrixXd& U, double sigma,
+                     int samples_per_interval = 16);
 
 /// CSV in the closed-loop run layout (docs/scvx.md §Outputs): t, x.<state>, u.<input>, then
 /// thrust_norm, gimbal_deg, tilt_deg, glide_margin, node.
