@@ -485,9 +485,9 @@ StateVector Solver::Impl::accurate_flow(int k, const StateVector& x_frame, const
   return to_frame(settings.velocity_frame, x);
 }
 
-// A bound violated by v on interval k is lowered by v + path_margin (in its cone's units) at
-// nodes k and k + 1, except where the node's state is imposed (x(0), imposed final entries):
-// there the bound cannot move the solution.
+// A bound with margin −v < path_margin on interval k (violated: v > 0) is lowered by
+// v + path_margin (in its cone's units) at nodes k and k + 1, except where the node's state is
+// imposed (x(0), imposed final entries): there the bound cannot move the solution.
 bool Solver::Impl::tighten_from_check() noexcept {
   using Row = detail::PathChecker::Row;
   const Eigen::MatrixXd& v = checker->interval_violation();
@@ -505,8 +505,10 @@ bool Solver::Impl::tighten_from_check() noexcept {
     const double unit = c == Row::kTilt ? tilt_unit : 1.0;
     const bool state = c != Row::kThrustMin;
     for (int k = 0; k + 1 < K; ++k) {
-      if (!(v(c, k) > settings.path_tol)) continue;
-      const double add = unit * v(c, k) + settings.path_margin;
+      // Every interval closer to its bound than path_margin is pushed back to it, so the
+      // nearly active neighbours of a violated interval are not the next round's violations.
+      if (!(v(c, k) + settings.path_margin > 0.0)) continue;
+      const double add = unit * (v(c, k) + settings.path_margin);
       for (const int node : {k, k + 1}) {
         if (state && (node == 0 || (node == K - 1 && end_fixed[c]))) continue;
         if (row_path[c][static_cast<std::size_t>(node)] < 0) continue;

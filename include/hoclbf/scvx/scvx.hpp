@@ -151,8 +151,9 @@ struct Settings {
   double path_tol = 1e-7;
   /// … and accepted re-integration miss ‖r − r_f‖, ‖v − v_f‖ at t_f.
   double terminal_tol = 1e-7;
-  /// A bound violated by v between nodes k, k+1 is tightened at those nodes by v + path_margin.
-  double path_margin = 1e-6;
+  /// When the check fails, every bound whose margin m between nodes k, k+1 is below
+  /// path_margin is tightened at those nodes by path_margin − m.
+  double path_margin = 1e-5;
   int max_path_rounds = 10;         ///< tightening / polish rounds before giving up
   int max_polish_iterations = 100;  ///< SCvx* iterations of all rounds together
   int path_check_samples = 16;      ///< sub-grid per interval of the check (then refined)
