@@ -361,7 +361,16 @@ bool Solver::Impl::al_loop(Result& r, double nan, int max_it, double feas_tol, b
     info.rho = rho;
     const bool stationary =
         std::isfinite(chi) && std::abs(dJ) <= settings.opt_tol * std::max(1.0, std::abs(f_ref));
-    const bool converged = !restore && stationary && chi <= feas_tol;
+    // Polish: also done when stationary and the re-integration already meets terminal_tol
+    // (a flat objective, as minimum fuel, keeps creeping and re-creating a defect of the
+    // order of its steps that a small miss does not need removed).
+    bool converged = !restore && stationary && chi <= feas_tol;
+    if (accurate && !restore && stationary && !converged) {
+      PathCheck& c = r.path_check;
+      converged = checker->run(U_new, sigma_new, c) &&
+                  c.terminal.position <= settings.terminal_tol &&
+                  c.terminal.velocity <= settings.terminal_tol;
+    }
     info.accepted = converged || (std::isfinite(dJ) && (restore || rho >= settings.rho0));
     restore = false;
     if (info.accepted) {
