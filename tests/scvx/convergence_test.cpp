@@ -80,7 +80,9 @@ const Solved& solved(const std::string& name) {
 // defect below feas_tol, so the nodal defect is small too.
 void expect_converged(const Solved& s) {
   EXPECT_EQ(s.result.status, Status::Converged) << to_string(s.result.status);
-  EXPECT_LE(s.result.iterations, s.settings.max_iterations);
+  // max_iterations bounds phase 1; the polish rounds (docs/scvx.md §3.3) have their own budget.
+  EXPECT_LE(s.result.iterations - s.result.polish_iterations, s.settings.max_iterations);
+  EXPECT_LE(s.result.polish_iterations, s.settings.max_polish_iterations);
   if (s.settings.trust_region == TrustRegion::AugmentedLagrangian) {
     ASSERT_FALSE(s.result.history.empty());
     const IterationInfo& last = s.result.history.back();
