@@ -48,6 +48,8 @@ int run_scvx(const ScvxOptions& o) {
   if (!o.objective.empty())
     run.settings.objective =
         o.objective == "fuel" ? scvx::Objective::MinimumFuel : scvx::Objective::MinimumTime;
+  if (!run.continuous_time_given)
+    run.settings.continuous_time = io::default_continuous_time(run.settings.objective);
   if (o.K > 0) run.settings.K = o.K;
   if (o.max_iterations > 0) run.settings.max_iterations = o.max_iterations;
   if (o.samples > 0) run.samples_per_interval = o.samples;

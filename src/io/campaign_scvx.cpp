@@ -122,6 +122,7 @@ ScvxViability rocket_scvx_viability_either(const scvx::LandingProblem& problem, 
   // method finds one (the check is at the nodes, where both impose the constraints).
   scvx::Settings stationary;
   stationary.K = K;
+  stationary.continuous_time = false;  // viability is decided at the nodes (above)
   ScvxViability retry = rocket_scvx_viability(problem, stationary);
   retry.time_s += v.time_s;
   if (retry.viable) return retry;

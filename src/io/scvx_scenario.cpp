@@ -45,7 +45,8 @@ void read_state(TableReader& t, scvx::StateVector& x, std::array<bool, scvx::kNx
   t.finish();
 }
 
-void read_settings(TableReader& t, scvx::Settings& s, scvx::LandingProblem& p, int& samples) {
+void read_settings(TableReader& t, scvx::Settings& s, scvx::LandingProblem& p, int& samples,
+                   bool& continuous_time_given) {
   s.K = static_cast<int>(t.integer("K", s.K, 3, kMaxScvxNodes));
   const std::string obj = t.choice("objective", {"time", "fuel"},
                                    s.objective == scvx::Objective::MinimumTime ? "time" : "fuel");
@@ -83,7 +84,8 @@ void read_settings(TableReader& t, scvx::Settings& s, scvx::LandingProblem& p, i
   s.al_gamma = t.number("al_gamma", s.al_gamma, Check::Positive);
   s.opt_tol = t.number("opt_tol", s.opt_tol, Check::Positive);
   s.feas_tol = t.number("feas_tol", s.feas_tol, Check::Positive);
-  s.continuous_time = t.boolean("continuous_time", s.continuous_time);
+  continuous_time_given = t.has("continuous_time");
+  s.continuous_time = t.boolean("continuous_time", default_continuous_time(s.objective));
   s.polish_feas_tol = t.number("polish_feas_tol", s.polish_feas_tol, Check::Positive);
   s.path_tol = t.number("path_tol", s.path_tol, Check::Positive);
   s.terminal_tol = t.number("terminal_tol", s.terminal_tol, Check::Positive);
@@ -145,6 +147,10 @@ void read_settings(TableReader& t, scvx::Settings& s, scvx::LandingProblem& p, i
 
 }  // namespace
 
+bool default_continuous_time(scvx::Objective objective) noexcept {
+  return objective == scvx::Objective::MinimumTime;
+}
+
 ScvxScenario builtin_scvx_scenario(std::string_view case_name) {
   ScvxScenario sc;
   if (case_name == "szmuk")
@@ -155,6 +161,7 @@ ScvxScenario builtin_scvx_scenario(std::string_view case_name) {
     throw std::invalid_argument("the SCvx case must be \"szmuk\" or \"paper60\", got \"" +
                                 std::string(case_name) + "\"");
   sc.base_case = std::string(case_name);
+  sc.settings.continuous_time = default_continuous_time(sc.settings.objective);
   sc.out_dir = "results/scvx_" + sc.problem.name;
   return sc;
 }
@@ -196,7 +203,7 @@ ScvxScenario parse_scvx_scenario(std::string_view text, const std::string& file)
     read_state(target, p.x_final, &p.final_fixed, false);
   }
   TableReader settings = root.table("scvx");
-  read_settings(settings, sc.settings, p, sc.samples_per_interval);
+  read_settings(settings, sc.settings, p, sc.samples_per_interval, sc.continuous_time_given);
   TableReader out = root.table("output");
   sc.out_dir = out.string("dir", "results/scvx_" + p.name);
   out.finish();

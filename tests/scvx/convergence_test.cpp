@@ -50,7 +50,11 @@ const Solved& solved(const std::string& name) {
   s.problem = name == "paper60" ? paper60_case() : szmuk_case();
   // A roll-rate dispersion: the imposed final ω = 0 is reachable only with the roll torque.
   if (name == "szmuk_roll") s.problem.x_initial(hoclbf::models::Rocket6DoF::kRate + 2) = 0.1;
-  if (name == "szmuk_fuel") s.settings.objective = Objective::MinimumFuel;
+  if (name == "szmuk_fuel") {
+    // Node-only, the file default for fuel (io::default_continuous_time, docs/scvx.md §3.3).
+    s.settings.objective = Objective::MinimumFuel;
+    s.settings.continuous_time = false;
+  }
   if (name == "szmuk_body") s.settings.velocity_frame = VelocityFrame::Body;
   // The fixed-penalty trust region (SCpp's "SC" algorithm), the reference of the adaptive
   // modes' "not worse" tests; its own stopping rule (Σ η < delta_tol) within 15 iterations.

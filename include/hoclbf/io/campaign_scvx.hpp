@@ -73,7 +73,8 @@ ScvxViability rocket_scvx_viability(const scvx::LandingProblem& problem,
 
 /// A campaign's viability check (docs/campaigns.md §SCvx): the fixed-penalty SCvx (at most
 /// 15 iterations) with K nodes first and, when it finds no viable plan, SCvx* with the
-/// defaults. Returns the viable result, else the penalty run's (time_s covers both).
+/// defaults except continuous_time = false. Returns the viable result, else the penalty run's
+/// (time_s covers both).
 ScvxViability rocket_scvx_viability_either(const scvx::LandingProblem& problem, int K);
 
 }  // namespace hoclbf::io

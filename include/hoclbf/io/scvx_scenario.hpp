@@ -41,7 +41,16 @@ struct ScvxScenario {
   scvx::Settings settings;
   std::string out_dir;            ///< [output] dir (default "results/scvx_<name>")
   int samples_per_interval = 10;  ///< [scvx] samples_per_interval of the re-integration
+  /// [scvx] continuous_time was in the file; without it the setting follows the objective
+  /// (default_continuous_time), also when the command line changes the objective.
+  bool continuous_time_given = false;
 };
+
+/// The file's default of [scvx] continuous_time (docs/scvx.md §3.3): on for minimum time;
+/// off for minimum fuel, whose optimum rides ‖T‖ = T_min with the thrust turning between
+/// nodes and whose between-node enforcement does not converge yet (the dense check is still
+/// reported).
+bool default_continuous_time(scvx::Objective objective) noexcept;
 
 /// The built-in cases by name: "szmuk" (scvx::szmuk_case) or "paper60" (scvx::paper60_case),
 /// with default settings and out_dir "results/scvx_<name>". Throws std::invalid_argument
