@@ -173,6 +173,8 @@ int run(const std::string& file, const std::string& out_dir, const std::string& 
   if (rocket != nullptr)
     extra["rocket"] =
         io::rocket_summary_json(*rocket, sc.x0, loop.layout(), loop.log(), sum, loop.settings());
+  if (const scvx::RocketPlanner* planner = io::rocket_planner(*sc.parts.law))
+    extra["plan"] = io::rocket_plan_json(*planner);
   const auto paths = io::write_run_outputs(dir, info, loop.layout(), loop.log(), sum,
                                            loop.settings(), extra, force);
   // The dump folder holds this run's dumps only (none: an empty folder), never an older run's.

@@ -172,7 +172,8 @@ void read_rocket_clf_cbf_tables(TableReader& controller, models::RocketHoclbfSet
 }  // namespace
 
 models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReader& controller,
-                                                  const models::RocketLandingRule& landing) {
+                                                  const models::RocketLandingRule& landing,
+                                                  scvx::RocketPlannerSettings* planner) {
   models::RocketHoclbfSettings s;
   // The glide-slope cone meets the ground in a circle of 0.4 × the pad's radius unless the
   // file says otherwise, and never outside the pad (docs/rocket.md §1).
@@ -218,12 +219,36 @@ models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReade
     G.tilt_max = kDeg * g.number_in("tilt_max_deg", G.tilt_max / kDeg, 0.0, 90.0);
     G.k_q = g.number("k_q", G.k_q, Check::NonNegative);
     G.omega_fraction = g.number_in("omega_fraction", G.omega_fraction, 0.0, 1.0);
-    G.law = g.choice("law", {"velocity_field", "zem_zev"}, "velocity_field") == "zem_zev"
-                ? models::RocketGuidanceLaw::ZemZev
-                : models::RocketGuidanceLaw::VelocityField;
+    const std::string law =
+        g.choice("law", {"velocity_field", "zem_zev", "scvx_plan"}, "velocity_field");
+    G.law = law == "zem_zev"     ? models::RocketGuidanceLaw::ZemZev
+            : law == "scvx_plan" ? models::RocketGuidanceLaw::Planned
+                                 : models::RocketGuidanceLaw::VelocityField;
     G.zem_thrust_fraction = g.number_in("thrust_fraction", G.zem_thrust_fraction, 0.0, 1.0);
     G.zem_t_go_min = g.number("t_go_min", G.zem_t_go_min, Check::Positive);
     G.zem_t_go_max = g.number("t_go_max", G.zem_t_go_max, Check::Positive);
+    G.plan_k_r = g.number("k_r", G.plan_k_r, Check::NonNegative);
+    TableReader plan = g.table("plan");
+    if (plan.present() && G.law != models::RocketGuidanceLaw::Planned)
+      plan.fail_table("is read with law = \"scvx_plan\" only (law = \"" + law + "\")");
+    scvx::RocketPlannerSettings P;
+    P.tilt_max = kDeg * plan.number_in("tilt_max_deg", P.tilt_max / kDeg, 0.0, 90.0);
+    P.replan_period = plan.number("replan_period", P.replan_period, Check::Positive);
+    P.replan_latency = plan.number("replan_latency", P.replan_latency, Check::NonNegative);
+    plan.require(P.replan_latency <= P.replan_period, "replan_latency",
+                 "must be <= replan_period = " + format_number(P.replan_period) + ", got " +
+                     format_number(P.replan_latency));
+    P.min_horizon = plan.number("min_horizon", P.min_horizon, Check::NonNegative);
+    P.thrust_margin = plan.number_in("thrust_margin", P.thrust_margin, 0.0, 0.9);
+    P.t_f_guess = plan.number("t_f_guess", P.t_f_guess, Check::Positive);
+    P.scvx.K = static_cast<int>(plan.integer("K", P.scvx.K, 3, 200));
+    P.scvx.objective = plan.choice("objective", {"time", "fuel"}, "time") == "time"
+                           ? scvx::Objective::MinimumTime
+                           : scvx::Objective::MinimumFuel;
+    P.scvx.max_iterations =
+        static_cast<int>(plan.integer("max_iterations", P.scvx.max_iterations, 1, 1000));
+    plan.finish();
+    if (planner != nullptr) *planner = P;
     g.finish();
   }
   {
@@ -371,7 +396,9 @@ std::any read_rocket6dof(ModelContext& ctx) {
   ctx.unit_quaternion_groups = {"q"};
   models::RocketHoclbfSettings& s = out.controller;
   out.landing = read_rocket_landing(ctx.model);
-  s = read_rocket_settings(ctx.model, ctx.controller, out.landing);
+  scvx::RocketPlannerSettings planner;
+  s = read_rocket_settings(ctx.model, ctx.controller, out.landing, &planner);
+  if (s.guidance.law == models::RocketGuidanceLaw::Planned) out.planner = planner;
   out.plant = read_rocket_plant(ctx.plant, s.vehicle);
   check_target(ctx.target, s);
   // The initial state seeds the relative-degree check; a malformed one is reported by the
@@ -409,15 +436,66 @@ sim::OwnedLoopParts build_rocket6dof(const RocketModelSettings& settings) {
     parts.plant = std::make_unique<sim::ModelPlant<models::Rocket6DoF>>(
         models::Rocket6DoF(s.vehicle), rocket_plant_layout(), models::Rocket6DoF::kStateDim,
         models::Rocket6DoF::kInputDim);
-  parts.law =
-      std::make_unique<sim::ControllerLaw>(models::make_rocket_controller(s, settings.x_nominal),
-                                           models::make_rocket_fallbacks(s, settings.x_nominal));
+  // law = "scvx_plan": this build's own planner, shared by the primary and its fallbacks.
+  std::shared_ptr<scvx::RocketPlanner> planner;
+  if (s.guidance.law == models::RocketGuidanceLaw::Planned)
+    planner = std::make_shared<scvx::RocketPlanner>(
+        s.vehicle, s.guidance.r_f, s.guidance.v_f,
+        settings.planner.value_or(scvx::RocketPlannerSettings{}));
+  parts.law = std::make_unique<sim::ControllerLaw>(
+      models::make_rocket_controller(s, settings.x_nominal, planner),
+      models::make_rocket_fallbacks(s, settings.x_nominal, planner));
   parts.events = rocket_landing_event_rule(settings.landing, s.guidance.r_f);
   return parts;
 }
 
 sim::OwnedLoopParts build_rocket6dof(const std::any& settings) {
   return build_rocket6dof(std::any_cast<const RocketModelSettings&>(settings));
+}
+
+const scvx::RocketPlanner* rocket_planner(const sim::ControlLaw& law) noexcept {
+  const auto* cl = dynamic_cast<const sim::ControllerLaw*>(&law);
+  if (cl == nullptr) return nullptr;
+  const models::RocketGuidanceSource* src = models::rocket_guidance_source(cl->controller());
+  if (src == nullptr) return nullptr;
+  return dynamic_cast<const scvx::RocketPlanner*>(src->plan());
+}
+
+nlohmann::json rocket_plan_json(const scvx::RocketPlanner& planner) {
+  using nlohmann::json;
+  auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  json replans = json::array();
+  std::vector<double> replan_wall;
+  for (const scvx::RocketReplanRecord& r : planner.records()) {
+    replans.push_back({{"id", r.id},
+                       {"t_request", r.t_request},
+                       {"t_active", num(r.t_active)},
+                       {"status", std::string(scvx::to_string(r.status))},
+                       {"warm", r.warm},
+                       {"iterations", r.iterations},
+                       {"duration", num(r.sigma)},
+                       {"wall_s", r.wall_s}});
+    if (r.id > 0) replan_wall.push_back(r.wall_s);
+  }
+  json switches = json::array();
+  for (const scvx::RocketPlanSwitch& s : planner.switches())
+    switches.push_back({{"t", s.t}, {"plan", s.id}});
+  // Nearest-rank quantiles of the re-plans (the pre-flight plan, cold, apart).
+  auto quantile = [&](double q) -> json {
+    if (replan_wall.empty()) return nullptr;
+    std::vector<double> v = replan_wall;
+    std::sort(v.begin(), v.end());
+    const auto i = static_cast<std::size_t>(std::min<double>(
+        static_cast<double>(v.size() - 1), std::ceil(q * static_cast<double>(v.size())) - 1.0));
+    return v[i];
+  };
+  const auto& rec = planner.records();
+  return {{"replans", replans},
+          {"switches", switches},
+          {"preflight_wall_s", rec.empty() ? json(nullptr) : json(rec.front().wall_s)},
+          {"replan_wall_s_median", quantile(0.5)},
+          {"replan_wall_s_p99", quantile(0.99)},
+          {"replan_count", replan_wall.size()}};
 }
 
 RocketRunMetrics rocket_run_metrics(const sim::SignalLayout& layout, const sim::RunLog& log,

@@ -160,6 +160,7 @@ void validate(const RocketHoclbfSettings& s) {
   if (!(g.zem_t_go_max > g.zem_t_go_min) || !std::isfinite(g.zem_t_go_max))
     throw SetupError("rocket settings: guidance.t_go_max = " + num(g.zem_t_go_max) +
                      " must be finite and > t_go_min = " + num(g.zem_t_go_min));
+  check_nonnegative(g.plan_k_r, "guidance.plan_k_r");
   check_nonnegative(s.terminal.altitude, "terminal.altitude");
   check_positive(s.terminal.rate, "terminal.rate");
   if (!(s.terminal.tilt > 0.0 && s.terminal.tilt < std::numbers::pi / 2.0))
@@ -335,8 +336,23 @@ control::InputLimits rocket_input_limits(const Rocket6DoFParameters& p) {
   return L;
 }
 
+namespace {
+
+std::unique_ptr<RocketGuidanceSource> make_source(const RocketHoclbfSettings& settings,
+                                                  const std::shared_ptr<RocketPlanProvider>& plan,
+                                                  bool owner) {
+  if (settings.guidance.law != RocketGuidanceLaw::Planned)
+    return std::make_unique<RocketGuidanceSource>(settings);
+  if (plan == nullptr)
+    throw SetupError("rocket settings: guidance.law = planned needs a plan provider");
+  return std::make_unique<RocketGuidanceSource>(settings, plan, owner);
+}
+
+}  // namespace
+
 control::Controller make_rocket_controller(const RocketHoclbfSettings& settings,
-                                           const Eigen::VectorXd& x_nominal) {
+                                           const Eigen::VectorXd& x_nominal,
+                                           std::shared_ptr<RocketPlanProvider> plan) {
   validate(settings);
   const Rocket6DoF model(settings.vehicle);
   if (x_nominal.size() != Rocket6DoF::kStateDim)
@@ -345,13 +361,14 @@ control::Controller make_rocket_controller(const RocketHoclbfSettings& settings,
   const control::ControllerSettings cs = rocket_controller_settings(settings, model, x_nominal);
   control::Controller c(rocket_system(model), rocket_clfs(settings), rocket_cbfs(settings),
                         rocket_input_limits(settings.vehicle), cs, x_nominal);
-  c.set_reference_source(std::make_unique<RocketGuidanceSource>(settings));
+  c.set_reference_source(make_source(settings, plan, true));
   c.reset(x_nominal);
   return c;
 }
 
 std::vector<control::Controller> make_rocket_fallbacks(const RocketHoclbfSettings& settings,
-                                                       const Eigen::VectorXd& x_nominal) {
+                                                       const Eigen::VectorXd& x_nominal,
+                                                       std::shared_ptr<RocketPlanProvider> plan) {
   validate(settings);
   std::vector<control::Controller> out;
   if (!settings.fallback.enabled) return out;
@@ -378,7 +395,7 @@ std::vector<control::Controller> make_rocket_fallbacks(const RocketHoclbfSetting
                    std::vector<control::CbfSpec>{}, rocket_input_limits(settings.vehicle),
                    limits_only, x_nominal);
   for (control::Controller& c : out) {
-    c.set_reference_source(std::make_unique<RocketGuidanceSource>(settings));
+    c.set_reference_source(make_source(settings, plan, false));
     c.reset(x_nominal);
   }
   return out;
@@ -443,22 +460,36 @@ RocketGuidanceSource::RocketGuidanceSource(const RocketHoclbfSettings& settings)
   g_.thrust_B.setZero();
 }
 
+RocketGuidanceSource::RocketGuidanceSource(const RocketHoclbfSettings& settings,
+                                           std::shared_ptr<RocketPlanProvider> plan, bool owner)
+    : RocketGuidanceSource(settings) {
+  plan_ = std::move(plan);
+  plan_owner_ = owner;
+}
+
+void RocketGuidanceSource::prepare(double t, const Eigen::VectorXd& x) noexcept {
+  if (plan_ != nullptr && plan_owner_) plan_->prepare(t, x);
+}
+
 void RocketGuidanceSource::reset(const Eigen::VectorXd& x0, control::Controller& c) noexcept {
   zem_weight_max_ = 1.0;
+  if (plan_ != nullptr && plan_owner_) plan_->reset(x0);
   if (c.cbfs().size() <= static_cast<std::size_t>(kRocketCbfGlideSlope)) return;
   const bool inside = x0.size() == Rocket6DoF::kStateDim &&
                       inside_glide_slope(x0.segment<3>(Rocket6DoF::kPosition), settings_.vehicle);
   c.set_cbf_active(kRocketCbfGlideSlope, inside);
 }
 
-void RocketGuidanceSource::update(double, const Eigen::VectorXd& x,
+void RocketGuidanceSource::update(double t, const Eigen::VectorXd& x,
                                   control::Controller& c) noexcept {
   using R = Rocket6DoF;
   if (c.cbfs().size() > static_cast<std::size_t>(kRocketCbfGlideSlope) &&
       !c.cbf_active(kRocketCbfGlideSlope) &&
       inside_glide_slope(x.segment<3>(R::kPosition), settings_.vehicle))
     c.set_cbf_active(kRocketCbfGlideSlope, true);
-  rocket_guidance(settings_, x, g_, zem_weight_max_);
+  const bool planned = settings_.guidance.law == RocketGuidanceLaw::Planned && plan_ != nullptr &&
+                       plan_->sample(t, sample_);
+  rocket_guidance(settings_, x, g_, zem_weight_max_, planned ? &sample_ : nullptr);
   if (settings_.guidance.law == RocketGuidanceLaw::ZemZev) zem_weight_max_ = g_.zem_weight;
   const Eigen::Matrix3d c_bi = math::dcm(x.segment<4>(R::kAttitude)).transpose();
   target3_ = c_bi * g_.v_d;
@@ -548,7 +579,8 @@ double rocket_terminal_gate(const RocketTerminalGate& gate, const Eigen::Vector3
 }
 
 void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
-                     RocketGuidanceOutput& out, double zem_weight_max) noexcept {
+                     RocketGuidanceOutput& out, double zem_weight_max,
+                     const RocketPlanSample* plan) noexcept {
   using R = Rocket6DoF;
   const RocketGuidance& G = s.guidance;
   const Rocket6DoFParameters& P = s.vehicle;
@@ -575,7 +607,47 @@ void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
   saturate(out.a_cmd, G.a_max);
   out.t_go = 0.0;
   out.zem_weight = 0.0;
-  if (G.law == RocketGuidanceLaw::ZemZev) {
+  out.planned = plan != nullptr;
+  if (plan != nullptr) {
+    // Plan tracking (docs/rocket.md §3.3): the plan's velocity with a position correction
+    // (the terminal gate's hold blended in as for the field), its attitude and body thrust
+    // — a 6-DoF plan turns the vehicle with the gimbal, so its inertial thrust direction is
+    // no attitude target — and a velocity feedback that tilts the plan's thrust axis.
+    out.v_d = plan->v + G.plan_k_r * (plan->r - r);
+    if (out.terminal_gate > 0.0) {
+      const double hold = -G.k_z * (e(2) - s.terminal.altitude);
+      out.v_d(2) = (1.0 - out.terminal_gate) * out.v_d(2) + out.terminal_gate * hold;
+    }
+    Eigen::Vector3d feedback = G.k_v * (out.v_d - v_I);
+    saturate(feedback, G.a_max);
+    out.a_cmd = plan->thrust_I / plan->m + P.g_I + feedback;
+    const Eigen::Matrix3d c_plan = math::dcm(plan->q);
+    // Tilt limited as for the field (tilt_max; the plan's own limit should lie below it):
+    // where the plan coasts at low thrust the feedback alone would set the direction.
+    Eigen::Vector3d T = plan->thrust_B.norm() * c_plan.col(2) + m * feedback;
+    T(2) = std::max(T(2), P.T_min);
+    Eigen::Vector2d T_xy = T.head<2>();
+    saturate(T_xy, std::tan(G.tilt_max) * T(2));
+    T.head<2>() = T_xy;
+    saturate(T, P.T_max);
+    out.thrust_I = T;
+    const Eigen::Vector3d b = T.normalized();
+    Eigen::Vector4d swing(1.0 + b(2), -b(1), b(0), 0.0);
+    swing.normalize();
+    Eigen::Vector4d twist(q(0), 0.0, 0.0, q(3));
+    const double tn = twist.norm();
+    twist = tn > 1e-9 ? Eigen::Vector4d(twist / tn) : Eigen::Vector4d(1.0, 0.0, 0.0, 0.0);
+    out.q_d = math::product(swing, twist);
+    if (out.q_d.dot(q) < 0.0) out.q_d = -out.q_d;
+    const Eigen::Vector4d q_err = math::product(math::conjugate(q), out.q_d);
+    out.omega_d = plan->omega + 2.0 * G.k_q * q_err.tail<3>();
+    out.omega_d(2) = 0.0;
+    saturate(out.omega_d, G.omega_fraction * P.omega_max);
+    const double fb_z = (c_ib.transpose() * (m * feedback))(2);
+    out.thrust_B = plan->thrust_B * (m / plan->m);
+    out.thrust_B(2) = std::clamp(out.thrust_B(2) + fb_z, P.T_min, P.T_max);
+    return;
+  } else if (G.law == RocketGuidanceLaw::ZemZev) {
     // ZEM/ZEV (docs/rocket.md §3.2) far from the pad: the plan's current thrust acceleration
     // plus gravity, with the velocity target it implies through the field's relation
     // a = k_v (v_d − v). Its gains grow as 1/t_go², faster than the attitude loop can tilt

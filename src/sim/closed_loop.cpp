@@ -317,13 +317,13 @@ struct ClosedLoop::Impl {
     report.solver_iterations = 0;
     report.fallback_level = 0;
     report.slack = 0.0;
+    // The law's work beside the step (ControlLaw::prepare, e.g. a planner) is not timed
+    // as part of the step.
+    if (parts.sensing != nullptr) parts.sensing->measure(t, x, x_est);
+    const Eigen::VectorXd& x_law = parts.sensing != nullptr ? x_est : x;
+    law->prepare(t, x_law);
     const auto t0 = std::chrono::steady_clock::now();
-    if (parts.sensing != nullptr) {
-      parts.sensing->measure(t, x, x_est);
-      law->control(t, x_est, u_cmd, report);
-    } else {
-      law->control(t, x, u_cmd, report);
-    }
+    law->control(t, x_law, u_cmd, report);
     const auto t1 = std::chrono::steady_clock::now();
     const double us = std::chrono::duration<double, std::micro>(t1 - t0).count();
     if (is_ok(report.status) && !u_cmd.allFinite()) {

@@ -127,6 +127,10 @@ void ControllerLaw::reset(const Eigen::VectorXd& x0) {
   for (control::Controller& f : fallbacks_) f.reset(x0);
 }
 
+void ControllerLaw::prepare(double t, const Eigen::VectorXd& x) noexcept {
+  if (control::ReferenceSource* s = controller_->reference_source()) s->prepare(t, x);
+}
+
 int ControllerLaw::state_dim() const noexcept {
   return controller_->system().state_dim();
 }

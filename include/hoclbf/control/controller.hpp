@@ -44,6 +44,10 @@ class ReferenceSource {
   virtual void update(double t, const Eigen::VectorXd& x, Controller& controller) noexcept = 0;
   /// Called by Controller::reset(x0) before a run (e.g. to decide a latch from x0).
   virtual void reset(const Eigen::VectorXd& /*x0*/, Controller& /*controller*/) noexcept {}
+  /// Work before the step at (t, x), off its critical path (e.g. an online planner): the
+  /// closed loop calls it through sim::ControlLaw::prepare outside the step's timing. May
+  /// allocate; must not throw.
+  virtual void prepare(double /*t*/, const Eigen::VectorXd& /*x*/) noexcept {}
 };
 
 /// A workspace of a Program: derivative engine, planners, the program's values, the solver

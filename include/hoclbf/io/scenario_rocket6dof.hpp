@@ -29,6 +29,7 @@
 #include "hoclbf/models/rocket_hoclbf.hpp"
 #include "hoclbf/models/rocket_landing.hpp"
 #include "hoclbf/models/rocket_mismatch.hpp"
+#include "hoclbf/scvx/rocket_planner.hpp"
 #include "hoclbf/sim/closed_loop.hpp"
 
 namespace hoclbf::io {
@@ -41,8 +42,11 @@ namespace hoclbf::io {
 /// that names its new place. [model.landing] is left to read_rocket_landing(); `landing` is
 /// its rule: [model] glide_slope_ground_radius defaults to 0.4 × its pad_radius and may not
 /// exceed it (the glide-slope cone must meet the ground inside the pad, docs/rocket.md §1).
+/// [controller.guidance.plan] (law = "scvx_plan" only; an error with another law) goes to
+/// *planner when given (docs/rocket.md §3.3).
 models::RocketHoclbfSettings read_rocket_settings(TableReader& model, TableReader& controller,
-                                                  const models::RocketLandingRule& landing = {});
+                                                  const models::RocketLandingRule& landing = {},
+                                                  scvx::RocketPlannerSettings* planner = nullptr);
 
 /// Reads [model.landing] (stop_epsilon, pad_radius, speed_max, tilt_max_deg, rate_max).
 models::RocketLandingRule read_rocket_landing(TableReader& model);
@@ -65,7 +69,18 @@ struct RocketModelSettings {
   /// [plant]: the true vehicle relative to controller.vehicle; nullopt (no [plant] table):
   /// the plant is the controller's own model.
   std::optional<models::RocketMismatch> plant;
+  /// law = "scvx_plan": the online planner's settings ([controller.guidance.plan]); each
+  /// build_rocket6dof() makes its own planner from them.
+  std::optional<scvx::RocketPlannerSettings> planner;
 };
+
+/// The online planner of a law built by build_rocket6dof() with law = "scvx_plan" (nullptr
+/// for any other law).
+const scvx::RocketPlanner* rocket_planner(const sim::ControlLaw& law) noexcept;
+/// Its replan records and plan switches as JSON (summary.json's "plan"): per replan the
+/// request and activation times, status, iterations, duration and wall time, and the
+/// median and p99 of the re-plans' wall time.
+nlohmann::json rocket_plan_json(const scvx::RocketPlanner& planner);
 
 /// Reads [plant] (docs/scenarios.md: m_dry, mass_offset, alpha, J_diag, J_scale, r_T_offset,
 /// thrust_scale, thrust_misalignment_deg, gimbal_bias_deg) relative to the controller's

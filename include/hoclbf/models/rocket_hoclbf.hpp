@@ -80,6 +80,10 @@ inline const RocketCbfTuning kGlideSlopeBrakingTuning{{1.0}, {0.01}, {3.0}, {2.0
 enum class RocketGuidanceLaw {
   VelocityField,  ///< §3.1: a saturated velocity field toward the pad, a_cmd = k_v (v_d − v)
   ZemZev,         ///< §3.2: ZEM/ZEV feedback with the shortest thrust-feasible time to go
+  /// §3.3: track a trajectory plan (RocketPlanProvider; the scenario files' "scvx_plan" is
+  /// the online SCvx planner of scvx/rocket_planner.hpp); the velocity field where no plan
+  /// covers the time.
+  Planned,
 };
 
 /// The guidance law that produces the CLF targets each step (docs/rocket.md §3).
@@ -104,6 +108,37 @@ struct RocketGuidance {
   double zem_thrust_fraction = 0.6;
   double zem_t_go_min = 2.0;    ///< … and its time to go is at least this (gains ∝ 1/t_go²)
   double zem_t_go_max = 100.0;  ///< longest time to go searched
+  /// Planned (§3.3): desired velocity v_plan + plan_k_r (r_plan − r); the feedback
+  /// acceleration a_fb = k_v (v_d − v), saturated to a_max, tilts the plan's thrust axis
+  /// (attitude target) and adds its body-z part to the plan's body thrust (thrust reference);
+  /// the rate target is the plan's rate plus k_q times the attitude error.
+  double plan_k_r = 1.0;
+};
+
+/// A plan's desired state at one time: position, velocity and thrust (inertial), mass,
+/// attitude, body rate and the body-frame thrust (with its gimbal).
+struct RocketPlanSample {
+  Eigen::Vector3d r = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  Eigen::Vector3d thrust_I = Eigen::Vector3d::Zero();
+  double m = 1.0;
+  Eigen::Vector4d q{1.0, 0.0, 0.0, 0.0};  ///< unit quaternion (scalar first)
+  Eigen::Vector3d omega = Eigen::Vector3d::Zero();
+  Eigen::Vector3d thrust_B = Eigen::Vector3d::Zero();
+};
+
+/// A source of planned desired states for RocketGuidanceLaw::Planned (docs/rocket.md §3.3).
+/// reset and prepare run off the control step (they may allocate; they must not throw);
+/// sample runs in the step (allocation-free).
+class RocketPlanProvider {
+ public:
+  virtual ~RocketPlanProvider() = default;
+  /// Before a run, from its initial state.
+  virtual void reset(const Eigen::VectorXd& x0) noexcept = 0;
+  /// Before the step at (t, x): e.g. request or activate a re-plan.
+  virtual void prepare(double t, const Eigen::VectorXd& x) noexcept = 0;
+  /// The plan in force at t; false when none covers t.
+  virtual bool sample(double t, RocketPlanSample& out) const noexcept = 0;
 };
 
 /// The ZEM/ZEV plan of one step (docs/rocket.md §3.2): the energy-optimal thrust acceleration
@@ -211,13 +246,16 @@ struct RocketGuidanceOutput {
   double terminal_gate = 0.0;  ///< s·w of RocketTerminalGate applied to v_d,z (0: none)
   double t_go = 0.0;           ///< ZEM/ZEV: the plan's time to go (0 for the velocity field)
   double zem_weight = 0.0;     ///< ZEM/ZEV: its share of a_cmd and v_d (1 far, 0 after handover)
+  bool planned = false;        ///< Planned: a plan gave the targets (false: the field)
 };
 
 /// The guidance quantities at state x (docs/rocket.md §3). Allocation-free.
 /// zem_weight_max caps the ZEM/ZEV share (the source passes its last share, so the handover
 /// to the field is never undone: §3.2).
+/// plan (Planned law only): the plan's desired state at this time; nullptr: the field.
 void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
-                     RocketGuidanceOutput& out, double zem_weight_max = 1.0) noexcept;
+                     RocketGuidanceOutput& out, double zem_weight_max = 1.0,
+                     const RocketPlanSample* plan = nullptr) noexcept;
 
 /// True when r is inside the vehicle's glide-slope cone above the pad's plane (r_z > 0,
 /// h(r) ≥ 0).
@@ -250,12 +288,22 @@ RocketViability rocket_viability(const Rocket6DoFParameters& vehicle, const Eige
 class RocketGuidanceSource final : public control::ReferenceSource {
  public:
   explicit RocketGuidanceSource(const RocketHoclbfSettings& settings);
+  /// The Planned law: targets from plan where it covers the time. owner: this source's
+  /// reset and prepare drive the plan (the primary controller's source); the fallbacks'
+  /// sources share the plan and only read it.
+  RocketGuidanceSource(const RocketHoclbfSettings& settings,
+                       std::shared_ptr<RocketPlanProvider> plan, bool owner);
   void update(double t, const Eigen::VectorXd& x, control::Controller& c) noexcept override;
   void reset(const Eigen::VectorXd& x0, control::Controller& c) noexcept override;
+  void prepare(double t, const Eigen::VectorXd& x) noexcept override;
   const RocketGuidanceOutput& last() const noexcept { return g_; }
+  const RocketPlanProvider* plan() const noexcept { return plan_.get(); }
 
  private:
   RocketHoclbfSettings settings_;
+  std::shared_ptr<RocketPlanProvider> plan_;
+  bool plan_owner_ = false;
+  RocketPlanSample sample_;
   RocketGuidanceOutput g_;
   double zem_weight_max_ = 1.0;
   Eigen::VectorXd target3_, target4_, u_ref_;
@@ -270,14 +318,17 @@ inline constexpr int kRocketCbfDryMass = 0, kRocketCbfRate = 1, kRocketCbfGlideS
 /// glide-slope HOCBF row (γ < 90°; off until the vehicle is inside the cone) and a
 /// RocketGuidanceSource as its reference source. x_nominal seeds the relative-degree check
 /// and the fallback (hover) thrust. Throws control::SetupError naming the field.
+/// plan: the Planned law's plan (required for it, ignored by the other laws).
 control::Controller make_rocket_controller(const RocketHoclbfSettings& settings,
-                                           const Eigen::VectorXd& x_nominal);
+                                           const Eigen::VectorXd& x_nominal,
+                                           std::shared_ptr<RocketPlanProvider> plan = nullptr);
 /// The fallback levels of docs/rocket.md §Fallback, in order (empty when
 /// settings.fallback.enabled is false): the glide-slope-relaxed program (γ < 90° only), then
 /// the thrust limits alone. Each has its own RocketGuidanceSource. For
 /// sim::ControllerLaw(primary, fallbacks). Throws control::SetupError naming the field.
-std::vector<control::Controller> make_rocket_fallbacks(const RocketHoclbfSettings& settings,
-                                                       const Eigen::VectorXd& x_nominal);
+std::vector<control::Controller> make_rocket_fallbacks(
+    const RocketHoclbfSettings& settings, const Eigen::VectorXd& x_nominal,
+    std::shared_ptr<RocketPlanProvider> plan = nullptr);
 inline constexpr int kRocketFallbackRelaxed = 1, kRocketFallbackThrustLimits = 2;
 
 /// The guidance source of a controller made by make_rocket_controller (nullptr otherwise).

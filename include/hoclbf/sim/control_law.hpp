@@ -58,6 +58,10 @@ class ControlLaw {
 
   /// Called once before a run with its initial state (planner integrators, latches).
   virtual void reset(const Eigen::VectorXd& /*x0*/) {}
+  /// Called before every control() with the same time and state estimate, outside the
+  /// step's timing: work beside the control step (an online trajectory planner). May
+  /// allocate; must not throw. The default does nothing.
+  virtual void prepare(double /*t*/, const Eigen::VectorXd& /*x*/) noexcept {}
 
   /// The latest control step's explanation of a failure; valid until the next step.
   virtual std::string_view latest_message() const noexcept { return {}; }

@@ -50,6 +50,8 @@ class ControllerLaw : public ControlLaw, public ProgramSource {
                StepReport& report) noexcept override;
   void safety(double t, const Eigen::VectorXd& x, Eigen::VectorXd& h) noexcept override;
   void reset(const Eigen::VectorXd& x0) override;
+  /// The primary controller's reference source's prepare (control::ReferenceSource).
+  void prepare(double t, const Eigen::VectorXd& x) noexcept override;
   int state_dim() const noexcept override;
   int input_dim() const noexcept override;
   std::string_view latest_message() const noexcept override;
