@@ -11,6 +11,12 @@ foreach(t rocket_scenarios_test rocket_controller_test rocket_closed_loop_test
   target_compile_definitions(${t} PRIVATE HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios"
                                           HOCLBF_ROCKET_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 endforeach()
+# The navigational planner law (docs/rocket.md §3.3): plan interpolation, re-plans, the 60°
+# scenario flown with it, its scenario keys.
+hoclbf_add_test(rocket_planner_test SOURCES rocket_planner_test.cpp
+  DEPENDS hoclbf::io hoclbf::scvx hoclbf::models hoclbf::sim)
+target_compile_definitions(rocket_planner_test PRIVATE
+  HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 # `hoclbf run` / `hoclbf compare` on rocket scenarios, through the real program.
 if(TARGET hoclbf_cli)
   hoclbf_add_test(rocket_cli_test SOURCES rocket_cli_test.cpp DEPENDS nlohmann_json::nlohmann_json)
