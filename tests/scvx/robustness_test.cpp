@@ -27,12 +27,16 @@ constexpr double kNodeTol = 1e-5;
 // input): the miss at t_f and every path-constraint violation between nodes.
 constexpr double kTerminalTol = 1e-6;
 constexpr double kPathTol = 1e-6;
+// The node-only solve has no polish: its miss is the accumulated nodal defect (≤ feas_tol in
+// scaled ℓ₁) carried to t_f by the re-integration.
+constexpr double kNodeOnlyTerminalTol = 1e-3;
 // Samples per interval of the independent dense check (not a multiple of the solver's 16
 // sub-samples, so it lands between them).
 constexpr int kDenseSamples = 25;
 
 // between_nodes = false: the node-only solve (Settings::continuous_time = false), checked at
-// the nodes and at the target; the dense re-integration's path check is printed, not required.
+// the nodes and at the target to kNodeOnlyTerminalTol; the dense re-integration's path check
+// is printed, not required.
 void expect_solved(const std::string& label, const LandingProblem& p, const Settings& s,
                    bool between_nodes = true) {
   Solver solver;
@@ -50,10 +54,11 @@ void expect_solved(const std::string& label, const LandingProblem& p, const Sett
       e.velocity, between.worst(), r.path_check.worst());
   EXPECT_EQ(r.status, Status::Converged) << label << ": " << to_string(r.status);
   EXPECT_LT(r.defect, 1e-4) << label;
-  EXPECT_LT(e.position, kTerminalTol) << label;
-  EXPECT_LT(e.velocity, kTerminalTol) << label;
-  EXPECT_LT(e.attitude, kTerminalTol) << label;
-  EXPECT_LT(e.rate, kTerminalTol) << label;
+  const double terminal_tol = between_nodes ? kTerminalTol : kNodeOnlyTerminalTol;
+  EXPECT_LT(e.position, terminal_tol) << label;
+  EXPECT_LT(e.velocity, terminal_tol) << label;
+  EXPECT_LT(e.attitude, terminal_tol) << label;
+  EXPECT_LT(e.rate, terminal_tol) << label;
   EXPECT_GT(c.worst(), -kNodeTol) << label;
   if (!between_nodes) return;
   EXPECT_GT(between.worst(), -kPathTol) << label;
