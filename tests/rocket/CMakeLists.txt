@@ -14,7 +14,8 @@ endforeach()
 # The navigational planner law (docs/rocket.md §3.3): plan interpolation, re-plans, the 60°
 # scenario flown with it, its scenario keys.
 hoclbf_add_test(rocket_planner_test SOURCES rocket_planner_test.cpp
-  DEPENDS hoclbf::io hoclbf::scvx hoclbf::models hoclbf::sim)
+  DEPENDS hoclbf::io hoclbf::scvx hoclbf::models hoclbf::sim
+  SLOW "RocketPlannerScenario.SixtyDegrees*")
 target_compile_definitions(rocket_planner_test PRIVATE
   HOCLBF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 # `hoclbf run` / `hoclbf compare` on rocket scenarios, through the real program.

@@ -41,8 +41,14 @@ struct RocketPlannerSettings {
   /// makes the re-plan infeasible at its first node, so the default imposes none.
   double tilt_max = std::numbers::pi / 2.0;
   double t_f_guess = 5.0;  ///< final-time guess of the pre-flight plan (straight-line guess)
-  Settings scvx;           ///< K, objective, trust region, tolerances (K default 20)
-  RocketPlannerSettings() { scvx.K = 20; }
+  /// K, objective, trust region, tolerances (K default 20). Node-only (continuous_time
+  /// false): the tracking controller keeps the constraints between the plan's nodes, and a
+  /// re-plan must end within its latency.
+  Settings scvx;
+  RocketPlannerSettings() {
+    scvx.K = 20;
+    scvx.continuous_time = false;
+  }
 };
 
 /// Throws std::invalid_argument naming the field and value.
