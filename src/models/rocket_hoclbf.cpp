@@ -103,6 +103,35 @@ void saturate(V& v, double limit) {
   if (n > limit && n > 0.0) v *= limit / n;
 }
 
+// The desired thrust T (inertial) with its tilt and magnitude limited to what the vehicle can
+// do, and the attitude target along it: q_d = swing(e_z → T/‖T‖) ⊗ twist(q), body z along the
+// thrust, the current roll about body z kept, so the attitude CLF asks nothing of roll (the
+// heading does not matter to an axisymmetric vehicle or to the landing rule, and holding one
+// would spend reaction-control torque; roll is damped by the rate CLF, ω_d,z = 0). Both laws
+// of rocket_guidance (docs/rocket.md §3.1, §3.3) use it. Returns ω_d's attitude part
+// 2 k_q vec(q* ⊗ q_d) (small-angle: ω ≈ 2 vec(q* ⊗ q_d) per unit time).
+Eigen::Vector3d limit_thrust_and_target_attitude(Eigen::Vector3d T, const Eigen::Vector4d& q,
+                                                 const RocketGuidance& G,
+                                                 const Rocket6DoFParameters& P,
+                                                 RocketGuidanceOutput& out) noexcept {
+  T(2) = std::max(T(2), P.T_min);
+  Eigen::Vector2d T_xy = T.head<2>();
+  saturate(T_xy, std::tan(G.tilt_max) * T(2));
+  T.head<2>() = T_xy;
+  saturate(T, P.T_max);
+  out.thrust_I = T;
+  const Eigen::Vector3d b = T.normalized();
+  Eigen::Vector4d swing(1.0 + b(2), -b(1), b(0), 0.0);
+  swing.normalize();
+  Eigen::Vector4d twist(q(0), 0.0, 0.0, q(3));
+  const double tn = twist.norm();
+  twist = tn > 1e-9 ? Eigen::Vector4d(twist / tn) : Eigen::Vector4d(1.0, 0.0, 0.0, 0.0);
+  out.q_d = math::product(swing, twist);
+  if (out.q_d.dot(q) < 0.0) out.q_d = -out.q_d;
+  const Eigen::Vector4d q_err = math::product(math::conjugate(q), out.q_d);
+  return 2.0 * G.k_q * q_err.tail<3>();
+}
+
 // The controller settings every level of the rocket controller shares (docs/rocket.md §4).
 control::ControllerSettings rocket_controller_settings(const RocketHoclbfSettings& settings,
                                                        const Rocket6DoF& model,
@@ -665,23 +694,9 @@ void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
     const Eigen::Matrix3d c_plan = math::dcm(plan->q);
     // Tilt limited as for the field (tilt_max; the plan's own limit should lie below it):
     // where the plan coasts at low thrust the feedback alone would set the direction.
-    Eigen::Vector3d T = plan->thrust_B.norm() * c_plan.col(2) + m * feedback;
-    T(2) = std::max(T(2), P.T_min);
-    Eigen::Vector2d T_xy = T.head<2>();
-    saturate(T_xy, std::tan(G.tilt_max) * T(2));
-    T.head<2>() = T_xy;
-    saturate(T, P.T_max);
-    out.thrust_I = T;
-    const Eigen::Vector3d b = T.normalized();
-    Eigen::Vector4d swing(1.0 + b(2), -b(1), b(0), 0.0);
-    swing.normalize();
-    Eigen::Vector4d twist(q(0), 0.0, 0.0, q(3));
-    const double tn = twist.norm();
-    twist = tn > 1e-9 ? Eigen::Vector4d(twist / tn) : Eigen::Vector4d(1.0, 0.0, 0.0, 0.0);
-    out.q_d = math::product(swing, twist);
-    if (out.q_d.dot(q) < 0.0) out.q_d = -out.q_d;
-    const Eigen::Vector4d q_err = math::product(math::conjugate(q), out.q_d);
-    out.omega_d = plan->omega + 2.0 * G.k_q * q_err.tail<3>();
+    out.omega_d =
+        plan->omega + limit_thrust_and_target_attitude(
+                          plan->thrust_B.norm() * c_plan.col(2) + m * feedback, q, G, P, out);
     out.omega_d(2) = 0.0;
     saturate(out.omega_d, G.omega_fraction * P.omega_max);
     const double fb_z = (c_ib.transpose() * (m * feedback))(2);
@@ -711,38 +726,14 @@ void rocket_guidance(const RocketHoclbfSettings& s, const Eigen::VectorXd& x,
     out.a_cmd = w * a_zem + (1.0 - w) * out.a_cmd;
     out.v_d = w * (v_I + a_zem / G.k_v) + (1.0 - w) * out.v_d;
   }
-  // Desired thrust m(a − g), with its tilt and magnitude limited to what the vehicle can do.
-  Eigen::Vector3d T = m * (out.a_cmd - P.g_I);
-  T(2) = std::max(T(2), P.T_min);
-  Eigen::Vector2d T_xy = T.head<2>();
-  saturate(T_xy, std::tan(G.tilt_max) * T(2));
-  T.head<2>() = T_xy;
-  saturate(T, P.T_max);
-  out.thrust_I = T;
-  const Eigen::Vector3d b = T.normalized();
-  // q_d = swing(e_z → b) ⊗ twist(q): body z along the thrust, the current roll about body z
-  // kept, so the attitude CLF asks nothing of roll: the heading does not matter to an
-  // axisymmetric vehicle or to the landing rule, and holding one would spend reaction-control
-  // torque. Roll is damped by the rate CLF instead (ω_d,z = 0 below).
-  Eigen::Vector4d swing(1.0 + b(2), -b(1), b(0), 0.0);
-  swing.normalize();
-  Eigen::Vector4d twist(q(0), 0.0, 0.0, q(3));
-  const double tn = twist.norm();
-  if (tn > 1e-9)
-    twist /= tn;
-  else
-    twist = Eigen::Vector4d(1.0, 0.0, 0.0, 0.0);
-  out.q_d = math::product(swing, twist);
-  if (out.q_d.dot(q) < 0.0) out.q_d = -out.q_d;
-  // Body-rate target toward q_d (small-angle: ω ≈ 2 vec(q* ⊗ q_d) per unit time).
-  const Eigen::Vector4d q_err = math::product(math::conjugate(q), out.q_d);
-  out.omega_d = 2.0 * G.k_q * q_err.tail<3>();
+  // Desired thrust m(a − g), limited, and the attitude target along it.
+  out.omega_d = limit_thrust_and_target_attitude(m * (out.a_cmd - P.g_I), q, G, P, out);
   out.omega_d(2) = 0.0;  // null the roll rate with the roll torque (docs/rocket.md §3)
   saturate(out.omega_d, G.omega_fraction * P.omega_max);
   // Thrust reference along the CURRENT body z only: a lateral (gimbal) reference would
   // torque the vehicle away from the direction it should tilt to (for translation the
   // gimbal is non-minimum-phase); tilting is the attitude/rate CLFs' job.
-  const double along_z = (c_ib.transpose() * T)(2);
+  const double along_z = (c_ib.transpose() * out.thrust_I)(2);
   out.thrust_B = Eigen::Vector3d(0.0, 0.0, std::clamp(along_z, P.T_min, P.T_max));
 }
 
